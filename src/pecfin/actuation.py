@@ -1,0 +1,140 @@
+"""Servo angle profiles theta_0(t) of the two fins (paper Sec. III-A; MODEL.md 7, D11).
+
+Strokes: the power stroke (tip moving aft, from ``power_start`` to ``power_end``) is half a
+cosine lasting 1/(2f); the recovery stroke back is half a cosine lasting ratio/(2f), so one
+cycle lasts T_c = (1 + ratio)/(2f) (3/f for the paper's ratio 5). The profile is C1: its
+velocity starts and ends every stroke at zero. Forward swimming beats both fins; turning
+beats one and holds the other at ``idle_angle``. A sampled profile (CSV) or any Python
+callable may replace the strokes.
+"""
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+
+from ._jit import jit
+from . import layout as L
+from .errors import ConfigError
+
+MODES = {"forward": (True, True), "turn-left": (False, True), "turn-right": (True, False)}
+"""mode -> (left fin beats, right fin beats). Beating the right fin turns the robot to port."""
+
+
+def cycle_period(frequency: float, ratio: float) -> float:
+    """T_c = (1 + ratio) / (2 f) [s] (D11)."""
+    return (1.0 + ratio) / (2.0 * frequency)
+
+
+@jit
+def stroke(t, freq, ratio, th_a, th_b):
+    """Servo angle and rate of the power/recovery stroke cycle at time t (D11)."""
+    tp = 0.5 / freq
+    tr = ratio * tp
+    phase = t % (tp + tr)
+    mid, amp = 0.5 * (th_a + th_b), 0.5 * (th_b - th_a)
+    if phase < tp:
+        x = math.pi * phase / tp
+        return mid - amp * math.cos(x), amp * math.pi / tp * math.sin(x)
+    x = math.pi * (phase - tp) / tr
+    return mid + amp * math.cos(x), -amp * math.pi / tr * math.sin(x)
+
+
+@jit
+def _table(t, p, base, fin):
+    """Cubic spline of a sampled profile, held constant outside its time range."""
+    m = int(p[base])
+    knots = p[base + 1:base + 1 + m]
+    coef = p[base + 1 + m + fin * 4 * (m - 1):base + 1 + m + (fin + 1) * 4 * (m - 1)]
+    tc = min(max(t, knots[0]), knots[m - 1])
+    i = min(max(np.searchsorted(knots, tc) - 1, 0), m - 2)
+    dt = tc - knots[i]
+    c3, c2, c1, c0 = coef[4 * i], coef[4 * i + 1], coef[4 * i + 2], coef[4 * i + 3]
+    ang = ((c3 * dt + c2) * dt + c1) * dt + c0
+    rate = (3.0 * c3 * dt + 2.0 * c2) * dt + c1
+    if t < knots[0] or t > knots[m - 1]:
+        rate = 0.0
+    return ang, rate
+
+
+@jit
+def servo_angles(t, p):
+    """(theta0_L, thetadot0_L, theta0_R, thetadot0_R) from the parameter array."""
+    out = np.empty(4)
+    if p[L.PROFILE] == 1.0:
+        n, k = int(p[L.N_SEG]), int(p[L.N_QUAD])
+        base = L.HEADER + 2 * n + 2 * k
+        out[0], out[1] = _table(t, p, base, 0)
+        out[2], out[3] = _table(t, p, base, 1)
+        return out
+    for fin, flag in ((0, L.BEAT_L), (1, L.BEAT_R)):
+        if p[flag] == 1.0:
+            out[2 * fin], out[2 * fin + 1] = stroke(t, p[L.FREQ], p[L.RATIO], p[L.TH_A], p[L.TH_B])
+        else:
+            out[2 * fin], out[2 * fin + 1] = p[L.IDLE], 0.0
+    return out
+
+
+class SampledProfile:
+    """Servo angles sampled in time, interpolated by a cubic spline (scipy).
+
+    ``t`` [s] increasing, ``left`` and ``right`` [rad]. Outside [t0, t_end] the angle is held.
+    """
+
+    def __init__(self, t, left, right):
+        from scipy.interpolate import CubicSpline
+        t, left, right = (np.asarray(a, dtype=float) for a in (t, left, right))
+        if t.ndim != 1 or t.size < 4 or left.shape != t.shape or right.shape != t.shape:
+            raise ConfigError("profile", f"{t.size} samples", "at least 4 rows of t, left, right")
+        if not (np.all(np.isfinite(t)) and np.all(np.isfinite(left)) and np.all(np.isfinite(right))):
+            raise ConfigError("profile", "non-finite sample", "finite numbers only")
+        if np.any(np.diff(t) <= 0):
+            raise ConfigError("profile.time_s", "not increasing", "strictly increasing times")
+        if np.any(np.abs(np.concatenate([left, right])) >= math.radians(85.0) + 1e-12):
+            raise ConfigError("profile angle", float(np.max(np.abs(np.concatenate([left, right])))),
+                              "|angle| < 85 deg: the fin would fold into the hull")
+        self.t, self.left, self.right = t, left, right
+        self._splines = [CubicSpline(t, left), CubicSpline(t, right)]
+
+    @classmethod
+    def from_csv(cls, path):
+        """Read columns ``time_s, left_deg, right_deg`` (header row required)."""
+        try:
+            with open(path, newline="", encoding="utf-8") as fh:
+                rows = list(csv.DictReader(fh))
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ConfigError("profile", str(path), f"a readable CSV file ({exc})") from None
+        need = ("time_s", "left_deg", "right_deg")
+        if not rows or any(c not in rows[0] for c in need):
+            raise ConfigError("profile", str(path), f"a CSV with the columns {', '.join(need)}")
+        try:
+            cols = [[float(r[c]) for r in rows] for c in need]
+        except (TypeError, ValueError) as exc:
+            raise ConfigError("profile", str(path), f"numbers in every row ({exc})") from None
+        return cls(cols[0], np.radians(cols[1]), np.radians(cols[2]))
+
+    def table(self) -> np.ndarray:
+        """Flat spline table for the parameter array: m, knots, coefficients (L then R)."""
+        parts = [np.array([self.t.size], float), self.t]
+        for s in self._splines:
+            parts.append(np.asarray(s.c).T.ravel())           # per interval: c3, c2, c1, c0
+        return np.concatenate(parts)
+
+    def __call__(self, t):
+        return (float(self._splines[0](t)), float(self._splines[1](t)))
+
+
+class CallableProfile:
+    """A Python function ``fn(t) -> (theta_left, theta_right)`` [rad]; rates by central
+    differences. Runs through scipy's integrators only (it cannot be compiled)."""
+
+    def __init__(self, fn, h=1e-6):
+        self.fn, self.h = fn, h
+
+    def servo(self, t):
+        h = self.h
+        lp, rp = self.fn(t + h)
+        lm, rm = self.fn(t - h)
+        l0, r0 = self.fn(t)
+        return np.array([l0, (lp - lm) / (2 * h), r0, (rp - rm) / (2 * h)], dtype=float)

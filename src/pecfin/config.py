@@ -1,0 +1,347 @@
+"""Parameters of a pecfin robot: typed, validated, with units and sources; TOML in and out.
+
+A :class:`Config` is the static description of one robot and one experiment (MuJoCo's
+"model"); the changing state lives in the integrator. Every field carries its unit and where
+its value comes from (``field_info``). Angles are in degrees and frequencies in Hz here, at
+the edge; :mod:`pecfin.model` converts everything to SI before it reaches the physics.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import sys
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+import tomli_w
+
+from .errors import ConfigError
+
+
+def _p(default, unit, source, *, lo=None, hi=None, lo_open=False, hi_open=False,
+       choices=None, optional=False):
+    """A parameter field: default, unit, source note and the allowed range or choices."""
+    meta = dict(unit=unit, source=source, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open,
+                choices=choices, optional=optional)
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class Fluid:
+    density: float = _p(998.0, "kg/m^3", "fresh water at 20 C (paper: not stated, MODEL.md 9)",
+                        lo=0.0)
+
+
+@dataclass(frozen=True)
+class Body:
+    mass: float = _p(0.46, "kg", "paper Sec. III-A; body without pectoral fins (MODEL.md D0)",
+                     lo=0.0, lo_open=True)
+    inertia: float = _p(6.2e-4, "kg m^2", "uniform ellipsoid 15 x 6.6 cm: m_b (a^2+b^2)/5 "
+                        "(paper: not stated)", lo=0.0, lo_open=True)
+    length: float = _p(0.15, "m", "paper Sec. III-A", lo=0.0, lo_open=True)
+    width: float = _p(0.066, "m", "paper Sec. III-A", lo=0.0, lo_open=True)
+    height: float = _p(0.12, "m", "paper Sec. III-A", lo=0.0, lo_open=True)
+
+
+@dataclass(frozen=True)
+class AddedMass:
+    surge_method: str = _p("lamb", "-", "MODEL.md D4: Lamb's k1 of a prolate spheroid; 'eq11' "
+                           "is the printed Eq. (11)", choices=("lamb", "eq11"))
+    lateral_method: str = _p("ellipsoid", "-", "m_ay, I_az: 'ellipsoid' (Lamb's k2, k') or "
+                             "'strip' (Eqs. 9-10); strips overestimate at L/H = 1.25 (MODEL.md 2)",
+                             choices=("ellipsoid", "strip"))
+    ellipsoid_length: float = _p(0.15, "m", "l_e = body length", lo=0.0, lo_open=True)
+    ellipsoid_diameter: float = _p(0.089, "m", "d_e = sqrt(width x height), same volume as the "
+                                   "15 x 6.6 x 12 cm ellipsoid", lo=0.0, lo_open=True)
+    strip_radius: float = _p(0.06, "m", "R of Eqs. (9)-(10): half the body height, the "
+                             "dimension normal to sway", lo=0.0, lo_open=True)
+    strip_front: float = _p(0.075, "m", "x1 of Eqs. (9)-(10), from C (nose)")
+    strip_rear: float = _p(-0.075, "m", "x2 of Eqs. (9)-(10), from C (tail)")
+    sway_yaw_coupling: bool = _p(True, "-", "keep the strips' Y_rdot = -pi rho R^2 (x1^2-x2^2)/2 "
+                                 "(coupled formulation only; zero for the ellipsoid)")
+    surge: float | None = _p(None, "kg", "m_ax given directly (overrides surge_method)",
+                             lo=0.0, optional=True)
+    sway: float | None = _p(None, "kg", "m_ay given directly", lo=0.0, optional=True)
+    yaw: float | None = _p(None, "kg m^2", "I_az given directly", lo=0.0, optional=True)
+
+
+@dataclass(frozen=True)
+class Fins:
+    present: bool = _p(True, "-", "False removes both fins (coast-down studies)")
+    segments: int = _p(3, "-", "n, paper Sec. III-A", lo=1, hi=64)
+    quadrature_points: int = _p(4, "-", "Gauss-Legendre blade elements per segment (MODEL.md 4)",
+                                lo=1, hi=32)
+    span: float = _p(0.045, "m", "S, paper Sec. III-A", lo=0.0, lo_open=True)
+    chord: float = _p(0.03, "m", "c, paper Sec. III-A", lo=0.0, lo_open=True)
+    mass: float = _p(6.2e-4, "kg", "one fin: LDPE 920 kg/m^3 x 45 x 30 x 0.5 mm (paper: not "
+                     "stated)", lo=0.0)
+    bending_stiffness: float = _p(7.8e-5, "N m^2", "EI = K_S l with the paper's K_S = 5.2e-3 "
+                                  "N m/rad at n = 3 (Eq. 25, MODEL.md D12); E = 0.25 GPa at "
+                                  "h = 0.5 mm", lo=0.0)
+    damping: float = _p(8.55e-6, "N m^2 s", "b = K_D l with the paper's K_D = 5.7e-4 N m s/rad "
+                        "at n = 3 (MODEL.md D12)", lo=0.0)
+    root_stiffness_scale: float = _p(1.0, "-", "joint-1 (root) stiffness as a multiple of EI/l",
+                                     lo=0.0)
+    root_x: float = _p(0.02, "m", "x_f: fin root ahead of C (paper: not stated, MODEL.md D1)")
+    root_y: float = _p(0.033, "m", "y_f: half the body width (paper: not stated, MODEL.md D1)",
+                       lo=0.0, lo_open=True)
+    added_mass_model: str = _p("strip", "-", "'strip': 1/4 rho pi c^2 per unit span on the "
+                               "normal velocity (MODEL.md D13); 'eq27': the paper's 1/4 rho pi l^2 c "
+                               "per segment", choices=("strip", "eq27"))
+
+
+@dataclass(frozen=True)
+class Coefficients:
+    area: float = _p(6.2e-3, "m^2", "S_A: frontal area of the 6.6 x 12 cm ellipse, pi/4 w h",
+                     lo=0.0)
+    drag: float = _p(0.45, "-", "C_D: ellipsoid of fineness 1.7 at Re ~ 1e4 (~0.3) plus "
+                     "appendages, sphere ~0.47 as upper bound (MODEL.md D10)", lo=0.0)
+    lift: float = _p(3.6, "1/rad", "C_L: Jones' low-aspect-ratio lift slope pi AR/2 of the side "
+                     "profile (AR = 1.0, area 0.0141 m^2), referred to S_A", lo=0.0)
+    yaw_damping: float = _p(1.1e-3, "kg m^2", "C_M: cross-flow drag (C_d = 1.2) of 12 cm high "
+                            "strips rotating about C: rho C_d h L^4 / 64", lo=0.0)
+    lift_law: str = _p("bounded", "-", "'bounded': C_L sin(2 beta)/2, equal to C_L beta for small "
+                       "beta (MODEL.md D9); 'linear': Eq. (30) as printed",
+                       choices=("bounded", "linear"))
+
+
+@dataclass(frozen=True)
+class Actuation:
+    mode: str = _p("forward", "-", "forward: both fins; turn-left: right fin beats; turn-right: "
+                   "left fin beats (MODEL.md 7)", choices=("forward", "turn-left", "turn-right"))
+    frequency: float = _p(1.5, "Hz", "power-stroke frequency f (paper Sec. III-A)",
+                          lo=0.0, lo_open=True, hi=20.0)
+    recovery_ratio: float = _p(5.0, "-", "recovery at f/ratio (paper Sec. III-A)",
+                               lo=0.0, lo_open=True, hi=100.0)
+    power_start: float = _p(-45.0, "deg", "servo angle where the power stroke starts (tip "
+                            "forward; paper: not stated, MODEL.md D11)", lo=-85.0, hi=85.0)
+    power_end: float = _p(45.0, "deg", "servo angle where the power stroke ends (tip aft)",
+                          lo=-85.0, hi=85.0)
+    idle_angle: float = _p(0.0, "deg", "angle of the fin held still while turning: the servo's "
+                           "neutral, normal to the body (paper: not stated)", lo=-85.0, hi=85.0)
+
+
+@dataclass(frozen=True)
+class Simulation:
+    duration: float = _p(60.0, "s", "simulated time", lo=0.0, lo_open=True, hi=1.0e6)
+    formulation: str = _p("coupled", "-", "'coupled' (MODEL.md D7) or 'paper' (D8)",
+                          choices=("coupled", "paper"))
+    solver: str = _p("Radau", "-", "integrator: 'Radau', 'BDF' or 'LSODA' (scipy)",
+                     choices=("Radau", "BDF", "LSODA"))
+    rtol: float = _p(1e-6, "-", "relative tolerance", lo=1e-13, hi=1e-2)
+    atol: float = _p(1e-9, "-", "absolute tolerance (SI units of each state)", lo=1e-15, hi=1e-2)
+    output_rate: float = _p(100.0, "Hz", "samples per second of the stored time series",
+                            lo=0.0, lo_open=True, hi=1.0e5)
+
+
+SECTIONS = {"fluid": Fluid, "body": Body, "added_mass": AddedMass, "fins": Fins,
+            "coefficients": Coefficients, "actuation": Actuation, "simulation": Simulation}
+
+
+@dataclass(frozen=True)
+class Config:
+    """One robot and one experiment. Sections as in the TOML file."""
+    fluid: Fluid = field(default_factory=Fluid)
+    body: Body = field(default_factory=Body)
+    added_mass: AddedMass = field(default_factory=AddedMass)
+    fins: Fins = field(default_factory=Fins)
+    coefficients: Coefficients = field(default_factory=Coefficients)
+    actuation: Actuation = field(default_factory=Actuation)
+    simulation: Simulation = field(default_factory=Simulation)
+    name: str = "custom"
+
+    def __post_init__(self):
+        validate(self)
+
+    def get(self, dotted: str):
+        """Value of a dotted field name such as ``fins.bending_stiffness``."""
+        section, key = _split(dotted)
+        return getattr(getattr(self, section), key)
+
+    def replace(self, updates: dict[str, Any] | None = None, **kw) -> "Config":
+        """A copy with dotted fields changed: ``cfg.replace({"fins.segments": 6})``."""
+        updates = dict(updates or {}, **kw)
+        by_section: dict[str, dict] = {}
+        for dotted, value in updates.items():
+            if dotted == "name":
+                continue
+            section, key = _split(dotted)
+            by_section.setdefault(section, {})[key] = _coerce(dotted, _field(section, key), value)
+        new = {s: dataclasses.replace(getattr(self, s), **kv) for s, kv in by_section.items()}
+        return dataclasses.replace(self, name=updates.get("name", self.name), **new)
+
+    def to_dict(self) -> dict:
+        out = {}
+        for s in SECTIONS:
+            sec = getattr(self, s)
+            out[s] = {f.name: getattr(sec, f.name) for f in fields(sec)
+                      if getattr(sec, f.name) is not None}
+        return out
+
+    def to_toml(self, comments: bool = True) -> str:
+        """TOML text; with ``comments`` every value carries its unit and source."""
+        if not comments:
+            return tomli_w.dumps(self.to_dict())
+        lines = [f"# pecfin configuration '{self.name}'. Units and sources after each value;",
+                 "# angles in degrees, frequencies in Hz. Omitted optional keys are computed."]
+        for s, cls in SECTIONS.items():
+            lines.append(f"\n[{s}]")
+            sec = getattr(self, s)
+            for f in fields(cls):
+                v = getattr(sec, f.name)
+                note = f"[{f.metadata['unit']}] {f.metadata['source']}"
+                if v is None:
+                    lines.append(f"# {f.name} = ...  # {note}")
+                else:
+                    lines.append(f"{tomli_w.dumps({f.name: v}).strip()}  # {note}")
+        return "\n".join(lines) + "\n"
+
+    def save(self, path) -> None:
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write(self.to_toml())
+
+
+def field_info(dotted: str) -> dict:
+    """Unit, source and allowed range of a dotted field."""
+    section, key = _split(dotted)
+    return dict(_field(section, key).metadata)
+
+
+def numeric_fields() -> list[str]:
+    """Dotted names of every numeric field (what sweeps and fits may vary)."""
+    out = []
+    for s, cls in SECTIONS.items():
+        for f in fields(cls):
+            if _base_type(f) in (float, int):
+                out.append(f"{s}.{f.name}")
+    return out
+
+
+def from_dict(data: dict, name: str = "custom", base: Config | None = None) -> Config:
+    """Build a Config from nested dicts (as parsed from TOML), strictly: unknown keys fail."""
+    if not isinstance(data, dict):
+        raise ConfigError("config", data, "a table of sections")
+    base = base or Config()
+    updates = {}
+    for s, table in data.items():
+        if s == "name":
+            name = str(table)
+            continue
+        if s not in SECTIONS:
+            raise ConfigError(s, table, f"unknown section; allowed: {', '.join(SECTIONS)}")
+        if not isinstance(table, dict):
+            raise ConfigError(s, table, "a table of key = value pairs")
+        for k, v in table.items():
+            updates[f"{s}.{k}"] = v
+    return base.replace(updates, name=name)
+
+
+def load_config(path, base: Config | None = None) -> Config:
+    """Read a TOML file; keys not given keep the values of ``base`` (default: the defaults)."""
+    try:
+        with open(path, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise ConfigError("config", str(path), "an existing TOML file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError("config", str(path), f"valid TOML ({exc})") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError("config", str(path), f"a readable UTF-8 TOML file ({exc})") from None
+    return from_dict(data, name=str(path), base=base)
+
+
+def loads_config(text: str, base: Config | None = None) -> Config:
+    """Parse TOML text (see :func:`load_config`)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError("config", text[:40], f"valid TOML ({exc})") from None
+    return from_dict(data, base=base)
+
+
+# --- validation -------------------------------------------------------------------------------
+
+def _split(dotted: str):
+    if not isinstance(dotted, str) or dotted.count(".") != 1:
+        raise ConfigError(str(dotted), None, "a dotted field name such as fins.segments")
+    section, key = dotted.split(".")
+    if section not in SECTIONS:
+        raise ConfigError(dotted, None, f"unknown section; allowed: {', '.join(SECTIONS)}")
+    return section, key
+
+
+def _field(section: str, key: str):
+    for f in fields(SECTIONS[section]):
+        if f.name == key:
+            return f
+    names = ", ".join(f.name for f in fields(SECTIONS[section]))
+    raise ConfigError(f"{section}.{key}", None, f"unknown key; allowed in [{section}]: {names}")
+
+
+def _base_type(f):
+    t = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
+    t = t.replace(" | None", "")
+    return {"float": float, "int": int, "str": str, "bool": bool}[t]
+
+
+def _coerce(dotted, f, value):
+    """Check type and range of one value; ints are accepted for floats."""
+    meta, typ = f.metadata, _base_type(f)
+    if value is None:
+        if meta["optional"]:
+            return None
+        raise ConfigError(dotted, value, f"a value is required ({typ.__name__})")
+    if typ is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(dotted, value, "true or false")
+        return value
+    if typ is str:
+        if not isinstance(value, str) or (meta["choices"] and value not in meta["choices"]):
+            raise ConfigError(dotted, value, f"one of {', '.join(meta['choices'])}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(dotted, value, f"a number ({typ.__name__}) in {meta['unit']}")
+    if typ is int:
+        if isinstance(value, float) and not value.is_integer():
+            raise ConfigError(dotted, value, "a whole number")
+        value = int(value)
+    else:
+        value = float(value)
+        if not math.isfinite(value):
+            raise ConfigError(dotted, value, f"a finite number in {meta['unit']}")
+    lo, hi = meta["lo"], meta["hi"]
+    if (lo is not None and (value < lo or (meta["lo_open"] and value == lo))) or \
+       (hi is not None and (value > hi or (meta["hi_open"] and value == hi))):
+        lo_s = "-inf" if lo is None else f"{lo:g}"
+        hi_s = "inf" if hi is None else f"{hi:g}"
+        br = ("(" if meta["lo_open"] else "[") + f"{lo_s}, {hi_s}" + (")" if meta["hi_open"] else "]")
+        raise ConfigError(dotted, value, f"must lie in {br} {meta['unit']}")
+    return value
+
+
+def validate(cfg: Config) -> None:
+    """Type and range of every field, then the physical limits that involve several fields."""
+    for s in SECTIONS:
+        sec = getattr(cfg, s)
+        if not isinstance(sec, SECTIONS[s]):
+            raise ConfigError(s, sec, f"a {SECTIONS[s].__name__} section")
+        for f in fields(sec):
+            _coerce(f"{s}.{f.name}", f, getattr(sec, f.name))
+    b, fin, act, am = cfg.body, cfg.fins, cfg.actuation, cfg.added_mass
+    if fin.present and fin.root_y < 0.5 * b.width * (1 - 1e-9) - 1e-12:
+        raise ConfigError("fins.root_y", fin.root_y,
+                          f"the fin root must be on or outside the hull: >= width/2 = {b.width / 2:g} m")
+    if fin.present and abs(fin.root_x) > 0.5 * b.length:
+        raise ConfigError("fins.root_x", fin.root_x,
+                          f"the fin root must lie along the body: |x| <= length/2 = {b.length / 2:g} m")
+    if act.power_end <= act.power_start:
+        raise ConfigError("actuation.power_end", act.power_end,
+                          f"must exceed actuation.power_start = {act.power_start:g} deg "
+                          "(the power stroke moves the tip aft)")
+    if am.strip_front <= am.strip_rear:
+        raise ConfigError("added_mass.strip_front", am.strip_front,
+                          f"must exceed added_mass.strip_rear = {am.strip_rear:g} m")

@@ -1,0 +1,764 @@
+"""Compiled adaptive implicit integrator for the stiff fish/fin ODEs.
+
+The whole integration loop runs inside numba (``@njit``): stepping, Newton
+iterations, the finite-difference Jacobian, the LU factorisations and the dense
+output.  The right-hand side is itself an ``@njit`` function passed in as the
+first argument::
+
+    @njit
+    def rhs(t, y, p):          # y: float64[n], p: float64[m]
+        return dydt            # a NEW float64[n] array
+
+    status, y_out, stats, t_last, y_last = solve(rhs, t0, y0, t_out, p,
+                                                 rtol, atol, h0, max_steps)
+
+Method
+------
+Radau IIA of order 5 (3-stage collocation at the Radau points), implemented
+after Hairer's RADAU5 [HW]_ (Sec. IV.8):
+
+* **Stability.**  Radau IIA is L-stable and stiffly accurate (R(inf) = 0): the
+  fin's fast, real, heavily damped modes (eigenvalues down to about -1e6 while
+  the steps are ~1e-3..1e-2 s, so h*lambda ~ -1e3..-1e4) are damped at once
+  and never ring, and there is no order reduction of the last stage.
+* **Order.**  5 at the step points (the collocation stages are of order 3),
+  the error is estimated with Hairer's embedded order-3 formula filtered
+  through (I - h*gamma0*J)^-1, which keeps the estimate bounded for stiff
+  components, refined once on the first step and after rejections.
+* **Linear algebra.**  The 3n x 3n Newton matrix is block-diagonalised
+  (A^-1 = T Lambda T^-1): one real n x n system (gamma/h I - J) and one
+  complex n x n system ((alpha - i beta)/h I - J) per Newton iteration.  Both
+  are LU-factorised with partial pivoting by the small compiled routines
+  below (faster than LAPACK calls for n ~ 10..50).
+* **Newton.**  Simplified Newton with the predicted-convergence test of
+  Hairer (fnewt, theta, faccon); starting values are extrapolated from the
+  previous step's collocation polynomial.
+* **Jacobian reuse.**  The Jacobian (forward differences, n rhs calls,
+  increments sqrt(eps*max(1e-5,|y_j|))) is recomputed after an accepted step
+  only if the last Newton contraction factor ``theta`` exceeded ``_THET``;
+  the LU factors are kept as well while the proposed step-size change lies in
+  [``_QUOT1``, ``_QUOT2``] (the step is then simply not changed).  After a
+  Newton failure or an error-test rejection with a stale Jacobian it is
+  recomputed (Hairer's rule).
+* **Step size.**  Gustafsson's predictive controller (RADAU5 default) with a
+  safety factor depending on the number of Newton iterations, limits
+  1/5 <= h_new/h <= 8.
+* **Dense output.**  The collocation polynomial of each accepted step (cubic,
+  through y_old, the stages and y_new; order 3, exact at the step end).  Every
+  requested output time inside an accepted step is filled from it; the last
+  step is clipped to ``t_out[-1]``; no other step is shortened for output.
+
+Why Radau IIA-5 and not an ESDIRK or a Rosenbrock-W method: at rtol ~1e-6 and
+tighter (the convergence checks go to 1e-9) the order-5 method takes the
+fewest steps, and with the fish's stiffness being linear in the velocities,
+the simplified Newton iteration usually converges in 1-2 iterations with a
+Jacobian reused over hundreds of steps, so one step costs ~3-6 rhs calls and
+two triangular solves; LU factorisations are only needed when the step size
+changes by more than 20 %.  A Rosenbrock method would need an LU at every
+step, an ESDIRK 5 sequential stage solves per step at order 4.
+
+Tolerances
+----------
+``rtol`` (scalar) and ``atol`` (scalar or float64 array of length n).  As in
+RADAU5, the user tolerances are transformed before use,
+rtol' = 0.1*rtol**(2/3), atol' = atol*rtol'/rtol, because the error estimator
+is of order 3 while the solution is of order 5; with this the global error is
+of the order of rtol (see the tests), and decreases steadily as rtol does.
+
+Status codes
+------------
+0 success; 1 ``max_steps`` attempted steps (accepted + rejected) reached;
+2 step size below 1e-14*max(|t|, |t_out[-1]-t0|) (or below the rounding level
+of t); 3 non-finite value in the state or its derivative at an accepted
+point (or at t0).  On failure the outputs not reached stay NaN and
+``t_last``/``y_last`` give the last accepted time and state (for status 3 the
+point whose derivative was non-finite).
+
+Caching
+-------
+The helpers that do not take a function argument are compiled with
+``cache=True``.  ``solve``/``solve_batch`` take the rhs dispatcher as an
+argument; numba can compile them for any number of rhs functions, but a
+function whose argument types include a dispatcher is not cached to disk
+reliably across processes (the dispatcher type is identified by object id),
+so they are compiled with ``cache=False`` (one compilation per rhs and
+process, ~1-2 s).
+
+References
+----------
+.. [HW] E. Hairer, G. Wanner, *Solving Ordinary Differential Equations II.
+   Stiff and Differential-Algebraic Problems*, 2nd ed., Springer 1996,
+   Sec. IV.8 (and the Fortran code RADAU5, version of 1996/2002).
+.. [G] K. Gustafsson, "Control-theoretic techniques for stepsize selection
+   in implicit Runge-Kutta methods", ACM TOMS 20 (1994) 496-517.
+"""
+
+import numpy as np
+from numba import njit, prange, types
+from numba.extending import overload
+
+__all__ = ["solve", "solve_batch", "STATUS_MESSAGES", "STATS_FIELDS"]
+
+STATUS_MESSAGES = {
+    0: "success",
+    1: "maximum number of steps reached",
+    2: "step size became too small",
+    3: "non-finite value in the state or its derivative",
+}
+STATS_FIELDS = ("n_steps", "n_rejected", "n_rhs", "n_jac", "n_lu")
+
+# --- Radau IIA(5) constants ------------------------------------------------
+_S6 = 6.0 ** 0.5
+_C1 = (4.0 - _S6) / 10.0
+_C2 = (4.0 + _S6) / 10.0
+_C1M1 = _C1 - 1.0
+_C2M1 = _C2 - 1.0
+_C1MC2 = _C1 - _C2
+# error estimator weights (Hairer's DD1..DD3)
+_DD1 = -(13.0 + 7.0 * _S6) / 3.0
+_DD2 = (-13.0 + 7.0 * _S6) / 3.0
+_DD3 = -1.0 / 3.0
+# eigenvalues of A^-1: gamma (real) and alpha -/+ i beta
+_MU_R = 3.0 + 3.0 ** (2.0 / 3.0) - 3.0 ** (1.0 / 3.0)
+_ALPH = 3.0 + 0.5 * (3.0 ** (1.0 / 3.0) - 3.0 ** (2.0 / 3.0))
+_BETA = 0.5 * (3.0 ** (5.0 / 6.0) + 3.0 ** (7.0 / 6.0))
+# T^-1 A^-1 T = [[gamma, 0, 0], [0, alpha, beta], [0, -beta, alpha]]
+_T11, _T12, _T13 = 0.09443876248897524, -0.14125529502095421, 0.03002919410514742
+_T21, _T22, _T23 = 0.25021312296533332, 0.20412935229379994, -0.38294211275726192
+_T31, _T32 = 1.0, 1.0  # _T33 = 0
+_TI11, _TI12, _TI13 = 4.17871859155190428, 0.32768282076106237, 0.52337644549944951
+_TI21, _TI22, _TI23 = -4.17871859155190428, -0.32768282076106237, 0.47662355450055044
+_TI31, _TI32, _TI33 = 0.50287263494578682, -2.57192694985560522, 0.59603920482822492
+
+# --- control parameters (RADAU5 defaults unless noted) ----------------------
+_EPS = 2.220446049250313e-16
+_NIT = 7          # max Newton iterations
+_SAFE = 0.9
+_FACL = 5.0       # h_new >= h / _FACL
+_FACR = 0.125     # h_new <= h / _FACR
+_THET = 0.001     # recompute J after a step whose Newton rate exceeded this
+_QUOT1 = 1.0      # keep h and LU if h_new/h in [_QUOT1, _QUOT2]
+_QUOT2 = 1.2
+_HMIN_REL = 1e-14
+
+
+# --- small dense LU with partial pivoting (real or complex) -----------------
+@njit(cache=True)
+def _lu_factor(a, piv):
+    """In-place LU with row pivoting (LAPACK getrf convention). 0 if regular."""
+    n = a.shape[0]
+    info = 0
+    for k in range(n):
+        m = k
+        amax = abs(a[k, k])
+        for i in range(k + 1, n):
+            v = abs(a[i, k])
+            if v > amax:
+                amax = v
+                m = i
+        piv[k] = m
+        if amax == 0.0:
+            info = k + 1
+            continue
+        if m != k:
+            for j in range(n):
+                tmp = a[k, j]
+                a[k, j] = a[m, j]
+                a[m, j] = tmp
+        inv = 1.0 / a[k, k]
+        for i in range(k + 1, n):
+            lik = a[i, k] * inv
+            a[i, k] = lik
+            if lik != 0.0:
+                for j in range(k + 1, n):
+                    a[i, j] -= lik * a[k, j]
+    return info
+
+
+@njit(cache=True)
+def _lu_solve(a, piv, b):
+    """Solve a x = b in place (b overwritten) with factors from _lu_factor."""
+    n = a.shape[0]
+    for k in range(n):
+        m = piv[k]
+        if m != k:
+            tmp = b[k]
+            b[k] = b[m]
+            b[m] = tmp
+    for i in range(n):
+        s = b[i]
+        for j in range(i):
+            s -= a[i, j] * b[j]
+        b[i] = s
+    for i in range(n - 1, -1, -1):
+        s = b[i]
+        for j in range(i + 1, n):
+            s -= a[i, j] * b[j]
+        b[i] = s / a[i, i]
+
+
+# --- atol: scalar or array ----------------------------------------------------
+def _atol_vector(atol, n):  # pragma: no cover - replaced by the overload
+    raise NotImplementedError
+
+
+@overload(_atol_vector)
+def _atol_vector_ov(atol, n):
+    if isinstance(atol, types.Array):
+        def impl(atol, n):
+            if atol.ndim != 1 or atol.shape[0] != n:
+                raise ValueError("atol must be a scalar or an array of length len(y0)")
+            out = np.empty(n)
+            for i in range(n):
+                out[i] = atol[i]
+            return out
+        return impl
+    if isinstance(atol, (types.Float, types.Integer)):
+        def impl(atol, n):
+            return np.full(n, float(atol))
+        return impl
+    return None
+
+
+@njit(cache=True)
+def _all_finite(v):
+    for i in range(v.shape[0]):
+        if not np.isfinite(v[i]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _rms(v, scal):
+    s = 0.0
+    n = v.shape[0]
+    for i in range(n):
+        q = v[i] / scal[i]
+        s += q * q
+    return np.sqrt(s / n)
+
+
+@njit(cache=True)
+def _build_matrices(jac, h, e1, e2):
+    n = jac.shape[0]
+    fac1 = _MU_R / h
+    mc = complex(_ALPH / h, -_BETA / h)
+    for i in range(n):
+        for j in range(n):
+            e1[i, j] = -jac[i, j]
+            e2[i, j] = -jac[i, j]
+        e1[i, i] += fac1
+        e2[i, i] += mc
+
+
+@njit(cache=True)
+def _fd_jacobian(rhs, t, y, f0, p, jac):
+    n = y.shape[0]
+    for j in range(n):
+        ysafe = y[j]
+        delt = np.sqrt(_EPS * max(1e-5, abs(ysafe)))
+        y[j] = ysafe + delt
+        delt = y[j] - ysafe
+        fj = rhs(t, y, p)
+        y[j] = ysafe
+        for i in range(n):
+            jac[i, j] = (fj[i] - f0[i]) / delt
+
+
+@njit(cache=True)
+def _initial_step(rhs, t0, y0, f0, p, t_span, atol, rtol):
+    """Hairer-Norsett-Wanner I, II.4 starting step, error order 3."""
+    n = y0.shape[0]
+    scal = np.empty(n)
+    for i in range(n):
+        scal[i] = atol[i] + rtol * abs(y0[i])
+    d0 = _rms(y0, scal)
+    d1 = _rms(f0, scal)
+    if d0 < 1e-5 or d1 < 1e-5:
+        h0 = 1e-6
+    else:
+        h0 = 0.01 * d0 / d1
+    h0 = min(h0, t_span)
+    y1 = np.empty(n)
+    for i in range(n):
+        y1[i] = y0[i] + h0 * f0[i]
+    f1 = rhs(t0 + h0, y1, p)
+    df = np.empty(n)
+    for i in range(n):
+        df[i] = f1[i] - f0[i]
+    d2 = _rms(df, scal) / h0
+    if not np.isfinite(d2):
+        return h0 * 0.01
+    if d1 <= 1e-15 and d2 <= 1e-15:
+        h1 = max(1e-6, h0 * 1e-3)
+    else:
+        h1 = (0.01 / max(d1, d2)) ** 0.25
+    return min(100.0 * h0, h1, t_span)
+
+
+# The rhs is passed to the core as a first-class function (a C function
+# pointer) of one fixed signature, so the core is compiled once, cached to disk
+# and shared by every rhs; only the small ``solve`` wrappers are compiled per rhs.
+RHS_SIGNATURE = types.float64[::1](types.float64, types.float64[::1], types.float64[::1])
+_RHS_TYPE = types.FunctionType(RHS_SIGNATURE)
+_CORE_SIGNATURE = types.Tuple((types.int64, types.float64, types.float64[::1]))(
+    _RHS_TYPE, types.float64, types.float64[::1], types.float64[::1], types.float64[::1],
+    types.float64, types.float64[::1], types.float64, types.int64, types.float64[:, ::1],
+    types.int64[::1])
+
+
+@njit(_CORE_SIGNATURE, cache=True)
+def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, y_out, stats):
+    """Core integrator; fills y_out (pre-filled with NaN) and stats in place.
+
+    Returns (status, t_last, y_last).
+    """
+    n = y0.shape[0]
+    nout = t_out.shape[0]
+    t_end = t_out[nout - 1]
+    span = t_end - t0
+
+    # transformed tolerances (RADAU5)
+    rtol_t = 0.1 * rtol ** (2.0 / 3.0)
+    atol_t = np.empty(n)
+    for i in range(n):
+        atol_t[i] = atol[i] * (rtol_t / rtol)
+    fnewt = max(10.0 * _EPS / rtol_t, min(0.03, np.sqrt(rtol_t)))
+    cfac = _SAFE * (1 + 2 * _NIT)
+
+    y = np.empty(n)
+    for i in range(n):
+        y[i] = y0[i]
+    t = t0
+
+    kout = 0
+    while kout < nout and t_out[kout] <= t0:
+        for i in range(n):
+            y_out[kout, i] = y[i]
+        kout += 1
+
+    f0 = rhs(t, y, p)
+    stats[2] += 1
+    if not (_all_finite(f0) and _all_finite(y)):
+        return 3, t, y
+    if kout >= nout or span <= 0.0:
+        return 0, t, y
+
+    if h0 > 0.0:
+        h = min(h0, span)
+    else:
+        h = _initial_step(rhs, t0, y, f0, p, span, atol_t, rtol_t)
+        stats[2] += 1
+
+    # work arrays
+    jac = np.empty((n, n))
+    e1 = np.empty((n, n))
+    e2 = np.empty((n, n), dtype=np.complex128)
+    piv1 = np.empty(n, dtype=np.int64)
+    piv2 = np.empty(n, dtype=np.int64)
+    z1 = np.zeros(n)
+    z2 = np.zeros(n)
+    z3 = np.zeros(n)
+    w1 = np.zeros(n)
+    w2 = np.zeros(n)
+    w3 = np.zeros(n)
+    ys1 = np.empty(n)
+    ys2 = np.empty(n)
+    ys3 = np.empty(n)
+    r1 = np.empty(n)
+    rc = np.empty(n, dtype=np.complex128)
+    cont1 = np.zeros(n)
+    cont2 = np.zeros(n)
+    cont3 = np.zeros(n)
+    scal = np.empty(n)
+    errv = np.empty(n)
+    f2 = np.empty(n)
+    ynew = np.empty(n)
+
+    for i in range(n):
+        scal[i] = atol_t[i] + rtol_t * abs(y[i])
+
+    need_jac = True
+    need_lu = True
+    caljac = False
+    first = True
+    reject = False
+    last = False
+    naccpt = 0
+    hold = h
+    hacc = h
+    erracc = 1e-2
+    faccon = 1.0
+    theta = _THET
+    hmin_base = _HMIN_REL * abs(span)
+
+    while True:
+        if need_jac:
+            _fd_jacobian(rhs, t, y, f0, p, jac)
+            stats[3] += 1
+            stats[2] += n
+            caljac = True
+            need_jac = False
+            need_lu = True
+            if not _all_finite(jac.ravel()):
+                return 3, t, y
+        if need_lu:
+            _build_matrices(jac, h, e1, e2)
+            info1 = _lu_factor(e1, piv1)
+            info2 = _lu_factor(e2, piv2)
+            stats[4] += 1
+            need_lu = False
+            if info1 != 0 or info2 != 0:
+                # singular iteration matrix: halve the step
+                h *= 0.5
+                last = False
+                reject = True
+                need_lu = True
+                if abs(h) < max(hmin_base, _HMIN_REL * abs(t)) or 0.1 * abs(h) <= abs(t) * _EPS:
+                    return 2, t, y
+                continue
+
+        # --- attempt a step of size h -----------------------------------
+        if stats[0] + stats[1] >= max_steps:
+            return 1, t, y
+        if abs(h) < max(hmin_base, _HMIN_REL * abs(t)) or 0.1 * abs(h) <= abs(t) * _EPS:
+            return 2, t, y
+
+        if last:
+            t_new = t_end
+        else:
+            t_new = t + h
+
+        # starting values
+        if first:
+            for i in range(n):
+                z1[i] = 0.0
+                z2[i] = 0.0
+                z3[i] = 0.0
+                w1[i] = 0.0
+                w2[i] = 0.0
+                w3[i] = 0.0
+        else:
+            c3q = h / hold
+            c1q = _C1 * c3q
+            c2q = _C2 * c3q
+            for i in range(n):
+                ak1 = cont1[i]
+                ak2 = cont2[i]
+                ak3 = cont3[i]
+                a = c1q * (ak1 + (c1q - _C2M1) * (ak2 + (c1q - _C1M1) * ak3))
+                b = c2q * (ak1 + (c2q - _C2M1) * (ak2 + (c2q - _C1M1) * ak3))
+                c = c3q * (ak1 + (c3q - _C2M1) * (ak2 + (c3q - _C1M1) * ak3))
+                z1[i] = a
+                z2[i] = b
+                z3[i] = c
+                w1[i] = _TI11 * a + _TI12 * b + _TI13 * c
+                w2[i] = _TI21 * a + _TI22 * b + _TI23 * c
+                w3[i] = _TI31 * a + _TI32 * b + _TI33 * c
+
+        # simplified Newton iteration
+        fac1 = _MU_R / h
+        mc = complex(_ALPH / h, -_BETA / h)
+        faccon = max(faccon, _EPS) ** 0.8
+        theta = _THET
+        newt = 0
+        dynold = 1.0
+        thqold = 1.0
+        newton_ok = False
+        hfail = 0.5  # step factor on Newton failure
+        while True:
+            if newt >= _NIT:
+                break
+            for i in range(n):
+                ys1[i] = y[i] + z1[i]
+                ys2[i] = y[i] + z2[i]
+                ys3[i] = y[i] + z3[i]
+            a1 = rhs(t + _C1 * h, ys1, p)
+            a2 = rhs(t + _C2 * h, ys2, p)
+            a3 = rhs(t + h, ys3, p)
+            stats[2] += 3
+            if not (_all_finite(a1) and _all_finite(a2) and _all_finite(a3)):
+                break
+            for i in range(n):
+                g1 = _TI11 * a1[i] + _TI12 * a2[i] + _TI13 * a3[i]
+                g2 = _TI21 * a1[i] + _TI22 * a2[i] + _TI23 * a3[i]
+                g3 = _TI31 * a1[i] + _TI32 * a2[i] + _TI33 * a3[i]
+                r1[i] = g1 - fac1 * w1[i]
+                rc[i] = complex(g2, g3) - mc * complex(w2[i], w3[i])
+            _lu_solve(e1, piv1, r1)
+            _lu_solve(e2, piv2, rc)
+            newt += 1
+            dyno = 0.0
+            for i in range(n):
+                s = scal[i]
+                q1 = r1[i] / s
+                q2 = rc[i].real / s
+                q3 = rc[i].imag / s
+                dyno += q1 * q1 + q2 * q2 + q3 * q3
+            dyno = np.sqrt(dyno / (3 * n))
+            if not np.isfinite(dyno):
+                break
+            if newt > 1 and newt < _NIT:
+                thq = dyno / dynold
+                if newt == 2:
+                    theta = thq
+                else:
+                    theta = np.sqrt(thq * thqold)
+                thqold = thq
+                if theta < 0.99:
+                    faccon = theta / (1.0 - theta)
+                    dyth = faccon * dyno * theta ** (_NIT - 1 - newt) / fnewt
+                    if dyth >= 1.0:
+                        qnewt = max(1e-4, min(20.0, dyth))
+                        hfail = 0.8 * qnewt ** (-1.0 / (4.0 + _NIT - 1 - newt))
+                        break
+                else:
+                    break
+            dynold = max(dyno, _EPS)
+            for i in range(n):
+                f1i = w1[i] + r1[i]
+                f2i = w2[i] + rc[i].real
+                f3i = w3[i] + rc[i].imag
+                w1[i] = f1i
+                w2[i] = f2i
+                w3[i] = f3i
+                z1[i] = _T11 * f1i + _T12 * f2i + _T13 * f3i
+                z2[i] = _T21 * f1i + _T22 * f2i + _T23 * f3i
+                z3[i] = _T31 * f1i + _T32 * f2i
+            if faccon * dyno <= fnewt:
+                newton_ok = True
+                break
+
+        if not newton_ok:
+            stats[1] += 1
+            h *= hfail
+            reject = True
+            last = False
+            if caljac:
+                need_lu = True
+            else:
+                need_jac = True
+            continue
+
+        # --- error estimate -------------------------------------------------
+        hee1 = _DD1 / h
+        hee2 = _DD2 / h
+        hee3 = _DD3 / h
+        for i in range(n):
+            f2[i] = hee1 * z1[i] + hee2 * z2[i] + hee3 * z3[i]
+            errv[i] = f2[i] + f0[i]
+        _lu_solve(e1, piv1, errv)
+        err = max(_rms(errv, scal), 1e-10)
+        if err >= 1.0 and (first or reject):
+            for i in range(n):
+                ys1[i] = y[i] + errv[i]
+            fe = rhs(t, ys1, p)
+            stats[2] += 1
+            for i in range(n):
+                errv[i] = fe[i] + f2[i]
+            _lu_solve(e1, piv1, errv)
+            err = max(_rms(errv, scal), 1e-10)
+        if not np.isfinite(err):
+            err = 1e10
+
+        fac = min(_SAFE, cfac / (newt + 2 * _NIT))
+        quot = max(_FACR, min(_FACL, err ** 0.25 / fac))
+        hnew = h / quot
+
+        if err < 1.0:
+            # --- step accepted ------------------------------------------
+            first = False
+            naccpt += 1
+            stats[0] += 1
+            if naccpt > 1:
+                facgus = (hacc / h) * (err * err / erracc) ** 0.25 / _SAFE
+                facgus = max(_FACR, min(_FACL, facgus))
+                quot = max(quot, facgus)
+                hnew = h / quot
+            hacc = h
+            erracc = max(1e-2, err)
+            for i in range(n):
+                ynew[i] = y[i] + z3[i]
+            if not _all_finite(ynew):
+                return 3, t, y
+            hold = h
+            t = t_new
+            for i in range(n):
+                y[i] = ynew[i]
+                z1i = z1[i]
+                z2i = z2[i]
+                z3i = z3[i]
+                c1 = (z2i - z3i) / _C2M1
+                ak = (z1i - z2i) / _C1MC2
+                acont3 = z1i / _C1
+                acont3 = (ak - acont3) / _C2
+                c2 = (ak - c1) / _C1M1
+                cont1[i] = c1
+                cont2[i] = c2
+                cont3[i] = c2 - acont3
+            # dense output for the outputs in (t - hold, t]
+            while kout < nout and t_out[kout] <= t:
+                s = (t_out[kout] - t) / hold
+                if s >= 0.0:
+                    for i in range(n):
+                        y_out[kout, i] = y[i]
+                else:
+                    for i in range(n):
+                        y_out[kout, i] = y[i] + s * (cont1[i] + (s - _C2M1) * (
+                            cont2[i] + (s - _C1M1) * cont3[i]))
+                kout += 1
+            for i in range(n):
+                scal[i] = atol_t[i] + rtol_t * abs(y[i])
+            caljac = False
+            if last:
+                return 0, t, y
+            f0 = rhs(t, y, p)
+            stats[2] += 1
+            if not _all_finite(f0):
+                return 3, t, y
+            if reject:
+                hnew = min(hnew, h)
+            reject = False
+            if t + hnew / _QUOT1 - t_end >= 0.0:
+                h = t_end - t
+                last = True
+            else:
+                qt = hnew / h
+                if theta <= _THET and qt >= _QUOT1 and qt <= _QUOT2:
+                    continue  # keep h, Jacobian and LU
+                h = hnew
+            if theta <= _THET:
+                need_lu = True
+            else:
+                need_jac = True
+        else:
+            # --- step rejected --------------------------------------------
+            stats[1] += 1
+            reject = True
+            last = False
+            if first:
+                h *= 0.1
+            else:
+                h = hnew
+            if caljac:
+                need_lu = True
+            else:
+                need_jac = True
+
+
+@njit(cache=True)
+def _as_f64_1d(a):
+    out = np.empty(a.shape[0])
+    for i in range(a.shape[0]):
+        out[i] = a[i]
+    return out
+
+
+@njit(cache=True)
+def _check_inputs(t0, t_out, rtol, atolv):
+    nout = t_out.shape[0]
+    if nout < 1:
+        raise ValueError("t_out must hold at least one time")
+    if not (rtol > 0.0):
+        raise ValueError("rtol must be > 0")
+    if not (t_out[0] >= t0):
+        raise ValueError("t_out[0] must be >= t0")
+    for k in range(1, nout):
+        if not (t_out[k] >= t_out[k - 1]):
+            raise ValueError("t_out must be non-decreasing")
+    for i in range(atolv.shape[0]):
+        if not (atolv[i] >= 0.0):
+            raise ValueError("atol must be >= 0")
+
+
+@njit
+def solve(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps):
+    """Integrate y' = rhs(t, y, p) from (t0, y0) and sample it at ``t_out``.
+
+    Callable from Python and from other ``@njit`` code.
+
+    Parameters
+    ----------
+    rhs : ``@njit`` function ``rhs(t, y, p) -> float64[n]`` returning a new
+        C-contiguous array (it is called through the fixed signature
+        ``RHS_SIGNATURE``: float64, float64[::1], float64[::1]).
+    t0 : float, initial time.
+    y0 : 1-D array [n], initial state (copied, not modified).
+    t_out : 1-D array [m >= 1], non-decreasing output times with
+        ``t_out[0] >= t0``; the integration ends exactly at ``t_out[-1]``.
+    p : 1-D array, parameters passed through to ``rhs`` (as a float64 copy).
+    rtol : float > 0, relative tolerance.
+    atol : float, or 1-D float array [n] (per component), >= 0.
+    h0 : float, first trial step; ``<= 0`` chooses it automatically.
+    max_steps : int, maximum number of attempted steps (accepted + rejected).
+
+    Returns
+    -------
+    (status, y_out, stats, t_last, y_last) with
+
+    status : int
+        0 success, 1 ``max_steps`` reached, 2 step size too small
+        (< 1e-14*max(|t|, |t_out[-1]-t0|)), 3 non-finite state/derivative.
+    y_out : float64[m, n]
+        Solution at ``t_out`` from the dense output (``y0`` exactly where
+        ``t_out == t0``, the step-end value exactly at ``t_out[-1]``); rows
+        not reached because of a failure are NaN.
+    stats : int64[5]
+        (n_steps accepted, n_rejected (error test + Newton failures), n_rhs
+        calls (Jacobian columns included), n_jac evaluations, n_lu
+        factorisations (each = one real + one complex LU)); see STATS_FIELDS.
+    t_last : float
+        ``t_out[-1]`` on success, else the time of the failure (the last
+        accepted point).
+    y_last : float64[n]
+        The state at ``t_last``.
+    """
+    n = y0.shape[0]
+    yy = _as_f64_1d(y0)
+    tt = _as_f64_1d(t_out)
+    pp = _as_f64_1d(p)
+    atolv = _atol_vector(atol, n)
+    _check_inputs(float(t0), tt, float(rtol), atolv)
+    y_out = np.full((tt.shape[0], n), np.nan)
+    stats = np.zeros(5, dtype=np.int64)
+    status, t_last, y_last = _radau5(rhs, float(t0), yy, tt, pp, float(rtol),
+                                     atolv, float(h0), np.int64(max_steps), y_out, stats)
+    return status, y_out, stats, t_last, y_last.copy()
+
+
+@njit(parallel=True)
+def solve_batch(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps):
+    """Run ``solve`` on many independent problems in parallel (``numba.prange``).
+
+    ``y0`` is a 2-D array [B, n] and ``p`` a 2-D array [B, k]: row b is one
+    problem; ``t0``, ``t_out``, ``rtol``, ``atol`` (scalar or [n]), ``h0`` and
+    ``max_steps`` are shared.  The number of threads is numba's
+    (``numba.set_num_threads``).
+
+    Returns ``(status int64[B], y_out float64[B, m, n], stats int64[B, 5],
+    t_last float64[B], y_last float64[B, n])``; row b is exactly what
+    ``solve(rhs, t0, y0[b], t_out, p[b], rtol, atol, h0, max_steps)`` returns.
+    """
+    nb = y0.shape[0]
+    n = y0.shape[1]
+    if p.shape[0] != nb:
+        raise ValueError("y0 and p must have the same number of rows")
+    tt = _as_f64_1d(t_out)
+    nout = tt.shape[0]
+    atolv = _atol_vector(atol, n)
+    _check_inputs(float(t0), tt, float(rtol), atolv)
+    status = np.zeros(nb, dtype=np.int64)
+    y_out = np.full((nb, nout, n), np.nan)
+    stats = np.zeros((nb, 5), dtype=np.int64)
+    t_last = np.empty(nb)
+    y_last = np.empty((nb, n))
+    for b in prange(nb):
+        yy = _as_f64_1d(y0[b])
+        pp = _as_f64_1d(p[b])
+        st, tl, yl = _radau5(rhs, float(t0), yy, tt, pp, float(rtol), atolv,
+                             float(h0), np.int64(max_steps), y_out[b], stats[b])
+        status[b] = st
+        t_last[b] = tl
+        for i in range(n):
+            y_last[b, i] = yl[i]
+    return status, y_out, stats, t_last, y_last

@@ -1,0 +1,27 @@
+"""Indices of the flat parameter array ``p`` and of the state vector ``y``.
+
+``p`` is a float64 array: a fixed header (below), then per-joint stiffness K_S[n] and damping
+K_D[n], the quadrature nodes[k] and weights[k] on [0, 1], and, for a sampled servo profile,
+its spline table. The state is
+``y = [X, Y, psi, u, v, r, theta_L(n), theta_R(n), thetadot_L(n), thetadot_R(n)]``,
+optionally followed by the energy integrals [W_servo, E_diss, W_water] (MODEL.md, issue 4).
+With the fins removed (``fins.present = false``) it is the first six entries only.
+"""
+# header of p
+N_SEG, N_QUAD, FINS, FORM = 0, 1, 2, 3            # n, k, fins present (0/1), 0 coupled / 1 paper
+RHO = 4                                           # water density [kg/m^3]
+MB, MX, MY, IZ, YR = 5, 6, 7, 8, 9                # m_b, m_x, m_y [kg], I_z [kg m^2], Y_rdot [kg m]
+CHORD, SEGLEN = 10, 11                            # c, l [m]
+KM1, KM2, KC, KI = 12, 13, 14, 15                 # segment inertia on its twist (fin.segment_inertia)
+MP = 16                                           # m_p of Eq. (27) [kg] (paper formulation)
+ROOTX, ROOTY = 17, 18                             # fin root (x_f, y_f) [m]
+SA, CD, CL, CM, LIFT_BOUNDED = 19, 20, 21, 22, 23  # S_A [m^2], C_D, C_L, C_M [kg m^2], 0/1
+FREQ, RATIO, TH_A, TH_B, IDLE = 24, 25, 26, 27, 28  # f [Hz], recovery ratio, angles [rad]
+BEAT_L, BEAT_R = 29, 30                           # which fins beat (0/1)
+PROFILE = 31                                      # 0 strokes (D11), 1 sampled table
+HEADER = 32
+
+# state
+X, Y, PSI, U, V, R = 0, 1, 2, 3, 4, 5
+BODY = 6
+EXTRA_ENERGY = 3

@@ -1,0 +1,28 @@
+"""Named parameter sets shipped with pecfin (``pecfin presets``)."""
+from __future__ import annotations
+
+from .config import Config
+from .errors import ConfigError
+
+#: name -> (description, dotted overrides of the defaults)
+PRESETS = {
+    "aim2013": (
+        "The paper's robot: every value it states (mass, size, fin geometry, n = 3, K_S, K_D, "
+        "recovery at f/5); C_D, C_L, C_M and all unstated values estimated from stated physics "
+        "(MODEL.md D10, 9).",
+        {},
+    ),
+    "aim2013-printed": (
+        "aim2013 with the paper's fitted C_D = 1.82e3, C_L = 10.5, C_M = 20.6e-3 kg m^2 as "
+        "printed (MODEL.md D10); S_A, which the paper does not give, as in aim2013.",
+        {"coefficients.drag": 1.82e3, "coefficients.lift": 10.5,
+         "coefficients.yaw_damping": 20.6e-3},
+    ),
+}
+
+
+def preset(name: str = "aim2013") -> Config:
+    """The named preset as a :class:`Config`."""
+    if name not in PRESETS:
+        raise ConfigError("preset", name, f"one of {', '.join(PRESETS)}")
+    return Config(name=name).replace(PRESETS[name][1])

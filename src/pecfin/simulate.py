@@ -1,0 +1,219 @@
+"""``simulate``: one function, one result object (as SciPy's ``solve_ivp``).
+
+Integration is stiff-capable (the fin's fastest mode decays in microseconds, MODEL.md 5).
+A run that diverges - a non-finite state, a collapsing step, a fin segment folding into the
+hull - stops with :class:`~pecfin.errors.SimulationError` giving the time, the state and the
+likely cause; it never returns NaN results.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from . import layout as L
+from .actuation import CallableProfile, SampledProfile
+from .config import Config
+from .dynamics import DIAGNOSTICS, evaluate, rhs
+from .errors import ConfigError, SimulationError
+from .model import Model, build_model
+
+#: a fin segment may not turn further than this from the outward lateral direction [rad]:
+#: at 90 deg it lies along the hull, beyond it would be inside.
+FOLD_LIMIT = 0.5 * math.pi
+#: a body speed beyond this [m/s] means the run has blown up (the robot swims at cm/s).
+SPEED_LIMIT = 50.0
+
+
+def _version():
+    from . import __version__
+    return __version__
+
+
+@dataclass
+class SimulationResult:
+    """Time series of one simulation, with the config, version and formulation behind it.
+
+    ``state[i]`` is the state at ``t[i]`` (layout in :mod:`pecfin.layout`); ``cycle_times``
+    are the starts of the stroke cycles within the run.
+    """
+    t: np.ndarray
+    state: np.ndarray
+    model: Model
+    wall_s: float
+    solver: str
+    n_steps: int = 0
+    n_rhs: int = 0
+    version: str = field(default_factory=_version)
+
+    @property
+    def config(self) -> Config:
+        return self.model.config
+
+    @property
+    def formulation(self) -> str:
+        return self.config.simulation.formulation
+
+    @property
+    def mode(self) -> str:
+        return self.config.actuation.mode
+
+    @property
+    def frequency(self) -> float:
+        return self.config.actuation.frequency
+
+    @property
+    def cycle(self) -> float:
+        return self.model.cycle
+
+    # body state -----------------------------------------------------------------------------
+    X = property(lambda self: self.state[:, L.X])
+    Y = property(lambda self: self.state[:, L.Y])
+    psi = property(lambda self: self.state[:, L.PSI])
+    u = property(lambda self: self.state[:, L.U])
+    v = property(lambda self: self.state[:, L.V])
+    r = property(lambda self: self.state[:, L.R])
+
+    def fin_angles(self, side: str) -> np.ndarray:
+        """Segment angles theta_i [rad] of the 'left' or 'right' fin, shape (len(t), n)."""
+        n = self.model.n
+        if not self.model.fins:
+            return np.zeros((self.t.size, 0))
+        off = L.BODY + (0 if side == "left" else n)
+        return self.state[:, off:off + n]
+
+    @cached_property
+    def servo(self) -> np.ndarray:
+        """Servo angles and rates (th0_L, thd0_L, th0_R, thd0_R) at every output time."""
+        return np.array([self.model.servo(t) for t in self.t])
+
+    @cached_property
+    def diagnostics(self) -> dict:
+        """Forces and powers at every output time: see :data:`pecfin.dynamics.DIAGNOSTICS`."""
+        out = np.array([evaluate(t, s, self.model.p, sv)[1]
+                        for t, s, sv in zip(self.t, self.state, self.servo)])
+        return {name: out[:, i] for i, name in enumerate(DIAGNOSTICS)}
+
+    def metrics(self) -> dict:
+        from .metrics import summary
+        return summary(self)
+
+    def to_csv(self, path) -> None:
+        """Time series as CSV: t, body state, fin angles, servo angles, forces."""
+        cols = {"t_s": self.t, "X_m": self.X, "Y_m": self.Y, "psi_rad": self.psi,
+                "u_m_s": self.u, "v_m_s": self.v, "r_rad_s": self.r}
+        for side in ("left", "right"):
+            for i, th in enumerate(self.fin_angles(side).T):
+                cols[f"theta_{side}_{i + 1}_rad"] = th
+        cols["servo_left_rad"], cols["servo_right_rad"] = self.servo[:, 0], self.servo[:, 2]
+        units = {"fin_fx": "N", "fin_fy": "N", "fin_mz": "N_m", "body_fx": "N", "body_fy": "N",
+                 "body_mz": "N_m", "p_servo": "W", "p_diss": "W", "p_water": "W"}
+        for name, val in self.diagnostics.items():
+            cols[f"{name}_{units[name]}"] = val
+        header = ",".join(cols)
+        data = np.column_stack(list(cols.values()))
+        with open(path, "w", encoding="utf-8") as fh:
+            fh.write(f"# pecfin {self.version}, formulation {self.formulation}, mode {self.mode}, "
+                     f"frequency {self.frequency} Hz, config {self.config.name}\n")
+            np.savetxt(fh, data, delimiter=",", header=header, comments="", fmt="%.10g")
+
+
+def output_times(duration: float, rate: float, cycle: float) -> np.ndarray:
+    """A uniform grid at ``rate`` plus every cycle start (for stroboscopic metrics)."""
+    grid = np.arange(0.0, duration, 1.0 / rate)
+    cycles = np.arange(0.0, duration + 1e-12, cycle)
+    t = np.union1d(np.concatenate([grid, cycles]), [duration])
+    keep = np.concatenate([[True], np.diff(t) > 1e-9 * max(duration, 1.0)])
+    return t[keep]
+
+
+def _diverged(t, y, n_fin):
+    """A short cause if the state is non-finite, too fast, or a fin folds; else None."""
+    if not np.all(np.isfinite(y)):
+        return "non-finite state"
+    if math.hypot(y[L.U], y[L.V]) > SPEED_LIMIT:
+        return f"body speed above {SPEED_LIMIT} m/s"
+    if n_fin and np.max(np.abs(y[L.BODY:L.BODY + 2 * n_fin])) >= FOLD_LIMIT:
+        return "a fin segment folded into the hull (|theta| >= 90 deg)"
+    return None
+
+
+def simulate(config: Config | None = None, *, mode: str | None = None,
+             frequency: float | None = None, duration: float | None = None,
+             formulation: str | None = None, solver: str | None = None,
+             rtol: float | None = None, atol: float | None = None, profile=None,
+             initial_velocity=(0.0, 0.0, 0.0), energy: bool = False,
+             t_eval=None) -> SimulationResult:
+    """Simulate the robot described by ``config`` (default: the ``aim2013`` preset).
+
+    Keyword arguments override the config's actuation and simulation fields. ``profile``
+    replaces the strokes: a :class:`~pecfin.actuation.SampledProfile` or a callable
+    ``fn(t) -> (theta_left, theta_right)`` in radians. ``energy`` appends the integrals
+    W_servo, E_diss, W_water to the state. Raises SimulationError if the run diverges.
+    """
+    if config is None:
+        from .presets import preset
+        config = preset("aim2013")
+    if not isinstance(config, Config):
+        raise ConfigError("config", type(config).__name__, "a pecfin Config")
+    over = {"actuation.mode": mode, "actuation.frequency": frequency,
+            "simulation.duration": duration, "simulation.formulation": formulation,
+            "simulation.solver": solver, "simulation.rtol": rtol, "simulation.atol": atol}
+    config = config.replace({k: v for k, v in over.items() if v is not None})
+    if isinstance(profile, str):
+        profile = SampledProfile.from_csv(profile)
+    model = build_model(config, profile)
+    sim = config.simulation
+    y0 = model.initial_state(initial_velocity)
+    if len(initial_velocity) != 3 or not np.all(np.isfinite(initial_velocity)):
+        raise ConfigError("initial_velocity", initial_velocity, "three finite numbers (u, v, r)")
+    if energy:
+        y0 = np.concatenate([y0, np.zeros(L.EXTRA_ENERGY)])
+    t_out = output_times(sim.duration, sim.output_rate, model.cycle) if t_eval is None \
+        else np.asarray(t_eval, float)
+    n_fin = model.n if model.fins else 0
+    return _integrate_scipy(model, y0, t_out, sim, n_fin)
+
+
+def _integrate_scipy(model, y0, t_out, sim, n_fin):
+    p = model.p
+    if isinstance(model.profile, CallableProfile):
+        servo = model.profile.servo
+
+        def fun(t, y):
+            return evaluate(t, np.ascontiguousarray(y), p, servo(t))[0]
+    else:
+        def fun(t, y):
+            return rhs(t, np.ascontiguousarray(y), p)
+
+    def fold(t, y):
+        if not np.all(np.isfinite(y)):
+            return -1.0
+        lim = FOLD_LIMIT - np.max(np.abs(y[L.BODY:L.BODY + 2 * n_fin])) if n_fin else 1.0
+        return min(lim, SPEED_LIMIT - math.hypot(y[L.U], y[L.V]))
+    fold.terminal = True
+
+    fun(0.0, y0)  # compile before timing
+    start = time.perf_counter()
+    with np.errstate(all="ignore"):
+        sol = solve_ivp(fun, (t_out[0], t_out[-1]), y0, method=sim.solver, t_eval=t_out,
+                        rtol=sim.rtol, atol=sim.atol, events=fold)
+    wall = time.perf_counter() - start
+    if sol.status != 0 or sol.t.size < t_out.size:
+        y_last = sol.y[:, -1] if sol.y.size else y0
+        t_last = float(sol.t[-1]) if sol.t.size else float(t_out[0])
+        if sol.t_events is not None and sol.t_events[0].size:
+            t_last, y_last = float(sol.t_events[0][0]), sol.y_events[0][0]
+        cause = _diverged(t_last, y_last, n_fin) or sol.message
+        raise SimulationError(
+            f"simulation stopped at t = {t_last:.6g} s: {cause}. State: "
+            f"u = {y_last[L.U]:.4g} m/s, v = {y_last[L.V]:.4g} m/s, r = {y_last[L.R]:.4g} rad/s"
+            + (f", fin angles up to {math.degrees(np.max(np.abs(y_last[L.BODY:L.BODY + 2 * n_fin]))):.1f} deg"
+               if n_fin and np.all(np.isfinite(y_last)) else ""),
+            t=t_last, state=y_last, cause=cause)
+    return SimulationResult(t=sol.t, state=sol.y.T.copy(), model=model, wall_s=wall,
+                            solver=sim.solver, n_steps=int(sol.nfev), n_rhs=int(sol.nfev))
