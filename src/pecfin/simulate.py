@@ -122,13 +122,16 @@ class SimulationResult:
             np.savetxt(fh, data, delimiter=",", header=header, comments="", fmt="%.10g")
 
 
-def output_times(duration: float, rate: float, cycle: float) -> np.ndarray:
-    """A uniform grid at ``rate`` plus every cycle start (for stroboscopic metrics)."""
-    grid = np.arange(0.0, duration, 1.0 / rate)
-    cycles = np.arange(0.0, duration + 1e-12, cycle)
-    t = np.union1d(np.concatenate([grid, cycles]), [duration])
-    keep = np.concatenate([[True], np.diff(t) > 1e-9 * max(duration, 1.0)])
-    return t[keep]
+def output_times(t0: float, duration: float, rate: float, cycle: float) -> np.ndarray:
+    """From t0 to t0 + duration: a uniform grid at ``rate`` plus every cycle start k T_c
+    (for the stroboscopic metrics)."""
+    t1 = t0 + duration
+    grid = t0 + np.arange(0.0, duration, 1.0 / rate)
+    cycles = np.arange(math.ceil(t0 / cycle - 1e-9), math.floor(t1 / cycle + 1e-9) + 1) * cycle
+    t = np.union1d(np.concatenate([grid, cycles]), [t0, t1])
+    keep = np.concatenate([[True], np.diff(t) > 1e-9 * max(t1, 1.0)])
+    t = t[keep]
+    return t[(t >= t0) & (t <= t1)]
 
 
 def _diverged(t, y, n_fin):
@@ -147,13 +150,15 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
              formulation: str | None = None, solver: str | None = None,
              rtol: float | None = None, atol: float | None = None, profile=None,
              initial_velocity=(0.0, 0.0, 0.0), energy: bool = False,
-             t_eval=None) -> SimulationResult:
+             t_eval=None, state0=None, t0: float = 0.0) -> SimulationResult:
     """Simulate the robot described by ``config`` (default: the ``aim2013`` preset).
 
     Keyword arguments override the config's actuation and simulation fields. ``profile``
     replaces the strokes: a :class:`~pecfin.actuation.SampledProfile` or a callable
     ``fn(t) -> (theta_left, theta_right)`` in radians. ``energy`` appends the integrals
-    W_servo, E_diss, W_water to the state. Raises SimulationError if the run diverges.
+    W_servo, E_diss, W_water to the state. ``state0`` and ``t0`` continue an earlier run
+    (the strokes' phase is absolute time); ``duration`` then counts from ``t0``.
+    Raises SimulationError if the run diverges.
     """
     if config is None:
         from .presets import preset
@@ -168,13 +173,20 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
         profile = SampledProfile.from_csv(profile)
     model = build_model(config, profile)
     sim = config.simulation
-    y0 = model.initial_state(initial_velocity)
     if len(initial_velocity) != 3 or not np.all(np.isfinite(initial_velocity)):
         raise ConfigError("initial_velocity", initial_velocity, "three finite numbers (u, v, r)")
+    y0 = model.initial_state(initial_velocity)
     if energy:
         y0 = np.concatenate([y0, np.zeros(L.EXTRA_ENERGY)])
-    t_out = output_times(sim.duration, sim.output_rate, model.cycle) if t_eval is None \
-        else np.asarray(t_eval, float)
+    if state0 is not None:
+        state0 = np.asarray(state0, dtype=float)
+        if state0.shape != y0.shape or not np.all(np.isfinite(state0)):
+            raise ConfigError("state0", f"shape {state0.shape}", f"{y0.size} finite numbers")
+        y0 = state0.copy()
+    if t_eval is None:
+        t_out = output_times(t0, sim.duration, sim.output_rate, model.cycle)
+    else:
+        t_out = np.asarray(t_eval, float)
     n_fin = model.n if model.fins else 0
     return _integrate_scipy(model, y0, t_out, sim, n_fin)
 
@@ -217,3 +229,13 @@ def _integrate_scipy(model, y0, t_out, sim, n_fin):
             t=t_last, state=y_last, cause=cause)
     return SimulationResult(t=sol.t, state=sol.y.T.copy(), model=model, wall_s=wall,
                             solver=sim.solver, n_steps=int(sol.nfev), n_rhs=int(sol.nfev))
+
+
+def concatenate(first: SimulationResult, second: SimulationResult) -> SimulationResult:
+    """One result from a run and its continuation (``second`` starts where ``first`` ends)."""
+    start = 1 if second.t[0] <= first.t[-1] else 0
+    return SimulationResult(t=np.concatenate([first.t, second.t[start:]]),
+                            state=np.vstack([first.state, second.state[start:]]),
+                            model=first.model, wall_s=first.wall_s + second.wall_s,
+                            solver=first.solver, n_steps=first.n_steps + second.n_steps,
+                            n_rhs=first.n_rhs + second.n_rhs)

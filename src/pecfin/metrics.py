@@ -1,0 +1,123 @@
+"""What the paper measures (MODEL.md 8): steady forward speed, steady turning period and
+radius, and the time to swim 0.5 m from rest.
+
+Everything is read from whole stroke cycles. Over cycle k the heading changes by dpsi_k and the
+centre of mass C moves by dP_k; the speed is |dP_k| / T_c, and for a turn the stroboscopic
+estimate gives T = 2 pi T_c / |dpsi| and R = |dP| / (2 |sin(dpsi/2)|). The transient is over
+when these per-cycle values stop changing (relative change below ``rtol`` over ``window``
+successive cycles); a run too short for that returns no value, with a note saying why.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import layout as L
+
+
+@dataclass(frozen=True)
+class Steady:
+    """A steady-state value, or None with the reason in ``note``."""
+    value: float | None
+    converged: bool
+    cycles: int          # number of whole cycles available
+    settled_at: int | None = None   # first cycle from which the value is steady
+    note: str = ""
+
+
+def cycle_states(result) -> tuple[np.ndarray, np.ndarray]:
+    """Times and states at the starts of the whole cycles in the run."""
+    tc = result.cycle
+    k = np.arange(0, int(math.floor(result.t[-1] / tc + 1e-9)) + 1)
+    idx = np.searchsorted(result.t, k * tc - 1e-9 * tc)
+    idx = idx[idx < result.t.size]
+    ok = np.abs(result.t[idx] - k[:idx.size] * tc) < 1e-6 * tc
+    idx = idx[ok]
+    return result.t[idx], result.state[idx]
+
+
+def per_cycle(result) -> dict:
+    """Per whole cycle: displacement dX, dY (inertial), heading change dpsi, chord length."""
+    _, s = cycle_states(result)
+    dX, dY, dpsi = np.diff(s[:, L.X]), np.diff(s[:, L.Y]), np.diff(s[:, L.PSI])
+    return dict(dX=dX, dY=dY, dpsi=dpsi, chord=np.hypot(dX, dY))
+
+
+def _settle(values, rtol, window, what) -> Steady:
+    values = np.asarray(values, float)
+    n = values.size
+    if n < window + 1:
+        return Steady(None, False, n, None,
+                      f"{what}: only {n} whole cycles, {window + 1} needed to judge steadiness")
+    change = np.abs(np.diff(values)) / np.maximum(np.abs(values[1:]), 1e-300)
+    small = change <= rtol
+    # first cycle from which every later change is small
+    bad = np.nonzero(~small)[0]
+    start = 0 if bad.size == 0 else bad[-1] + 1
+    if n - 1 - start < window:
+        return Steady(None, False, n, None,
+                      f"{what}: not steady after {n} cycles (last change {100 * change[-1]:.3g} %, "
+                      f"limit {100 * rtol:.3g} %): simulate longer")
+    return Steady(float(values[-1]), True, n, int(start + 1))
+
+
+def steady_speed(result, rtol: float = 2e-3, window: int = 3) -> Steady:
+    """Cycle-averaged forward speed |dP|/T_c [m/s] once steady."""
+    pc = per_cycle(result)
+    return _settle(pc["chord"] / result.cycle, rtol, window, "speed")
+
+
+def steady_turn(result, rtol: float = 2e-3, window: int = 3) -> tuple[Steady, Steady]:
+    """Steady turning period [s] and radius [m] by the stroboscopic estimate (MODEL.md 8)."""
+    pc = per_cycle(result)
+    dpsi = pc["dpsi"]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        period = 2 * math.pi * result.cycle / np.abs(dpsi)
+        radius = pc["chord"] / (2 * np.abs(np.sin(0.5 * dpsi)))
+    if dpsi.size and np.any(np.abs(dpsi) < 1e-12):
+        none = Steady(None, False, dpsi.size, None, "turn: the heading does not change")
+        return none, none
+    return _settle(period, rtol, window, "turning period"), _settle(radius, rtol, window, "turning radius")
+
+
+def time_to_distance(result, distance: float = 0.5) -> float | None:
+    """First time [s] the centre of mass is ``distance`` [m] from its start (the paper's
+    stopwatch over 0.5 m, taken from rest); None if never reached."""
+    d = np.hypot(result.X - result.X[0], result.Y - result.Y[0])
+    i = np.nonzero(d >= distance)[0]
+    if i.size == 0:
+        return None
+    i = i[0]
+    if i == 0:
+        return float(result.t[0])
+    f = (distance - d[i - 1]) / (d[i] - d[i - 1])
+    return float(result.t[i - 1] + f * (result.t[i] - result.t[i - 1]))
+
+
+def circle_fit(x, y) -> tuple[float, float, float]:
+    """Least-squares circle through points (Kasa's algebraic fit): centre (xc, yc), radius."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    A = np.column_stack([x, y, np.ones_like(x)])
+    b = x * x + y * y
+    (c0, c1, c2), *_ = np.linalg.lstsq(A, b, rcond=None)
+    xc, yc = 0.5 * c0, 0.5 * c1
+    return float(xc), float(yc), float(math.sqrt(c2 + xc * xc + yc * yc))
+
+
+def summary(result) -> dict:
+    """The metrics that apply to the run's mode, as plain numbers (None when not steady),
+    and a list of notes."""
+    out, notes = {}, []
+    if result.mode == "forward":
+        s = steady_speed(result)
+        out["speed_m_s"] = s.value
+        notes += [s.note] if s.note else []
+        out["time_to_0_5m_s"] = time_to_distance(result, 0.5)
+    else:
+        period, radius = steady_turn(result)
+        out["turn_period_s"], out["turn_radius_m"] = period.value, radius.value
+        notes += [x.note for x in (period, radius) if x.note]
+    out["notes"] = notes
+    return out
