@@ -205,3 +205,25 @@ def mass_matrix_and_energy(y, p):
     Py = s * mom[0] + c * mom[1]
     H = mom[2] + y[L.X] * Py - y[L.Y] * Px
     return M, T, Px, Py, H
+
+
+@jit
+def center_of_mass(y, p):
+    """Centre of mass of the whole robot (body at C, each segment's structural mass m_fin/n at
+    its midpoint), inertial axes [m]."""
+    n = int(p[L.N_SEG])
+    l = p[L.SEGLEN]
+    mb = p[L.MB]
+    ms = p[L.MSEG]
+    cx, cy, mtot = 0.0, 0.0, mb
+    if p[L.FINS] == 1.0:
+        for f in range(2):
+            sigma = 1.0 - 2.0 * f
+            th = y[L.BODY + f * n:L.BODY + (f + 1) * n]
+            e1x, e1y, e2x, e2y, px, py, S, C = chain_geometry(th, sigma, l, p[L.ROOTX], p[L.ROOTY])
+            cx += ms * np.sum(px + 0.5 * l * e1x)
+            cy += ms * np.sum(py + 0.5 * l * e1y)
+            mtot += n * ms
+    cx, cy = cx / mtot, cy / mtot
+    c, s = np.cos(y[L.PSI]), np.sin(y[L.PSI])
+    return y[L.X] + c * cx - s * cy, y[L.Y] + s * cx + c * cy

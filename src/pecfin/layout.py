@@ -19,7 +19,8 @@ SA, CD, CL, CM, LIFT_BOUNDED = 19, 20, 21, 22, 23  # S_A [m^2], C_D, C_L, C_M [k
 FREQ, RATIO, TH_A, TH_B, IDLE = 24, 25, 26, 27, 28  # f [Hz], recovery ratio, angles [rad]
 BEAT_L, BEAT_R = 29, 30                           # which fins beat (0/1)
 PROFILE = 31                                      # 0 strokes (D11), 1 sampled table
-HEADER = 32
+MSEG = 32                                         # structural mass of one segment m_fin/n [kg]
+HEADER = 33
 
 # state
 X, Y, PSI, U, V, R = 0, 1, 2, 3, 4, 5

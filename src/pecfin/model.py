@@ -91,6 +91,7 @@ def build_model(cfg: Config, profile=None) -> Model:
     h[L.CHORD], h[L.SEGLEN] = fin.chord, l
     h[L.KM1], h[L.KM2], h[L.KC], h[L.KI] = m1, m2, c, I
     h[L.MP] = m_s + m_a                               # Eq. (27)
+    h[L.MSEG] = m_s
     h[L.ROOTX], h[L.ROOTY] = fin.root_x, fin.root_y
     h[L.SA], h[L.CD], h[L.CL], h[L.CM] = co.area, co.drag, co.lift, co.yaw_damping
     h[L.LIFT_BOUNDED] = 1.0 if co.lift_law == "bounded" else 0.0

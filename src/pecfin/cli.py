@@ -1,0 +1,131 @@
+"""Command line: ``pecfin simulate | presets | config show | reproduce | fit | sweep``.
+
+Errors a user can cause print as one line on stderr with a non-zero exit, never a traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import os
+import sys
+
+from .errors import PecfinError
+
+#: subcommands implemented in their own modules: name -> (module, help)
+EXTERNAL = {
+    "reproduce": ("pecfin.experiments", "run the paper's experiments (Figs. 6-8) and write a report"),
+    "fit": ("pecfin.fit", "identify parameters (C_D, C_L, C_M, ...) from measured data"),
+    "sweep": ("pecfin.sweep", "design sweeps over config fields, saved as NetCDF"),
+}
+
+
+def _add_config_args(p):
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--preset", default=None, help="a preset name (default aim2013); see 'pecfin presets'")
+    g.add_argument("--config", default=None, metavar="FILE", help="a TOML config file")
+
+
+def _resolve_config(args):
+    from .config import load_config
+    from .presets import preset
+    if getattr(args, "config", None):
+        return load_config(args.config)
+    return preset(getattr(args, "preset", None) or "aim2013")
+
+
+def _parser():
+    ap = argparse.ArgumentParser(prog="pecfin", description="Robotic fish with flexible pectoral "
+                                 "fins: the dynamic model of Behbahani, Wang & Tan (AIM 2013).")
+    from . import __version__
+    ap.add_argument("--version", action="version", version=f"pecfin {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    s = sub.add_parser("simulate", help="simulate one run and print its metrics")
+    _add_config_args(s)
+    s.add_argument("--mode", choices=("forward", "turn-left", "turn-right"), default=None)
+    s.add_argument("--frequency", type=float, default=None, metavar="HZ")
+    s.add_argument("--duration", type=float, default=None, metavar="S")
+    s.add_argument("--formulation", choices=("coupled", "paper"), default=None)
+    s.add_argument("--profile", default=None, metavar="CSV",
+                   help="sampled servo angles: columns time_s, left_deg, right_deg")
+    s.add_argument("--out", default=None, metavar="DIR", help="write timeseries.csv and run.png")
+    s.add_argument("--json", action="store_true", help="print one JSON object")
+
+    sub.add_parser("presets", help="list the shipped presets")
+    c = sub.add_parser("config", help="configuration files")
+    csub = c.add_subparsers(dest="config_command", required=True)
+    show = csub.add_parser("show", help="print a preset as TOML, with units and sources")
+    show.add_argument("name", nargs="?", default="aim2013")
+
+    for name, (module, help_) in EXTERNAL.items():
+        p = sub.add_parser(name, help=help_)
+        _add_config_args(p)
+        try:
+            importlib.import_module(module).add_cli_arguments(p)
+        except (ImportError, AttributeError):
+            p.set_defaults(unavailable=True)
+    return ap
+
+
+def _simulate(args) -> int:
+    from .simulate import simulate
+    cfg = _resolve_config(args)
+    res = simulate(cfg, mode=args.mode, frequency=args.frequency, duration=args.duration,
+                   formulation=args.formulation, profile=args.profile)
+    m = res.metrics()
+    out = {k: v for k, v in m.items() if k != "notes"}
+    out["wall_s"] = res.wall_s
+    if args.out:
+        os.makedirs(args.out, exist_ok=True)
+        res.to_csv(os.path.join(args.out, "timeseries.csv"))
+        from .plotting import plot_run
+        plot_run(res, os.path.join(args.out, "run.png"))
+    if args.json:
+        print(json.dumps({**out, "notes": m["notes"], "mode": res.mode,
+                          "frequency_hz": res.frequency, "formulation": res.formulation,
+                          "version": res.version}))
+    else:
+        print(f"pecfin {res.version}: {res.mode} at {res.frequency:g} Hz, {res.formulation} "
+              f"formulation, {res.t[-1]:g} s simulated in {res.wall_s:.3g} s")
+        for k, v in out.items():
+            print(f"  {k:18s} {'not steady' if v is None else f'{v:.6g}'}")
+        for note in m["notes"]:
+            print(f"  note: {note}")
+        if args.out:
+            print(f"  wrote {args.out}/timeseries.csv and {args.out}/run.png")
+    return 0
+
+
+def main(argv=None) -> int:
+    args = _parser().parse_args(argv)
+    try:
+        if args.command == "simulate":
+            return _simulate(args)
+        if args.command == "presets":
+            from .presets import PRESETS
+            for name, (desc, _) in PRESETS.items():
+                print(f"{name:18s} {desc}")
+            return 0
+        if args.command == "config":
+            from .presets import preset
+            sys.stdout.write(preset(args.name).to_toml())
+            return 0
+        if getattr(args, "unavailable", False):
+            print(f"pecfin: error: '{args.command}' is not available in this build", file=sys.stderr)
+            return 2
+        module = importlib.import_module(EXTERNAL[args.command][0])
+        return int(module.cli_main(args, _resolve_config(args)) or 0)
+    except PecfinError as exc:
+        print(f"pecfin: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("pecfin: interrupted", file=sys.stderr)
+        return 130
+    except OSError as exc:
+        print(f"pecfin: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
