@@ -199,8 +199,8 @@ def test_energy_balance_of_the_coupled_formulation():
                 V += 0.5 * np.sum(KS * (th - np.concatenate([[sv[2 * f]], th[:-1]])) ** 2)
             return T + V
 
-        W_servo, E_diss, W_water = res.state[-1, -3:]
-        assert W_servo > 0 and E_diss > 0 and W_water > 0
+        W_servo, E_diss, W_water, W_pos = res.state[-1, -4:]
+        assert W_pos >= W_servo > 0 and E_diss > 0 and W_water > 0
         residual = W_servo - E_diss - W_water - (TV(-1) - TV(0))
         assert abs(residual) < 1e-8 * W_servo
 

@@ -28,7 +28,7 @@ from .hydro.body_forces import body_forces
 
 #: names of the diagnostic outputs of :func:`evaluate`
 DIAGNOSTICS = ("fin_fx", "fin_fy", "fin_mz", "body_fx", "body_fy", "body_mz",
-               "p_servo", "p_diss", "p_water")
+               "p_servo", "p_diss", "p_water", "p_servo_positive")
 
 
 @jit
@@ -53,7 +53,8 @@ def evaluate(t, y, p, servo):
 
     Diagnostics (see DIAGNOSTICS): the fins' hydrodynamic force on the robot in body axes and
     its moment about C; the body's drag + lift force and yaw moment (Eqs. 29-34); servo power
-    sum M_1 thetadot_0, joint dissipation sum K_D (dthetadot)^2 and power given to the water.
+    sum M_1 thetadot_0, joint dissipation sum K_D (dthetadot)^2, power given to the water
+    -[sum dF.w + f_body.(u, v) + M_D r], and the servo power counting positive parts only.
     """
     n, k = int(p[L.N_SEG]), int(p[L.N_QUAD])
     fins = p[L.FINS] == 1.0
@@ -70,7 +71,7 @@ def evaluate(t, y, p, servo):
     nf = 2 if fins else 0
     n_base = L.BODY + 4 * n * nf // 2
     dy = np.zeros(y.shape[0])
-    diag = np.zeros(9)
+    diag = np.zeros(10)
     ndof = 3 + nf * n
     nu = np.zeros(ndof)
     nu[0], nu[1], nu[2] = u, v, r
@@ -109,7 +110,9 @@ def evaluate(t, y, p, servo):
         diag[0] += np.sum(fxs)
         diag[1] += np.sum(fys)
         diag[2] += np.sum(mh + px * fys - py * fxs)
-        diag[6] += -tau[0] * thd0                               # servo torque M_1 = -tau_1
+        p_servo = -tau[0] * thd0                                # servo torque M_1 = -tau_1
+        diag[6] += p_servo
+        diag[9] += max(p_servo, 0.0)                            # a servo recovers no energy
         diag[7] += np.sum(diss)
         diag[8] += -np.sum(pw)
         if not paper:
@@ -166,7 +169,7 @@ def evaluate(t, y, p, servo):
     dy[L.Y] = u * s + v * c
     dy[L.PSI] = r
     if y.shape[0] == n_base + L.EXTRA_ENERGY:
-        dy[n_base], dy[n_base + 1], dy[n_base + 2] = diag[6], diag[7], diag[8]
+        dy[n_base], dy[n_base + 1], dy[n_base + 2], dy[n_base + 3] = diag[6], diag[7], diag[8], diag[9]
     return dy, diag
 
 

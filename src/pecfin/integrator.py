@@ -136,10 +136,13 @@ _NIT = 7          # max Newton iterations
 _SAFE = 0.9
 _FACL = 5.0       # h_new >= h / _FACL
 _FACR = 0.125     # h_new <= h / _FACR
-_THET = 0.001     # recompute J after a step whose Newton rate exceeded this
+_THET = 0.2
 _QUOT1 = 1.0      # keep h and LU if h_new/h in [_QUOT1, _QUOT2]
 _QUOT2 = 1.2
 _HMIN_REL = 1e-14
+_REFINE_ALWAYS = False
+_GUS_PLAIN_AFTER_REJECT = True
+_RESTORE_H = True
 
 
 # --- small dense LU with partial pivoting (real or complex) -----------------
@@ -303,12 +306,12 @@ RHS_SIGNATURE = types.float64[::1](types.float64, types.float64[::1], types.floa
 _RHS_TYPE = types.FunctionType(RHS_SIGNATURE)
 _CORE_SIGNATURE = types.Tuple((types.int64, types.float64, types.float64[::1]))(
     _RHS_TYPE, types.float64, types.float64[::1], types.float64[::1], types.float64[::1],
-    types.float64, types.float64[::1], types.float64, types.int64, types.float64[:, ::1],
-    types.int64[::1])
+    types.float64, types.float64[::1], types.float64, types.int64, types.float64[::1],
+    types.float64[:, ::1], types.int64[::1])
 
 
 @njit(_CORE_SIGNATURE, cache=True)
-def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, y_out, stats):
+def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, stats):
     """Core integrator; fills y_out (pre-filled with NaN) and stats in place.
 
     Returns (status, t_last, y_last).
@@ -350,6 +353,23 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, y_out, stats):
         h = _initial_step(rhs, t0, y, f0, p, span, atol_t, rtol_t)
         stats[2] += 1
 
+    # step boundaries: the sorted t_stops inside (t0, t_end), then t_end
+    hmin_base = _HMIN_REL * abs(span)
+    nstops = t_stops.shape[0]
+    istop = 0
+    while istop < nstops and t_stops[istop] <= t + 100.0 * hmin_base:
+        istop += 1
+    if istop < nstops and t_stops[istop] < t_end - 100.0 * hmin_base:
+        tb = t_stops[istop]
+    else:
+        tb = t_end
+    land = False
+    landed = False
+    h_prop = h
+    if t + h >= tb:
+        h = tb - t
+        land = True
+
     # work arrays
     jac = np.empty((n, n))
     e1 = np.empty((n, n))
@@ -383,14 +403,12 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, y_out, stats):
     caljac = False
     first = True
     reject = False
-    last = False
     naccpt = 0
     hold = h
     hacc = h
     erracc = 1e-2
     faccon = 1.0
     theta = _THET
-    hmin_base = _HMIN_REL * abs(span)
 
     while True:
         if need_jac:
@@ -411,7 +429,7 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, y_out, stats):
             if info1 != 0 or info2 != 0:
                 # singular iteration matrix: halve the step
                 h *= 0.5
-                last = False
+                land = False
                 reject = True
                 need_lu = True
                 if abs(h) < max(hmin_base, _HMIN_REL * abs(t)) or 0.1 * abs(h) <= abs(t) * _EPS:
@@ -424,8 +442,8 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, y_out, stats):
         if abs(h) < max(hmin_base, _HMIN_REL * abs(t)) or 0.1 * abs(h) <= abs(t) * _EPS:
             return 2, t, y
 
-        if last:
-            t_new = t_end
+        if land:
+            t_new = tb
         else:
             t_new = t + h
 
@@ -533,7 +551,7 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, y_out, stats):
             stats[1] += 1
             h *= hfail
             reject = True
-            last = False
+            land = False
             if caljac:
                 need_lu = True
             else:
@@ -549,7 +567,7 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, y_out, stats):
             errv[i] = f2[i] + f0[i]
         _lu_solve(e1, piv1, errv)
         err = max(_rms(errv, scal), 1e-10)
-        if err >= 1.0 and (first or reject):
+        if err >= 1.0 and (_REFINE_ALWAYS or first or reject or landed):
             for i in range(n):
                 ys1[i] = y[i] + errv[i]
             fe = rhs(t, ys1, p)
@@ -570,7 +588,7 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, y_out, stats):
             first = False
             naccpt += 1
             stats[0] += 1
-            if naccpt > 1:
+            if naccpt > 1 and not (_GUS_PLAIN_AFTER_REJECT and (reject or landed)):
                 facgus = (hacc / h) * (err * err / erracc) ** 0.25 / _SAFE
                 facgus = max(_FACR, min(_FACL, facgus))
                 quot = max(quot, facgus)
@@ -610,8 +628,22 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, y_out, stats):
             for i in range(n):
                 scal[i] = atol_t[i] + rtol_t * abs(y[i])
             caljac = False
-            if last:
-                return 0, t, y
+            if land:
+                if t >= t_end:
+                    return 0, t, y
+                # landed on a stop: continue with the step size before clipping
+                while istop < nstops and t_stops[istop] <= t + 100.0 * hmin_base:
+                    istop += 1
+                if istop < nstops and t_stops[istop] < t_end - 100.0 * hmin_base:
+                    tb = t_stops[istop]
+                else:
+                    tb = t_end
+                if _RESTORE_H:
+                    hnew = max(hnew, h_prop)
+                land = False
+                landed = True
+            else:
+                landed = False
             f0 = rhs(t, y, p)
             stats[2] += 1
             if not _all_finite(f0):
@@ -619,9 +651,10 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, y_out, stats):
             if reject:
                 hnew = min(hnew, h)
             reject = False
-            if t + hnew / _QUOT1 - t_end >= 0.0:
-                h = t_end - t
-                last = True
+            if t + hnew >= tb:
+                h_prop = hnew
+                h = tb - t
+                land = True
             else:
                 qt = hnew / h
                 if theta <= _THET and qt >= _QUOT1 and qt <= _QUOT2:
@@ -635,12 +668,12 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, y_out, stats):
             # --- step rejected --------------------------------------------
             stats[1] += 1
             reject = True
-            last = False
+            land = False
             if first:
                 h *= 0.1
             else:
                 h = hnew
-            if caljac:
+            if caljac or theta <= _THET:
                 need_lu = True
             else:
                 need_jac = True
@@ -671,8 +704,17 @@ def _check_inputs(t0, t_out, rtol, atolv):
             raise ValueError("atol must be >= 0")
 
 
+@njit(cache=True)
+def _stops_array(t_stops):
+    if t_stops is None:
+        return np.empty(0)
+    out = _as_f64_1d(t_stops)
+    out.sort()
+    return out
+
+
 @njit
-def solve(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps):
+def solve(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None):
     """Integrate y' = rhs(t, y, p) from (t0, y0) and sample it at ``t_out``.
 
     Callable from Python and from other ``@njit`` code.
@@ -721,13 +763,14 @@ def solve(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps):
     _check_inputs(float(t0), tt, float(rtol), atolv)
     y_out = np.full((tt.shape[0], n), np.nan)
     stats = np.zeros(5, dtype=np.int64)
-    status, t_last, y_last = _radau5(rhs, float(t0), yy, tt, pp, float(rtol),
-                                     atolv, float(h0), np.int64(max_steps), y_out, stats)
+    ts = _stops_array(t_stops)
+    status, t_last, y_last = _radau5(rhs, float(t0), yy, tt, pp, float(rtol), atolv,
+                                     float(h0), np.int64(max_steps), ts, y_out, stats)
     return status, y_out, stats, t_last, y_last.copy()
 
 
 @njit(parallel=True)
-def solve_batch(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps):
+def solve_batch(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None):
     """Run ``solve`` on many independent problems in parallel (``numba.prange``).
 
     ``y0`` is a 2-D array [B, n] and ``p`` a 2-D array [B, k]: row b is one
@@ -747,6 +790,7 @@ def solve_batch(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps):
     nout = tt.shape[0]
     atolv = _atol_vector(atol, n)
     _check_inputs(float(t0), tt, float(rtol), atolv)
+    ts = _stops_array(t_stops)
     status = np.zeros(nb, dtype=np.int64)
     y_out = np.full((nb, nout, n), np.nan)
     stats = np.zeros((nb, 5), dtype=np.int64)
@@ -756,7 +800,7 @@ def solve_batch(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps):
         yy = _as_f64_1d(y0[b])
         pp = _as_f64_1d(p[b])
         st, tl, yl = _radau5(rhs, float(t0), yy, tt, pp, float(rtol), atolv,
-                             float(h0), np.int64(max_steps), y_out[b], stats[b])
+                             float(h0), np.int64(max_steps), ts, y_out[b], stats[b])
         status[b] = st
         t_last[b] = tl
         for i in range(n):

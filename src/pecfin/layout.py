@@ -4,7 +4,8 @@
 K_D[n], the quadrature nodes[k] and weights[k] on [0, 1], and, for a sampled servo profile,
 its spline table. The state is
 ``y = [X, Y, psi, u, v, r, theta_L(n), theta_R(n), thetadot_L(n), thetadot_R(n)]``,
-optionally followed by the energy integrals [W_servo, E_diss, W_water] (MODEL.md, issue 4).
+optionally followed by the energy integrals [W_servo, E_diss, W_water, W_servo+] [J]: servo
+work, joint dissipation, work done on the water, and servo work counting positive power only.
 With the fins removed (``fins.present = false``) it is the first six entries only.
 """
 # header of p
@@ -25,4 +26,4 @@ HEADER = 33
 # state
 X, Y, PSI, U, V, R = 0, 1, 2, 3, 4, 5
 BODY = 6
-EXTRA_ENERGY = 3
+EXTRA_ENERGY = 4

@@ -106,6 +106,30 @@ def circle_fit(x, y) -> tuple[float, float, float]:
     return float(xc), float(yc), float(math.sqrt(c2 + xc * xc + yc * yc))
 
 
+G = 9.81  # m/s^2
+
+
+def mean_powers(result, cycles: int = 3) -> dict | None:
+    """Mean servo power, joint dissipation and power to the water [W] over the last whole
+    ``cycles`` (from the energy integrals in the state), or None if they are not there."""
+    n_base = result.model.n_state
+    if result.state.shape[1] < n_base + L.EXTRA_ENERGY:
+        return None
+    t, s = cycle_states(result)
+    if t.size < cycles + 1:
+        return None
+    dt = t[-1] - t[-1 - cycles]
+    dW = (s[-1, n_base:n_base + 4] - s[-1 - cycles, n_base:n_base + 4]) / dt
+    return {"servo_power_W": float(dW[0]), "dissipation_W": float(dW[1]),
+            "water_power_W": float(dW[2]), "servo_power_positive_W": float(dW[3])}
+
+
+def cost_of_transport(power_w: float, speed_m_s: float, mass_kg: float) -> float:
+    """Dimensionless cost of transport P / (m g U): P the mean servo power counting positive
+    power only (servos recover nothing), m the robot's dry mass (body and both fins)."""
+    return power_w / (mass_kg * G * speed_m_s)
+
+
 def summary(result) -> dict:
     """The metrics that apply to the run's mode, as plain numbers (None when not steady),
     and a list of notes."""
@@ -119,5 +143,13 @@ def summary(result) -> dict:
         period, radius = steady_turn(result)
         out["turn_period_s"], out["turn_radius_m"] = period.value, radius.value
         notes += [x.note for x in (period, radius) if x.note]
+    powers = mean_powers(result)
+    if powers is not None:
+        out.update(powers)
+        cfg = result.config
+        mass = cfg.body.mass + (2 * cfg.fins.mass if cfg.fins.present else 0.0)
+        if result.mode == "forward" and out["speed_m_s"]:
+            out["cost_of_transport"] = cost_of_transport(powers["servo_power_positive_W"],
+                                                         out["speed_m_s"], mass)
     out["notes"] = notes
     return out

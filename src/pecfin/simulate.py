@@ -111,7 +111,8 @@ class SimulationResult:
                 cols[f"theta_{side}_{i + 1}_rad"] = th
         cols["servo_left_rad"], cols["servo_right_rad"] = self.servo[:, 0], self.servo[:, 2]
         units = {"fin_fx": "N", "fin_fy": "N", "fin_mz": "N_m", "body_fx": "N", "body_fy": "N",
-                 "body_mz": "N_m", "p_servo": "W", "p_diss": "W", "p_water": "W"}
+                 "body_mz": "N_m", "p_servo": "W", "p_diss": "W", "p_water": "W",
+                 "p_servo_positive": "W"}
         for name, val in self.diagnostics.items():
             cols[f"{name}_{units[name]}"] = val
         header = ",".join(cols)
@@ -149,14 +150,14 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
              frequency: float | None = None, duration: float | None = None,
              formulation: str | None = None, solver: str | None = None,
              rtol: float | None = None, atol: float | None = None, profile=None,
-             initial_velocity=(0.0, 0.0, 0.0), energy: bool = False,
+             initial_velocity=(0.0, 0.0, 0.0), energy: bool = True,
              t_eval=None, state0=None, t0: float = 0.0) -> SimulationResult:
     """Simulate the robot described by ``config`` (default: the ``aim2013`` preset).
 
     Keyword arguments override the config's actuation and simulation fields. ``profile``
     replaces the strokes: a :class:`~pecfin.actuation.SampledProfile` or a callable
-    ``fn(t) -> (theta_left, theta_right)`` in radians. ``energy`` appends the integrals
-    W_servo, E_diss, W_water to the state. ``state0`` and ``t0`` continue an earlier run
+    ``fn(t) -> (theta_left, theta_right)`` in radians. ``energy`` (default) appends the
+    energy integrals of :mod:`pecfin.layout` to the state. ``state0`` and ``t0`` continue an earlier run
     (the strokes' phase is absolute time); ``duration`` then counts from ``t0``.
     Raises SimulationError if the run diverges.
     """
