@@ -72,6 +72,8 @@ def evaluate(t, y, p, servo):
     n_base = L.BODY + 4 * n * nf // 2
     dy = np.zeros(y.shape[0])
     diag = np.zeros(10)
+    if not (np.all(np.isfinite(y)) and np.all(np.isfinite(servo))):
+        return dy + np.nan, diag + np.nan       # the integrator reports the divergence
     ndof = 3 + nf * n
     nu = np.zeros(ndof)
     nu[0], nu[1], nu[2] = u, v, r
@@ -230,3 +232,19 @@ def center_of_mass(y, p):
     cx, cy = cx / mtot, cy / mtot
     c, s = np.cos(y[L.PSI]), np.sin(y[L.PSI])
     return y[L.X] + c * cx - s * cy, y[L.Y] + s * cx + c * cy
+
+
+@jit
+def jacobian(t, y, p, servo):
+    """d(dy/dt)/dy by forward differences with steps sqrt(eps) max(|y_j|, 1e-6): bounded steps,
+    so that a stiff state never probes the model far from where it is."""
+    f0 = evaluate(t, y, p, servo)[0]
+    n = y.shape[0]
+    J = np.empty((n, n))
+    yp = y.copy()
+    for j in range(n):
+        h = 1.49e-8 * max(abs(y[j]), 1e-6)
+        yp[j] = y[j] + h
+        J[:, j] = (evaluate(t, yp, p, servo)[0] - f0) / h
+        yp[j] = y[j]
+    return J

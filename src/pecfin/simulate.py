@@ -13,12 +13,11 @@ from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from . import layout as L
 from .actuation import CallableProfile, SampledProfile
 from .config import Config
-from .dynamics import DIAGNOSTICS, evaluate, rhs
+from .dynamics import DIAGNOSTICS, evaluate, jacobian, rhs
 from .errors import ConfigError, SimulationError
 from .model import Model, build_model
 
@@ -192,44 +191,66 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
     return _integrate_scipy(model, y0, t_out, sim, n_fin)
 
 
-def _integrate_scipy(model, y0, t_out, sim, n_fin):
-    p = model.p
-    if isinstance(model.profile, CallableProfile):
-        servo = model.profile.servo
+def _fail(t, y, cause, n_fin):
+    """The SimulationError for a run stopped at (t, y)."""
+    msg = (f"simulation stopped at t = {t:.6g} s: {cause}. State: u = {y[L.U]:.4g} m/s, "
+           f"v = {y[L.V]:.4g} m/s, r = {y[L.R]:.4g} rad/s")
+    if n_fin and np.all(np.isfinite(y)):
+        msg += f", fin angles up to {math.degrees(np.max(np.abs(y[L.BODY:L.BODY + 2 * n_fin]))):.1f} deg"
+    return SimulationError(msg, t=float(t), state=np.array(y, float), cause=cause)
 
+
+def _integrate_scipy(model, y0, t_out, sim, n_fin):
+    """Step scipy's Radau/BDF/LSODA, checking every accepted step for divergence."""
+    from scipy.integrate import BDF, LSODA, Radau
+    p = model.p
+    servo = model.servo
+    if isinstance(model.profile, CallableProfile):
         def fun(t, y):
             return evaluate(t, np.ascontiguousarray(y), p, servo(t))[0]
     else:
         def fun(t, y):
             return rhs(t, np.ascontiguousarray(y), p)
 
-    def fold(t, y):
-        if not np.all(np.isfinite(y)):
-            return -1.0
-        lim = FOLD_LIMIT - np.max(np.abs(y[L.BODY:L.BODY + 2 * n_fin])) if n_fin else 1.0
-        return min(lim, SPEED_LIMIT - math.hypot(y[L.U], y[L.V]))
-    fold.terminal = True
+    def jac(t, y):
+        return jacobian(t, np.ascontiguousarray(y), p, servo(t))
 
-    fun(0.0, y0)  # compile before timing
+    fun(float(t_out[0]), y0)  # compile before timing
+    jac(float(t_out[0]), y0)
+    out = np.full((t_out.size, y0.size), np.nan)
+    out[0] = y0
+    j = 1
     start = time.perf_counter()
     with np.errstate(all="ignore"):
-        sol = solve_ivp(fun, (t_out[0], t_out[-1]), y0, method=sim.solver, t_eval=t_out,
-                        rtol=sim.rtol, atol=sim.atol, events=fold)
+        solver = {"Radau": Radau, "BDF": BDF, "LSODA": LSODA}[sim.solver](
+            fun, float(t_out[0]), y0, float(t_out[-1]), rtol=sim.rtol, atol=sim.atol,
+            **({} if sim.solver == "LSODA" else {"jac": jac}))
+        steps = 0
+        while j < t_out.size:
+            try:
+                message = solver.step()
+            except (ValueError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
+                raise _fail(solver.t, solver.y, f"integrator failure ({exc})", n_fin) from None
+            steps += 1
+            if solver.status == "failed":
+                t, y = solver.t, solver.y
+                h = max(abs(solver.t - t_out[0]) * 1e-12, 1e-12)
+                ahead = [np.all(np.isfinite(fun(t + f * h, y))) for f in (0.0, 1e3, 1e6, 1e9)]
+                cause = "non-finite derivative (forces or servo input)" if not all(ahead) \
+                    else f"step size collapsed ({message})"
+                raise _fail(t, y, cause, n_fin)
+            cause = _diverged(solver.t, solver.y, n_fin)
+            if cause:
+                raise _fail(solver.t, solver.y, cause, n_fin)
+            k = j
+            while k < t_out.size and t_out[k] <= solver.t:
+                k += 1
+            if k > j:
+                out[j:k] = solver.dense_output()(t_out[j:k]).T
+                j = k
     wall = time.perf_counter() - start
-    if sol.status != 0 or sol.t.size < t_out.size:
-        y_last = sol.y[:, -1] if sol.y.size else y0
-        t_last = float(sol.t[-1]) if sol.t.size else float(t_out[0])
-        if sol.t_events is not None and sol.t_events[0].size:
-            t_last, y_last = float(sol.t_events[0][0]), sol.y_events[0][0]
-        cause = _diverged(t_last, y_last, n_fin) or sol.message
-        raise SimulationError(
-            f"simulation stopped at t = {t_last:.6g} s: {cause}. State: "
-            f"u = {y_last[L.U]:.4g} m/s, v = {y_last[L.V]:.4g} m/s, r = {y_last[L.R]:.4g} rad/s"
-            + (f", fin angles up to {math.degrees(np.max(np.abs(y_last[L.BODY:L.BODY + 2 * n_fin]))):.1f} deg"
-               if n_fin and np.all(np.isfinite(y_last)) else ""),
-            t=t_last, state=y_last, cause=cause)
-    return SimulationResult(t=sol.t, state=sol.y.T.copy(), model=model, wall_s=wall,
-                            solver=sim.solver, n_steps=int(sol.nfev), n_rhs=int(sol.nfev))
+    return SimulationResult(t=t_out.copy(), state=out, model=model, wall_s=wall,
+                            solver=sim.solver, n_steps=steps, n_rhs=int(solver.nfev))
 
 
 def concatenate(first: SimulationResult, second: SimulationResult) -> SimulationResult:
