@@ -22,8 +22,8 @@ import numpy as np
 from . import layout as L
 from ._jit import jit
 from .actuation import servo_angles
-from .fin import chain_geometry, twist_bias, twist_jacobian
-from .hydro.blade_element import segment_forces
+from .fin import chain_geometry, twist_jacobian
+from .hydro.blade_element import element_forces
 from .hydro.body_forces import body_forces
 
 #: names of the diagnostic outputs of :func:`evaluate`
@@ -48,6 +48,38 @@ def _joint_torques(theta, thetadot, th0, thd0, KS, KD):
 
 
 @jit
+def _spd_solve(A, b):
+    """Solve A x = b for symmetric positive definite A by Cholesky (A is overwritten); NaN if
+    A is not positive definite (the integrator then reports the failure)."""
+    m = b.shape[0]
+    x = b.copy()
+    for j in range(m):
+        d = A[j, j]
+        for k in range(j):
+            d -= A[j, k] * A[j, k]
+        if not d > 0.0:
+            return x + np.nan
+        d = np.sqrt(d)
+        A[j, j] = d
+        for i in range(j + 1, m):
+            s = A[i, j]
+            for k in range(j):
+                s -= A[i, k] * A[j, k]
+            A[i, j] = s / d
+    for i in range(m):                      # L z = b
+        s = x[i]
+        for k in range(i):
+            s -= A[i, k] * x[k]
+        x[i] = s / A[i, i]
+    for i in range(m - 1, -1, -1):          # L^T x = z
+        s = x[i]
+        for k in range(i + 1, m):
+            s -= A[k, i] * x[k]
+        x[i] = s / A[i, i]
+    return x
+
+
+@jit
 def evaluate(t, y, p, servo):
     """State derivative and diagnostics at (t, y) for servo = (th0_L, thd0_L, th0_R, thd0_R).
 
@@ -55,6 +87,8 @@ def evaluate(t, y, p, servo):
     its moment about C; the body's drag + lift force and yaw moment (Eqs. 29-34); servo power
     sum M_1 thetadot_0, joint dissipation sum K_D (dthetadot)^2, power given to the water
     -[sum dF.w + f_body.(u, v) + M_D r], and the servo power counting positive parts only.
+    Written as loops over segments and blade elements (fast when compiled); the same
+    equations with dense Jacobians are :func:`pecfin.reference.evaluate_reference`.
     """
     n, k = int(p[L.N_SEG]), int(p[L.N_QUAD])
     fins = p[L.FINS] == 1.0
@@ -67,6 +101,7 @@ def evaluate(t, y, p, servo):
     nodes = p[L.HEADER + 2 * n:L.HEADER + 2 * n + k]
     weights = p[L.HEADER + 2 * n + k:L.HEADER + 2 * n + 2 * k]
     mx, my, iz, yr, mb = p[L.MX], p[L.MY], p[L.IZ], p[L.YR], p[L.MB]
+    root_x, root_y = p[L.ROOTX], p[L.ROOTY]
 
     nf = 2 if fins else 0
     n_base = L.BODY + 4 * n * nf // 2
@@ -74,11 +109,6 @@ def evaluate(t, y, p, servo):
     diag = np.zeros(10)
     if not (np.all(np.isfinite(y)) and np.all(np.isfinite(servo))):
         return dy + np.nan, diag + np.nan       # the integrator reports the divergence
-    ndof = 3 + nf * n
-    nu = np.zeros(ndof)
-    nu[0], nu[1], nu[2] = u, v, r
-    if fins:
-        nu[3:] = y[L.BODY + 2 * n:L.BODY + 4 * n]
 
     # body: drag, lift, yaw moment (Eqs. 29-34)
     fx, fy, md = body_forces(u, v, r, rho, p[L.SA], p[L.CD], p[L.CL], p[L.CM],
@@ -86,6 +116,7 @@ def evaluate(t, y, p, servo):
     diag[3], diag[4], diag[5] = fx, fy, md
     diag[8] = -(fx * u + fy * v + md * r)
 
+    ndof = 3 + nf * n
     M = np.zeros((ndof, ndof))
     Q = np.zeros(ndof)
     if not paper:
@@ -95,65 +126,123 @@ def evaluate(t, y, p, servo):
         Q[0] = fx + r * mu1
         Q[1] = fy - r * mu0
         Q[2] = md - (u * mu1 - v * mu0)
-    F0x, F0y, M0 = 0.0, 0.0, 0.0          # paper formulation: fins' load on the body
+    F0x, F0y, M0 = 0.0, 0.0, 0.0          # paper formulation: the fins' load on the body
 
+    nb = 0 if paper else 3                 # body columns in a fin's compact block
+    e1x, e1y, e2x, e2y = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    px, py, F1, F2 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    g1, g2, gw = np.empty(nb + n), np.empty(nb + n), np.empty(nb + n)
+    Mc = np.empty((nb + n, nb + n))
+    Qc = np.empty(nb + n)
     for f in range(nf):
         sigma = 1.0 - 2.0 * f                                   # +1 left, -1 right
         th = y[L.BODY + f * n:L.BODY + (f + 1) * n]
         om = y[L.BODY + 2 * n + f * n:L.BODY + 2 * n + (f + 1) * n]
         th0, thd0 = servo[2 * f], servo[2 * f + 1]
-        e1x, e1y, e2x, e2y, px, py, S, C = chain_geometry(th, sigma, l, p[L.ROOTX], p[L.ROOTY])
         col = 3 + f * n
-        J1, J2, Jw = twist_jacobian(e1x, e1y, e2x, e2y, px, py, S, C, sigma, col, ndof, True)
-        a1, a2, w = J1 @ nu, J2 @ nu, Jw @ nu                  # twists relative to still water
-        f1, f2, mh, pw = segment_forces(a1, a2, w, l, chord, rho, nodes, weights)
-        tau, qj, diss = _joint_torques(th, om, th0, thd0, KS, KD)
-        fxs, fys = f1 * e1x + f2 * e2x, f1 * e1y + f2 * e2y    # segment forces, body axes
-        diag[0] += np.sum(fxs)
-        diag[1] += np.sum(fys)
-        diag[2] += np.sum(mh + px * fys - py * fxs)
+        # chain geometry (fin.chain_geometry): span e1 = s, e2 = z x s, pivots A_i
+        ax, ay = root_x, sigma * root_y
+        for i in range(n):
+            sn, cs = np.sin(th[i]), np.cos(th[i])
+            e1x[i], e1y[i], e2x[i], e2y[i] = -sn, sigma * cs, -sigma * cs, -sn
+            px[i], py[i] = ax, ay
+            ax += l * e1x[i]
+            ay += l * e1y[i]
+        Mc[:, :] = 0.0
+        Qc[:] = 0.0
+        for i in range(n):
+            # pivot velocity from the fin's own motion (e1.pdot = P1, e2.pdot = P2) and the
+            # centripetal sums of fin.twist_bias
+            P1, P2, Sc, Ss = 0.0, 0.0, 0.0, 0.0
+            g1[:], g2[:], gw[:] = 0.0, 0.0, 0.0
+            for j in range(i):
+                d = th[i] - th[j]
+                sd, cd = l * np.sin(d), l * np.cos(d)
+                P1 += sd * om[j]
+                P2 += cd * om[j]
+                Sc += cd * om[j] * om[j]
+                Ss += sd * om[j] * om[j]
+                g1[nb + j], g2[nb + j] = sd, sigma * cd
+            P2 *= sigma
+            gw[nb + i] = sigma
+            j1r = -(e2x[i] * px[i] + e2y[i] * py[i])             # e1 . (z x p_i)
+            j2r = e1x[i] * px[i] + e1y[i] * py[i]                # e2 . (z x p_i)
+            a1 = e1x[i] * u + e1y[i] * v + j1r * r + P1          # twist relative to still water
+            a2 = e2x[i] * u + e2y[i] * v + j2r * r + P2
+            w = r + sigma * om[i]
+            # blade elements, Eqs. (15)-(21)
+            f1, f2, mh, pw = 0.0, 0.0, 0.0, 0.0
+            for q in range(k):
+                sq, wq = l * nodes[q], l * weights[q]
+                w2 = a2 + sq * w
+                dft, dfn = element_forces(a1, w2, rho, chord)
+                f1 += wq * dft
+                f2 += wq * dfn
+                mh += wq * sq * dfn
+                pw += wq * (dft * a1 + dfn * w2)
+            F1[i], F2[i] = f1, f2
+            fxs, fys = f1 * e1x[i] + f2 * e2x[i], f1 * e1y[i] + f2 * e2y[i]
+            diag[0] += fxs
+            diag[1] += fys
+            diag[2] += mh + px[i] * fys - py[i] * fxs
+            diag[8] -= pw
+            # inertial wrench K b + ad*(xi) K xi of the segment (D7, D13); in the paper
+            # formulation from the twist relative to the body (D8)
+            if paper:
+                A1, A2, W, rr = P1, P2, sigma * om[i], 0.0
+            else:
+                A1, A2, W, rr = a1, a2, w, r
+                g1[0], g1[1], g1[2] = e1x[i], e1y[i], j1r
+                g2[0], g2[1], g2[2] = e2x[i], e2y[i], j2r
+                gw[2] = 1.0
+            b1 = sigma * om[i] * A2 - rr * P2 - Sc
+            b2 = -sigma * om[i] * A1 + rr * P1 + sigma * Ss
+            mu1s, mu2s = m1 * A1, m2 * A2 + kc * W
+            W1 = m1 * b1 - W * mu2s
+            W2 = m2 * b2 + W * mu1s
+            W3 = kc * b2 + A1 * mu2s - A2 * mu1s
+            hi = nb + i + 1                                      # entries beyond are zero
+            for a in range(hi):
+                Qc[a] += g1[a] * (f1 - W1) + g2[a] * (f2 - W2) + gw[a] * (mh - W3)
+                for b in range(hi):
+                    Mc[a, b] += (m1 * g1[a] * g1[b] + m2 * g2[a] * g2[b]
+                                 + kc * (g2[a] * gw[b] + gw[a] * g2[b]) + ki * gw[a] * gw[b])
+        tau, qj, diss = _joint_torques(th, om, th0, thd0, KS, KD)   # Eq. (24)
         p_servo = -tau[0] * thd0                                # servo torque M_1 = -tau_1
         diag[6] += p_servo
-        diag[9] += max(p_servo, 0.0)                            # a servo recovers no energy
         diag[7] += np.sum(diss)
-        diag[8] += -np.sum(pw)
+        diag[9] += max(p_servo, 0.0)                            # a servo recovers no energy
+        for i in range(n):
+            Qc[nb + i] += qj[i]
+            dy[L.BODY + f * n + i] = om[i]
         if not paper:
-            # Kirchhoff per segment: inertial wrench K b + ad*(xi) K xi (D7, D13)
-            b1, b2 = twist_bias(a1, a2, om, r, S, C, sigma)
-            mu1s, mu2s = m1 * a1, m2 * a2 + kc * w
-            W1 = m1 * b1 - w * mu2s
-            W2 = m2 * b2 + w * mu1s
-            W3 = kc * b2 + a1 * mu2s - a2 * mu1s
-            M += J1.T @ (m1 * J1) + J2.T @ (m2 * J2) + kc * (J2.T @ Jw + Jw.T @ J2) \
-                + ki * (Jw.T @ Jw)
-            Q += J1.T @ (f1 - W1) + J2.T @ (f2 - W2) + Jw.T @ (mh - W3)
-            Q[col:col + n] += qj                                # Eq. (24)
+            for a in range(3):
+                Q[a] += Qc[a]
+                for b in range(3):
+                    M[a, b] += Mc[a, b]
+                for b in range(n):
+                    M[a, col + b] += Mc[a, 3 + b]
+                    M[col + b, a] += Mc[3 + b, a]
+            for a in range(n):
+                Q[col + a] += Qc[3 + a]
+                for b in range(n):
+                    M[col + a, col + b] += Mc[3 + a, 3 + b]
         else:
-            # chain in the body frame (D8): twists from the fin's own motion only
-            R1, R2, Rw = twist_jacobian(e1x, e1y, e2x, e2y, px, py, S, C, sigma, 0, n, False)
-            ar1, ar2, wr = R1 @ om, R2 @ om, Rw @ om
-            b1, b2 = twist_bias(ar1, ar2, om, 0.0, S, C, sigma)
-            mu1s, mu2s = m1 * ar1, m2 * ar2 + kc * wr
-            W1 = m1 * b1 - wr * mu2s
-            W2 = m2 * b2 + wr * mu1s
-            W3 = kc * b2 + ar1 * mu2s - ar2 * mu1s
-            Mf = R1.T @ (m1 * R1) + R2.T @ (m2 * R2) + kc * (R2.T @ Rw + Rw.T @ R2) \
-                + ki * (Rw.T @ Rw)
-            Qf = R1.T @ (f1 - W1) + R2.T @ (f2 - W2) + Rw.T @ (mh - W3) + qj
-            thdd = np.linalg.solve(Mf, Qf)
+            thdd = _spd_solve(Mc, Qc)
             dy[L.BODY + 2 * n + f * n:L.BODY + 2 * n + (f + 1) * n] = thdd
             # root force F_0 = sum_i (F_h,i - m_p a_i), a_i of the segment's midpoint relative
-            # to the body (Eq. 22); n = sigma e2
-            gx = l * (sigma * e2x * thdd - e1x * om * om)
-            gy = l * (sigma * e2y * thdd - e1y * om * om)
-            acx = np.cumsum(gx) - 0.5 * gx
-            acy = np.cumsum(gy) - 0.5 * gy
-            fx0 = np.sum(fxs - mp * acx)
-            fy0 = np.sum(fys - mp * acy)
+            # to the body (Eq. 22; n = sigma e2), and its moment r_C x F_0 (Eqs. 35-36)
+            sx, sy, fx0, fy0 = 0.0, 0.0, 0.0, 0.0
+            for i in range(n):
+                gx = l * (sigma * e2x[i] * thdd[i] - e1x[i] * om[i] * om[i])
+                gy = l * (sigma * e2y[i] * thdd[i] - e1y[i] * om[i] * om[i])
+                fx0 += F1[i] * e1x[i] + F2[i] * e2x[i] - mp * (sx + 0.5 * gx)
+                fy0 += F1[i] * e1y[i] + F2[i] * e2y[i] - mp * (sy + 0.5 * gy)
+                sx += gx
+                sy += gy
             F0x += fx0
             F0y += fy0
-            M0 += p[L.ROOTX] * fy0 - sigma * p[L.ROOTY] * fx0       # Eqs. (35)-(36)
-        dy[L.BODY + f * n:L.BODY + (f + 1) * n] = om
+            M0 += root_x * fy0 - sigma * root_y * fx0
 
     if paper:
         # Eqs. (3)-(5) as printed, loaded by Eqs. (32)-(34)
@@ -161,7 +250,7 @@ def evaluate(t, y, p, servo):
         dy[L.V] = (-(mx - mb) * u * r + fy + F0y) / my
         dy[L.R] = (md + M0) / iz
     else:
-        nudot = np.linalg.solve(M, Q)
+        nudot = _spd_solve(M, Q)
         dy[L.U], dy[L.V], dy[L.R] = nudot[0], nudot[1], nudot[2]
         if fins:
             dy[L.BODY + 2 * n:L.BODY + 4 * n] = nudot[3:]

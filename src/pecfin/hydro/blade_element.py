@@ -21,6 +21,20 @@ C_T_MAX = 0.4     # Eq. (18): C_T = 0.4 cos^2(2 alpha)
 
 
 @jit
+def element_forces(w1, w2, rho, chord):
+    """Force per unit span (dF_t along e1, dF_n along e2) on elements moving at (w1, w2).
+
+    Elementwise: scalars or arrays alike. Eqs. (15)-(18) in the smooth vector form above.
+    """
+    V2 = w1 * w1 + w2 * w2
+    dfn = -0.5 * C_N_SLOPE * rho * chord * w2 * np.sqrt(V2)              # Eqs. (15), (17)
+    d = w1 * w1 - w2 * w2                                                 # V^2 cos(2 alpha)
+    ct = (d > 0.0) * d * d / np.maximum(V2, 1e-300)                      # C_T V^2 / 0.4, Eq. (18)
+    dft = -0.5 * C_T_MAX * rho * chord * np.sign(w1) * ct                # Eq. (16), D6
+    return dft, dfn
+
+
+@jit
 def segment_forces(a1, a2, omega, l, chord, rho, nodes, weights):
     """Force (f1, f2) and moment m about the pivot of each segment, and the power sum dF.w.
 
@@ -29,11 +43,7 @@ def segment_forces(a1, a2, omega, l, chord, rho, nodes, weights):
     s = l * nodes                                               # element positions on [0, l]
     w1 = np.expand_dims(a1, 1) + 0.0 * s
     w2 = np.expand_dims(a2, 1) + np.expand_dims(omega, 1) * s
-    V2 = w1 * w1 + w2 * w2
-    V = np.sqrt(V2)
-    dfn = -0.5 * C_N_SLOPE * rho * chord * w2 * V               # Eqs. (15), (17)
-    ct = np.where(w2 * w2 < w1 * w1, (w1 * w1 - w2 * w2) ** 2 / np.where(V2 > 0, V2, 1.0), 0.0)
-    dft = -0.5 * C_T_MAX * rho * chord * np.sign(w1) * ct      # Eqs. (16), (18), D6
+    dft, dfn = element_forces(w1, w2, rho, chord)
     wl = l * weights                                            # Eqs. (20)-(21)
     f1 = dft @ wl
     f2 = dfn @ wl
