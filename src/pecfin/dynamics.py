@@ -107,8 +107,7 @@ def evaluate(t, y, p, servo):
     n_base = L.BODY + 4 * n * nf // 2
     dy = np.zeros(y.shape[0])
     diag = np.zeros(10)
-    if not (np.all(np.isfinite(y)) and np.all(np.isfinite(servo))):
-        return dy + np.nan, diag + np.nan       # the integrator reports the divergence
+    # (a non-finite state propagates NaN to dy: the integrator reports the divergence)
 
     # body: drag, lift, yaw moment (Eqs. 29-34)
     fx, fy, md = body_forces(u, v, r, rho, p[L.SA], p[L.CD], p[L.CL], p[L.CM],
@@ -207,13 +206,21 @@ def evaluate(t, y, p, servo):
                 for b in range(hi):
                     Mc[a, b] += (m1 * g1[a] * g1[b] + m2 * g2[a] * g2[b]
                                  + kc * (g2[a] * gw[b] + gw[a] * g2[b]) + ki * gw[a] * gw[b])
-        tau, qj, diss = _joint_torques(th, om, th0, thd0, KS, KD)   # Eq. (24)
-        p_servo = -tau[0] * thd0                                # servo torque M_1 = -tau_1
-        diag[6] += p_servo
-        diag[7] += np.sum(diss)
-        diag[9] += max(p_servo, 0.0)                            # a servo recovers no energy
+        # joints, Eq. (24): tau_i = K_S (theta_i - theta_{i-1}) + K_D (thetadot_i - thetadot_{i-1})
+        # acts -tau_i on segment i and +tau_i on segment i-1 (the servo arm for i = 1)
+        prev, prevd = th0, thd0
         for i in range(n):
-            Qc[nb + i] += qj[i]
+            rel_d = om[i] - prevd
+            tau = KS[i] * (th[i] - prev) + KD[i] * rel_d
+            Qc[nb + i] -= tau
+            if i > 0:
+                Qc[nb + i - 1] += tau
+            else:
+                p_servo = -tau * thd0                           # servo torque M_1 = -tau_1
+                diag[6] += p_servo
+                diag[9] += max(p_servo, 0.0)                    # a servo recovers no energy
+            diag[7] += KD[i] * rel_d * rel_d
+            prev, prevd = th[i], om[i]
             dy[L.BODY + f * n + i] = om[i]
         if not paper:
             for a in range(3):
