@@ -298,8 +298,10 @@ def _radius_claim(rows, formulation, body_length, small, max_cv):
                "n": int(f.size), "missing": int(missing)}
     is_small = y.max() <= small * body_length
     is_flat = cv <= max_cv
+    numbers["change"] = float(y[-1] / y[0] - 1.0)
     detail = (f"R from {_fmt(y.min(), 'cm', 100)} to {_fmt(y.max(), 'cm', 100)} (mean "
-              f"{_fmt(mean, 'cm', 100)}), at most {numbers['max_body_lengths']:.2f} body lengths "
+              f"{_fmt(mean, 'cm', 100)}; {100 * numbers['change']:+.3g} % from {f[0]:g} to "
+              f"{f[-1]:g} Hz), at most {numbers['max_body_lengths']:.2f} body lengths "
               f"(L = {_fmt(body_length, 'cm', 100)}; small means <= {small:g} L: "
               f"{'yes' if is_small else 'no'}); max/min = {numbers['max_over_min']:.3g}, coefficient "
               f"of variation {100 * cv:.3g} % (nearly independent means <= {100 * max_cv:g} %: "
@@ -520,7 +522,8 @@ def drag_check(config: Config, default_row: dict, printed_row: dict | None = Non
     if U:
         q = 0.5 * rho * U * U * area
         out.update(drag_default_N=q * cd, drag_printed_N=q * cd_p,
-                   tau_default_s=m_x / (rho * area * cd * U), tau_printed_at_U_s=m_x / (rho * area * cd_p * U))
+                   tau_default_s=m_x / (rho * area * cd * U),
+                   tau_printed_at_U_s=m_x / (rho * area * cd_p * U))
     if fc:
         T = fc["thrust_mean_N"]
         out.update(thrust_mean_N=T, thrust_peak_N=fc["thrust_peak_N"],
@@ -614,7 +617,7 @@ def reproduce(config: Config, out_dir=None, frequencies=None, formulations=FORMU
         raise ConfigError("config", type(config).__name__, "a pecfin Config")
     loader = ""
     if isinstance(data, (str, os.PathLike)):
-        data, loader = rep.load_data(data), rep.DATA_LOADER
+        data, loader = rep.load_data(data), rep.data_loader()[1]
     elif data is not None:
         data = list(data)
     ref = _reference(frequencies)
@@ -693,7 +696,8 @@ def add_cli_arguments(parser) -> None:
     parser.add_argument("--formulations", default="coupled,paper", metavar="LIST",
                         help="comma list of coupled, paper (default both)")
     parser.add_argument("--no-sensitivity", action="store_true",
-                        help="skip the sensitivity table at 1.5 Hz (saves 46 runs)")
+                        help="skip the sensitivity table at 1.5 Hz (saves "
+                             f"{len(EXPERIMENT_MODES) * (1 + 2 * len(SENSITIVITY_PARAMETERS))} runs)")
     parser.add_argument("--no-printed", action="store_true",
                         help="skip the runs with the paper's printed C_D, C_L, C_M")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
