@@ -96,8 +96,13 @@ def test_vacuum_conserves_momentum_and_centre_of_mass():
         p = res.model.p
         mom = np.array([mass_matrix_and_energy(s, p)[2:] for s in res.state])
         com = np.array([center_of_mass(s, p) for s in res.state])
-        assert np.max(np.abs(mom)) < 1e-12                 # starts at rest: all stay zero
-        assert np.max(np.abs(com - com[0])) < 1e-9
+        # starts at rest: all stay zero, to solver tolerance (rtol 1e-10) of the fins' own
+        # momentum scale, m_fin x span x max thetadot
+        n = res.model.n
+        scale = 2 * cfg.fins.mass * cfg.fins.span * np.max(np.abs(res.state[:, L.BODY + 2 * n:L.BODY + 4 * n]))
+        assert np.max(np.abs(mom[:, :2])) < 1e-8 * scale
+        assert np.max(np.abs(mom[:, 2])) < 1e-8 * scale * cfg.body.length
+        assert np.max(np.abs(com - com[0])) < 1e-8 * cfg.fins.span
         swing = np.max(np.abs(res.X - res.X[0])) + np.max(np.abs(res.psi))
         assert swing > 1e-4                                # the body itself does move
 

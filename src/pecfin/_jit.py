@@ -1,20 +1,47 @@
-"""The one compiler switch: numba's ``njit`` with a cache that works on read-only installs.
+"""The one compiler switch: numba's ``njit``, with a compilation cache that is always valid.
 
-Every physics function is written once, as NumPy array code, and decorated with :data:`jit`.
-With ``NUMBA_DISABLE_JIT=1`` the same source runs as plain vectorised NumPy, which is the
-baseline of ``benchmarks/run.py``.
+Every physics function is written once and decorated with :data:`jit`. With
+``NUMBA_DISABLE_JIT=1`` the same source runs as plain NumPy (the reference implementation,
+so run, is the baseline of ``benchmarks/run.py``).
+
+Cache: numba keys a cached function on its own file only, not on the files of the functions
+it calls, and writes next to the sources by default (impossible in a read-only install).
+Unless the user set NUMBA_CACHE_DIR, pecfin therefore caches in a user directory named by a
+hash of all its sources: editing any module gives a fresh cache, and a read-only install works.
 """
+import hashlib
 import os
 import tempfile
 
+
+def _cache_dir() -> str:
+    here = os.path.dirname(os.path.abspath(__file__))
+    digest = hashlib.sha1()
+    for root, _, files in sorted(os.walk(here)):
+        for name in sorted(files):
+            if name.endswith(".py"):
+                with open(os.path.join(root, name), "rb") as fh:
+                    digest.update(name.encode() + fh.read())
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    for candidate in (base, tempfile.gettempdir()):
+        path = os.path.join(candidate, "pecfin", f"numba-{digest.hexdigest()[:16]}")
+        try:
+            os.makedirs(path, exist_ok=True)
+            if os.access(path, os.W_OK):
+                return path
+        except OSError:
+            continue
+    return ""
+
+
 if "NUMBA_CACHE_DIR" not in os.environ:
-    _here = os.path.dirname(os.path.abspath(__file__))
-    if not os.access(_here, os.W_OK):
-        _base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-        if not os.access(os.path.dirname(_base) if not os.path.isdir(_base) else _base, os.W_OK):
-            _base = tempfile.gettempdir()
-        os.environ["NUMBA_CACHE_DIR"] = os.path.join(_base, "pecfin-numba")
+    _dir = _cache_dir()
+    if _dir:
+        os.environ["NUMBA_CACHE_DIR"] = _dir
 
 import numba  # noqa: E402
 
-jit = numba.njit(cache=True, fastmath=False, error_model="numpy")
+if os.environ.get("NUMBA_CACHE_DIR"):
+    numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
+
+jit = numba.njit(cache=True, error_model="numpy")

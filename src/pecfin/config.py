@@ -130,10 +130,11 @@ class Simulation:
     duration: float = _p(60.0, "s", "simulated time", lo=0.0, lo_open=True, hi=1.0e6)
     formulation: str = _p("coupled", "-", "'coupled' (MODEL.md D7) or 'paper' (D8)",
                           choices=("coupled", "paper"))
-    solver: str = _p("Radau", "-", "integrator: 'Radau', 'BDF' or 'LSODA' (scipy)",
-                     choices=("Radau", "BDF", "LSODA"))
-    rtol: float = _p(1e-6, "-", "relative tolerance", lo=1e-13, hi=1e-2)
-    atol: float = _p(1e-9, "-", "absolute tolerance (SI units of each state)", lo=1e-15, hi=1e-2)
+    solver: str = _p("radau5", "-", "integrator: 'radau5' (compiled Radau IIA, pecfin.integrator) "
+                     "or scipy's 'Radau', 'BDF', 'LSODA'", choices=("radau5", "Radau", "BDF", "LSODA"))
+    rtol: float = _p(1e-4, "-", "relative tolerance; steady speed, period and radius then agree "
+                     "with rtol = 1e-9 runs to ~1e-5 (benchmarks/run.py)", lo=1e-13, hi=1e-2)
+    atol: float = _p(1e-6, "-", "absolute tolerance (SI units of each state)", lo=1e-15, hi=1e-2)
     output_rate: float = _p(100.0, "Hz", "samples per second of the stored time series",
                             lo=0.0, lo_open=True, hi=1.0e5)
 

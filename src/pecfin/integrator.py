@@ -1,94 +1,124 @@
 """Compiled adaptive implicit integrator for the stiff fish/fin ODEs.
 
-The whole integration loop runs inside numba (``@njit``): stepping, Newton
-iterations, the finite-difference Jacobian, the LU factorisations and the dense
-output.  The right-hand side is itself an ``@njit`` function passed in as the
-first argument::
+The whole integration loop runs inside numba: stepping, Newton iterations,
+the finite-difference Jacobian, the LU factorisations and the dense output.
+The right-hand side is an ``@njit`` function passed as the first argument::
 
     @njit
-    def rhs(t, y, p):          # y: float64[n], p: float64[m]
-        return dydt            # a NEW float64[n] array
+    def rhs(t, y, p):          # y: float64[::1] (n), p: float64[::1]
+        return dydt            # a NEW C-contiguous float64[n] array
 
-    status, y_out, stats, t_last, y_last = solve(rhs, t0, y0, t_out, p,
-                                                 rtol, atol, h0, max_steps)
+    status, y_out, stats, t_last, y_last = solve(rhs, t0, y0, t_out, p, rtol, atol,
+                                                 h0, max_steps[, t_stops])
+    # batch of B problems (rows of p, and of y0), in parallel threads:
+    status, y_out, stats, t_last, y_last = solve_batch(rhs, t0, y0, t_out, P, rtol, atol,
+                                                       h0, max_steps[, t_stops])
+
+See :func:`solve` for the arguments and the return tuple.
 
 Method
 ------
-Radau IIA of order 5 (3-stage collocation at the Radau points), implemented
-after Hairer's RADAU5 [HW]_ (Sec. IV.8):
+Radau IIA of order 5 (3-stage collocation at the Radau points), following
+Hairer's RADAU5 [HW]_ (Sec. IV.8), with the changes listed below.
 
 * **Stability.**  Radau IIA is L-stable and stiffly accurate (R(inf) = 0): the
-  fin's fast, real, heavily damped modes (eigenvalues down to about -1e6 while
-  the steps are ~1e-3..1e-2 s, so h*lambda ~ -1e3..-1e4) are damped at once
-  and never ring, and there is no order reduction of the last stage.
-* **Order.**  5 at the step points (the collocation stages are of order 3),
-  the error is estimated with Hairer's embedded order-3 formula filtered
-  through (I - h*gamma0*J)^-1, which keeps the estimate bounded for stiff
-  components, refined once on the first step and after rejections.
+  fin's fast, real, heavily damped modes (eigenvalues to about -1e6 while the
+  steps are ~1e-5..1e-2 s, h*lambda up to -1e4) are damped and do not ring;
+  the stiffly accurate last stage avoids order reduction in y.
+* **Order and error estimate.**  Order 5 at the step points (stage order 3).
+  The local error is estimated with Hairer's embedded order-3 formula
+  filtered through (I - h*gamma0*J)^-1 (bounded for stiff components),
+  refined once with an extra rhs call on the first step, after a rejection
+  and after a stop.
 * **Linear algebra.**  The 3n x 3n Newton matrix is block-diagonalised
   (A^-1 = T Lambda T^-1): one real n x n system (gamma/h I - J) and one
-  complex n x n system ((alpha - i beta)/h I - J) per Newton iteration.  Both
-  are LU-factorised with partial pivoting by the small compiled routines
-  below (faster than LAPACK calls for n ~ 10..50).
-* **Newton.**  Simplified Newton with the predicted-convergence test of
-  Hairer (fnewt, theta, faccon); starting values are extrapolated from the
-  previous step's collocation polynomial.
-* **Jacobian reuse.**  The Jacobian (forward differences, n rhs calls,
-  increments sqrt(eps*max(1e-5,|y_j|))) is recomputed after an accepted step
-  only if the last Newton contraction factor ``theta`` exceeded ``_THET``;
-  the LU factors are kept as well while the proposed step-size change lies in
-  [``_QUOT1``, ``_QUOT2``] (the step is then simply not changed).  After a
-  Newton failure or an error-test rejection with a stale Jacobian it is
-  recomputed (Hairer's rule).
-* **Step size.**  Gustafsson's predictive controller (RADAU5 default) with a
-  safety factor depending on the number of Newton iterations, limits
-  1/5 <= h_new/h <= 8.
-* **Dense output.**  The collocation polynomial of each accepted step (cubic,
+  complex one ((alpha - i beta)/h I - J).  Both are LU-factorised with partial
+  pivoting by the small compiled routines below (as fast as LAPACK through
+  numba for n ~ 10..50: ~20 us for the pair at n = 24).
+* **Newton.**  Simplified Newton with Hairer's convergence-rate control
+  (theta, faccon, predicted divergence -> smaller step); starting values are
+  extrapolated from the previous step's collocation polynomial.  Stopping
+  test: predicted remaining error <= 0.03 of the tolerance (RADAU5:
+  min(0.03, sqrt(rtol)), which costs ~40 % more rhs calls at rtol 1e-6 for the
+  same accuracy).
+* **Jacobian and LU reuse.**  The Jacobian (forward differences, n rhs calls,
+  increments sqrt(eps*max(1e-5, |y_j|))) is computed once and recomputed only
+  when the Newton contraction factor theta of the last step exceeded
+  ``_THET = 0.1`` (RADAU5 default 0.001, which recomputes it almost every
+  step on the nonlinear fin problem at a cost of n rhs calls), or after a
+  Newton failure with a stale Jacobian.  An error-test rejection with good
+  Newton convergence only refactorises (RADAU5 recomputes J there too).  The
+  LU factors are kept, and the step size left unchanged, while the proposed
+  change h_new/h lies in [``_QUOT1``, ``_QUOT2``] = [0.9, 1.5] (RADAU5:
+  [1, 1.2]): an LU pair costs as much as ~20 rhs calls here.  A linear problem
+  uses a single Jacobian.
+* **Step size.**  Gustafsson's predictive controller [G]_ (RADAU5 default),
+  safety factor depending on the Newton iterations, 1/5 <= h_new/h <= 8;
+  the predictive formula is skipped for the first step after a rejection or
+  a stop (it would shrink the step again after a forced reduction).
+* **Stops** (``t_stops``, optional).  Times where the rhs is not smooth, such
+  as servo stroke changes (the forcing is C1 only).  Steps end exactly on
+  them.  A jump of the forcing's second derivative kicks the fast, stiff
+  modes; their transients must be resolved, and the first accepted step after
+  a stop is small.  The integrator remembers it (times the controller's growth
+  factor, at most 2) and starts the step after the next stop with it, instead
+  of finding it anew by ~7 rejections per stop.  For periodic strokes this
+  halves the work; without ``t_stops`` the steps crossing a stroke change are
+  rejected until they are small enough, which is correct but slower.
+* **Dense output.**  The collocation polynomial of each accepted step (cubic
   through y_old, the stages and y_new; order 3, exact at the step end).  Every
-  requested output time inside an accepted step is filled from it; the last
-  step is clipped to ``t_out[-1]``; no other step is shortened for output.
+  output time inside an accepted step is filled from it: steps are never
+  shortened for outputs, only the last one is clipped to ``t_out[-1]``.
 
-Why Radau IIA-5 and not an ESDIRK or a Rosenbrock-W method: at rtol ~1e-6 and
+Why Radau IIA(5) and not an ESDIRK or a Rosenbrock-W method: at rtol 1e-6 and
 tighter (the convergence checks go to 1e-9) the order-5 method takes the
-fewest steps, and with the fish's stiffness being linear in the velocities,
-the simplified Newton iteration usually converges in 1-2 iterations with a
-Jacobian reused over hundreds of steps, so one step costs ~3-6 rhs calls and
-two triangular solves; LU factorisations are only needed when the step size
-changes by more than 20 %.  A Rosenbrock method would need an LU at every
-step, an ESDIRK 5 sequential stage solves per step at order 4.
+fewest steps; with the fin's stiffness linear in the velocities, simplified
+Newton converges in 1-3 iterations with a Jacobian reused over ~100 steps,
+so a step costs ~3-9 rhs calls and 2-6 triangular solves, and LUs are needed
+only when h changes.  A Rosenbrock method needs an LU at every step and an
+exact (or W-method-tolerant) Jacobian; an ESDIRK needs 5 sequential implicit
+stage solves per step at order 4 (one real LU, cheaper, but ~1.5-2x the steps
+at rtol <= 1e-6).  Measured numbers: ``benchmarks/integrator_bench.py``.
 
 Tolerances
 ----------
-``rtol`` (scalar) and ``atol`` (scalar or float64 array of length n).  As in
-RADAU5, the user tolerances are transformed before use,
-rtol' = 0.1*rtol**(2/3), atol' = atol*rtol'/rtol, because the error estimator
-is of order 3 while the solution is of order 5; with this the global error is
-of the order of rtol (see the tests), and decreases steadily as rtol does.
+``rtol`` (scalar) and ``atol`` (scalar or float64[n]); the step is accepted
+when the RMS over the components of err_i / (atol_i + rtol*|y_i|) is <= 1.
+They are used as given (RADAU5 first maps rtol to 0.1*rtol**(2/3), which makes
+the run ~2x cheaper but the global error ~10-20x rtol on the fin problems):
+here the global error is about rtol or below (tests), and it converges as
+rtol decreases.
 
 Status codes
 ------------
 0 success; 1 ``max_steps`` attempted steps (accepted + rejected) reached;
 2 step size below 1e-14*max(|t|, |t_out[-1]-t0|) (or below the rounding level
 of t); 3 non-finite value in the state or its derivative at an accepted
-point (or at t0).  On failure the outputs not reached stay NaN and
-``t_last``/``y_last`` give the last accepted time and state (for status 3 the
-point whose derivative was non-finite).
+point or at t0, or the step collapsed because the rhs kept returning
+non-finite values.  On failure the outputs not reached stay NaN and
+``t_last``/``y_last`` are the last accepted time and state.
 
-Caching
--------
-The helpers that do not take a function argument are compiled with
-``cache=True``.  ``solve``/``solve_batch`` take the rhs dispatcher as an
-argument; numba can compile them for any number of rhs functions, but a
-function whose argument types include a dispatcher is not cached to disk
-reliably across processes (the dispatcher type is identified by object id),
-so they are compiled with ``cache=False`` (one compilation per rhs and
-process, ~1-2 s).
+Compilation and caching
+-----------------------
+The rhs is passed to the core as a first-class function (a function pointer
+of the fixed signature ``RHS_SIGNATURE``), so the core, ``solve`` (4 variants:
+scalar/array atol, with/without ``t_stops``) and the ``solve_batch`` kernel
+are compiled once for all rhs and cached with ``cache=True`` (numba's cache
+directory; pecfin sets NUMBA_CACHE_DIR before numba is imported).  ``solve``
+is compiled at import (cold cache: ~10-20 s once; warm: < 1 s), the batch
+kernel on its first use (cold: ~10 s).  A new rhs costs only its own
+compilation (~0.2 s).  Consequences: ``solve`` accepts exactly float64
+C-contiguous 1-D arrays for y0, t_out, p (and atol, t_stops when arrays):
+use ``np.ascontiguousarray(x, dtype=float)``; the rhs must return a
+C-contiguous float64 array (``np.empty``, arithmetic on such arrays: fine;
+a slice such as ``y[::2]``: not).  Calling ``solve`` from ``@njit`` code links
+its machine code into the caller (~1-2 s of the caller's compilation).
 
 References
 ----------
 .. [HW] E. Hairer, G. Wanner, *Solving Ordinary Differential Equations II.
    Stiff and Differential-Algebraic Problems*, 2nd ed., Springer 1996,
-   Sec. IV.8 (and the Fortran code RADAU5, version of 1996/2002).
+   Sec. IV.8, and their Fortran code RADAU5.
 .. [G] K. Gustafsson, "Control-theoretic techniques for stepsize selection
    in implicit Runge-Kutta methods", ACM TOMS 20 (1994) 496-517.
 """
@@ -136,13 +166,10 @@ _NIT = 7          # max Newton iterations
 _SAFE = 0.9
 _FACL = 5.0       # h_new >= h / _FACL
 _FACR = 0.125     # h_new <= h / _FACR
-_THET = 0.2
-_QUOT1 = 1.0      # keep h and LU if h_new/h in [_QUOT1, _QUOT2]
-_QUOT2 = 1.2
+_THET = 0.1       # recompute J after a step whose Newton rate theta exceeded this (RADAU5: 0.001)
+_QUOT1 = 0.9      # keep h and LU if h_new/h in [_QUOT1, _QUOT2]
+_QUOT2 = 1.5      # (RADAU5: 1.2)
 _HMIN_REL = 1e-14
-_REFINE_ALWAYS = False
-_GUS_PLAIN_AFTER_REJECT = True
-_RESTORE_H = True
 
 
 # --- small dense LU with partial pivoting (real or complex) -----------------
@@ -321,12 +348,13 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
     t_end = t_out[nout - 1]
     span = t_end - t0
 
-    # transformed tolerances (RADAU5)
-    rtol_t = 0.1 * rtol ** (2.0 / 3.0)
+    # tolerances used as given (RADAU5's transformation 0.1*rtol**(2/3) is
+    # deliberately not applied: with it the global error is ~10-20 x rtol)
+    rtol_t = rtol
     atol_t = np.empty(n)
     for i in range(n):
-        atol_t[i] = atol[i] * (rtol_t / rtol)
-    fnewt = max(10.0 * _EPS / rtol_t, min(0.03, np.sqrt(rtol_t)))
+        atol_t[i] = atol[i]
+    fnewt = max(10.0 * _EPS / rtol_t, 0.03)  # RADAU5: min(0.03, sqrt(rtol))
     cfac = _SAFE * (1 + 2 * _NIT)
 
     y = np.empty(n)
@@ -364,8 +392,10 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
     else:
         tb = t_end
     land = False
-    landed = False
-    h_prop = h
+    nonfinite = False   # last failures came from non-finite rhs values
+    landed = False      # since landing on a stop, no step accepted yet
+    h_prop = h          # step proposed before clipping to a stop
+    h_stop_hint = np.inf  # first accepted step after the previous stop (x growth)
     if t + h >= tb:
         h = tb - t
         land = True
@@ -433,14 +463,15 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
                 reject = True
                 need_lu = True
                 if abs(h) < max(hmin_base, _HMIN_REL * abs(t)) or 0.1 * abs(h) <= abs(t) * _EPS:
-                    return 2, t, y
+                    return (3 if nonfinite else 2), t, y
                 continue
 
         # --- attempt a step of size h -----------------------------------
         if stats[0] + stats[1] >= max_steps:
             return 1, t, y
         if abs(h) < max(hmin_base, _HMIN_REL * abs(t)) or 0.1 * abs(h) <= abs(t) * _EPS:
-            return 2, t, y
+            # the step collapsed; say why if it was non-finite rhs values
+            return (3 if nonfinite else 2), t, y
 
         if land:
             t_new = tb
@@ -496,6 +527,7 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
             a3 = rhs(t + h, ys3, p)
             stats[2] += 3
             if not (_all_finite(a1) and _all_finite(a2) and _all_finite(a3)):
+                nonfinite = True
                 break
             for i in range(n):
                 g1 = _TI11 * a1[i] + _TI12 * a2[i] + _TI13 * a3[i]
@@ -515,6 +547,7 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
                 dyno += q1 * q1 + q2 * q2 + q3 * q3
             dyno = np.sqrt(dyno / (3 * n))
             if not np.isfinite(dyno):
+                nonfinite = True
                 break
             if newt > 1 and newt < _NIT:
                 thq = dyno / dynold
@@ -567,7 +600,7 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
             errv[i] = f2[i] + f0[i]
         _lu_solve(e1, piv1, errv)
         err = max(_rms(errv, scal), 1e-10)
-        if err >= 1.0 and (_REFINE_ALWAYS or first or reject or landed):
+        if err >= 1.0 and (first or reject or landed):
             for i in range(n):
                 ys1[i] = y[i] + errv[i]
             fe = rhs(t, ys1, p)
@@ -586,15 +619,18 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
         if err < 1.0:
             # --- step accepted ------------------------------------------
             first = False
+            nonfinite = False
             naccpt += 1
             stats[0] += 1
-            if naccpt > 1 and not (_GUS_PLAIN_AFTER_REJECT and (reject or landed)):
+            if naccpt > 1 and not (reject or landed):
                 facgus = (hacc / h) * (err * err / erracc) ** 0.25 / _SAFE
                 facgus = max(_FACR, min(_FACL, facgus))
                 quot = max(quot, facgus)
                 hnew = h / quot
             hacc = h
             erracc = max(1e-2, err)
+            if landed:
+                h_stop_hint = h * min(2.0, max(1.0, hnew / h))
             for i in range(n):
                 ynew[i] = y[i] + z3[i]
             if not _all_finite(ynew):
@@ -638,8 +674,8 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
                     tb = t_stops[istop]
                 else:
                     tb = t_end
-                if _RESTORE_H:
-                    hnew = max(hnew, h_prop)
+                hnew = max(hnew, h_prop)
+                hnew = min(hnew, h_stop_hint)
                 land = False
                 landed = True
             else:
@@ -657,7 +693,7 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
                 land = True
             else:
                 qt = hnew / h
-                if theta <= _THET and qt >= _QUOT1 and qt <= _QUOT2:
+                if theta <= _THET and _QUOT1 <= qt <= _QUOT2 and t + h < tb:
                     continue  # keep h, Jacobian and LU
                 h = hnew
             if theta <= _THET:
@@ -677,14 +713,6 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
                 need_lu = True
             else:
                 need_jac = True
-
-
-@njit(cache=True)
-def _as_f64_1d(a):
-    out = np.empty(a.shape[0])
-    for i in range(a.shape[0]):
-        out[i] = a[i]
-    return out
 
 
 @njit(cache=True)
@@ -708,31 +736,52 @@ def _check_inputs(t0, t_out, rtol, atolv):
 def _stops_array(t_stops):
     if t_stops is None:
         return np.empty(0)
-    out = _as_f64_1d(t_stops)
+    out = t_stops.copy()
     out.sort()
     return out
 
 
-@njit
+_F64 = types.float64
+_I64 = types.int64
+_A1 = types.float64[::1]
+_A2 = types.float64[:, ::1]
+_SOLVE_SIGNATURES = [
+    (_RHS_TYPE, _F64, _A1, _A1, _A1, _F64, atol_type, _F64, _I64, stops_type)
+    for atol_type in (_F64, _A1)
+    for stops_type in (types.Omitted(None), _A1)
+]
+
+
+@njit(_SOLVE_SIGNATURES, cache=True)
 def solve(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None):
     """Integrate y' = rhs(t, y, p) from (t0, y0) and sample it at ``t_out``.
 
-    Callable from Python and from other ``@njit`` code.
+    Compiled ahead for the argument types below (once, then loaded from
+    numba's cache); callable from Python and from ``@njit`` code, for any rhs
+    without recompilation.
 
     Parameters
     ----------
     rhs : ``@njit`` function ``rhs(t, y, p) -> float64[n]`` returning a new
-        C-contiguous array (it is called through the fixed signature
-        ``RHS_SIGNATURE``: float64, float64[::1], float64[::1]).
+        C-contiguous array; it is called through a function pointer of the
+        signature ``RHS_SIGNATURE`` = float64[::1](float64, float64[::1],
+        float64[::1]) (numba compiles that specialisation on first use).
     t0 : float, initial time.
-    y0 : 1-D array [n], initial state (copied, not modified).
-    t_out : 1-D array [m >= 1], non-decreasing output times with
+    y0 : float64[::1] [n], initial state (not modified).
+    t_out : float64[::1] [m >= 1], non-decreasing output times with
         ``t_out[0] >= t0``; the integration ends exactly at ``t_out[-1]``.
-    p : 1-D array, parameters passed through to ``rhs`` (as a float64 copy).
+    p : float64[::1], parameters passed through to ``rhs``.
     rtol : float > 0, relative tolerance.
-    atol : float, or 1-D float array [n] (per component), >= 0.
+    atol : float, or float64[::1] [n] (per component), >= 0.  The step is
+        accepted when the RMS over components of err_i / (atol_i +
+        rtol*|y_i|) is below 1 (err from the embedded order-3 estimator).
     h0 : float, first trial step; ``<= 0`` chooses it automatically.
     max_steps : int, maximum number of attempted steps (accepted + rejected).
+    t_stops : float64[::1], optional.  Times inside (t0, t_out[-1]) where
+        the rhs is not smooth (e.g. stroke changes: the forcing's second
+        derivative jumps).  Steps end exactly on them and restart with the
+        step size that worked after the previous stop, which avoids most
+        of the rejections at such points.  Omit it for none.
 
     Returns
     -------
@@ -740,7 +789,9 @@ def solve(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None):
 
     status : int
         0 success, 1 ``max_steps`` reached, 2 step size too small
-        (< 1e-14*max(|t|, |t_out[-1]-t0|)), 3 non-finite state/derivative.
+        (< 1e-14*max(|t|, |t_out[-1]-t0|)), 3 non-finite value in the state
+        or in the derivative (also when the step collapsed on non-finite
+        rhs values).
     y_out : float64[m, n]
         Solution at ``t_out`` from the dense output (``y0`` exactly where
         ``t_out == t0``, the step-end value exactly at ``t_out[-1]``); rows
@@ -753,56 +804,75 @@ def solve(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None):
         ``t_out[-1]`` on success, else the time of the failure (the last
         accepted point).
     y_last : float64[n]
-        The state at ``t_last``.
+        The state at ``t_last`` (a copy).
     """
     n = y0.shape[0]
-    yy = _as_f64_1d(y0)
-    tt = _as_f64_1d(t_out)
-    pp = _as_f64_1d(p)
     atolv = _atol_vector(atol, n)
-    _check_inputs(float(t0), tt, float(rtol), atolv)
-    y_out = np.full((tt.shape[0], n), np.nan)
-    stats = np.zeros(5, dtype=np.int64)
+    _check_inputs(t0, t_out, rtol, atolv)
     ts = _stops_array(t_stops)
-    status, t_last, y_last = _radau5(rhs, float(t0), yy, tt, pp, float(rtol), atolv,
-                                     float(h0), np.int64(max_steps), ts, y_out, stats)
+    y_out = np.full((t_out.shape[0], n), np.nan)
+    stats = np.zeros(5, dtype=np.int64)
+    status, t_last, y_last = _radau5(rhs, t0, y0.copy(), t_out, p, rtol, atolv, h0,
+                                     max_steps, ts, y_out, stats)
     return status, y_out, stats, t_last, y_last.copy()
 
 
-@njit(parallel=True)
-def solve_batch(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None):
-    """Run ``solve`` on many independent problems in parallel (``numba.prange``).
-
-    ``y0`` is a 2-D array [B, n] and ``p`` a 2-D array [B, k]: row b is one
-    problem; ``t0``, ``t_out``, ``rtol``, ``atol`` (scalar or [n]), ``h0`` and
-    ``max_steps`` are shared.  The number of threads is numba's
-    (``numba.set_num_threads``).
-
-    Returns ``(status int64[B], y_out float64[B, m, n], stats int64[B, 5],
-    t_last float64[B], y_last float64[B, n])``; row b is exactly what
-    ``solve(rhs, t0, y0[b], t_out, p[b], rtol, atol, h0, max_steps)`` returns.
-    """
+def _batch_kernel_py(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops):
     nb = y0.shape[0]
     n = y0.shape[1]
-    if p.shape[0] != nb:
-        raise ValueError("y0 and p must have the same number of rows")
-    tt = _as_f64_1d(t_out)
-    nout = tt.shape[0]
-    atolv = _atol_vector(atol, n)
-    _check_inputs(float(t0), tt, float(rtol), atolv)
-    ts = _stops_array(t_stops)
+    nout = t_out.shape[0]
     status = np.zeros(nb, dtype=np.int64)
     y_out = np.full((nb, nout, n), np.nan)
     stats = np.zeros((nb, 5), dtype=np.int64)
     t_last = np.empty(nb)
     y_last = np.empty((nb, n))
     for b in prange(nb):
-        yy = _as_f64_1d(y0[b])
-        pp = _as_f64_1d(p[b])
-        st, tl, yl = _radau5(rhs, float(t0), yy, tt, pp, float(rtol), atolv,
-                             float(h0), np.int64(max_steps), ts, y_out[b], stats[b])
+        st, tl, yl = _radau5(rhs, t0, y0[b].copy(), t_out, p[b].copy(), rtol, atol, h0,
+                             max_steps, t_stops, y_out[b], stats[b])
         status[b] = st
         t_last[b] = tl
         for i in range(n):
             y_last[b, i] = yl[i]
     return status, y_out, stats, t_last, y_last
+
+
+_BATCH_SIGNATURE = (_RHS_TYPE, _F64, _A2, _A1, _A2, _F64, _A1, _F64, _I64, _A1)
+# compiled (or loaded from the cache) on the first solve_batch call, not at import
+_batch_kernel = njit(parallel=True, cache=True)(_batch_kernel_py)
+
+
+def solve_batch(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None):
+    """Run ``solve`` on many independent problems in parallel (``numba.prange``).
+
+    A Python function (not callable from ``@njit`` code) around a compiled,
+    cached ``parallel=True`` kernel.  ``y0`` is a 2-D array [B, n] (or 1-D
+    [n], used for every problem) and ``p`` a 2-D array [B, k]: row b is one
+    problem; ``t0``, ``t_out``, ``rtol``, ``atol`` (scalar or [n]), ``h0``,
+    ``max_steps`` and ``t_stops`` are shared.  Threads: numba's
+    (``numba.set_num_threads``).
+
+    Returns ``(status int64[B], y_out float64[B, m, n], stats int64[B, 5],
+    t_last float64[B], y_last float64[B, n])``; row b is exactly what
+    ``solve(rhs, t0, y0[b], t_out, p[b], rtol, atol, h0, max_steps, t_stops)``
+    returns.
+    """
+    p = np.ascontiguousarray(p, dtype=np.float64)
+    if p.ndim != 2:
+        raise ValueError("p must be a 2-D array [B, k]")
+    y0 = np.asarray(y0, dtype=np.float64)
+    if y0.ndim == 1:
+        y0 = np.broadcast_to(y0, (p.shape[0], y0.shape[0]))
+    y0 = np.ascontiguousarray(y0)
+    if y0.ndim != 2 or y0.shape[0] != p.shape[0]:
+        raise ValueError("y0 must be [n] or [B, n] with B = len(p)")
+    n = y0.shape[1]
+    t_out = np.ascontiguousarray(t_out, dtype=np.float64).reshape(-1)
+    atolv = np.ascontiguousarray(np.broadcast_to(np.asarray(atol, dtype=np.float64), (n,)))
+    _check_inputs(float(t0), t_out, float(rtol), atolv)
+    stops = np.empty(0) if t_stops is None else np.sort(
+        np.asarray(t_stops, dtype=np.float64).reshape(-1))
+    if not _batch_kernel.signatures:
+        _batch_kernel.compile(_BATCH_SIGNATURE)
+        _batch_kernel.disable_compile()
+    return _batch_kernel(rhs, float(t0), y0, t_out, p, float(rtol), atolv, float(h0),
+                         int(max_steps), stops)

@@ -18,6 +18,7 @@ from . import layout as L
 from .actuation import CallableProfile, SampledProfile
 from .config import Config
 from .dynamics import DIAGNOSTICS, evaluate, jacobian, rhs
+from .integrator import solve as _radau_solve
 from .errors import ConfigError, SimulationError
 from .model import Model, build_model
 
@@ -188,7 +189,52 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
     else:
         t_out = np.asarray(t_eval, float)
     n_fin = model.n if model.fins else 0
+    if sim.solver == "radau5" and not isinstance(model.profile, CallableProfile):
+        return _integrate_compiled(model, y0, t_out, sim, n_fin)
     return _integrate_scipy(model, y0, t_out, sim, n_fin)
+
+
+def stroke_switch_times(model, t0: float, t1: float) -> np.ndarray:
+    """Times in [t0, t1] where a stroke starts or ends: the servo's acceleration jumps there,
+    so the integrator steps exactly onto them."""
+    if model.p[L.PROFILE] != 0.0 or (model.p[L.BEAT_L] == 0.0 and model.p[L.BEAT_R] == 0.0):
+        return np.empty(0)
+    tc, tp = model.cycle, 0.5 / model.p[L.FREQ]
+    k = np.arange(math.floor(t0 / tc), math.ceil(t1 / tc) + 1) * tc
+    s = np.sort(np.concatenate([k, k + tp]))
+    return s[(s > t0) & (s < t1)]
+
+
+#: the compiled solver's status codes (pecfin.integrator.solve)
+_STATUS = {1: "too many steps", 2: "step size collapsed", 3: "non-finite state or derivative"}
+MAX_STEPS = 50_000_000
+
+
+def _first_divergence(t, y, n_fin):
+    """Index of the first output row that is non-finite, too fast or folded, else None."""
+    bad = ~np.all(np.isfinite(y), axis=1)
+    with np.errstate(invalid="ignore"):
+        bad |= np.hypot(y[:, L.U], y[:, L.V]) > SPEED_LIMIT
+        if n_fin:
+            bad |= np.max(np.abs(y[:, L.BODY:L.BODY + 2 * n_fin]), axis=1) >= FOLD_LIMIT
+    i = np.flatnonzero(bad)
+    return int(i[0]) if i.size else None
+
+
+def _integrate_compiled(model, y0, t_out, sim, n_fin):
+    """The compiled Radau IIA solver on the compiled right-hand side."""
+    stops = stroke_switch_times(model, float(t_out[0]), float(t_out[-1]))
+    start = time.perf_counter()
+    status, out, stats, t_last, y_last = _radau_solve(
+        rhs, float(t_out[0]), y0, t_out, model.p, sim.rtol, sim.atol, 0.0, MAX_STEPS, stops)
+    wall = time.perf_counter() - start
+    i = _first_divergence(t_out, out, n_fin)
+    if i is not None and np.all(np.isfinite(out[i])):
+        raise _fail(t_out[i], out[i], _diverged(t_out[i], out[i], n_fin), n_fin)
+    if status != 0:
+        raise _fail(t_last, y_last, _STATUS.get(int(status), f"solver status {status}"), n_fin)
+    return SimulationResult(t=t_out.copy(), state=out, model=model, wall_s=wall, solver="radau5",
+                            n_steps=int(stats[0]), n_rhs=int(stats[2]))
 
 
 def _fail(t, y, cause, n_fin):

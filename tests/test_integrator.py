@@ -1,0 +1,339 @@
+"""Tests of pecfin.integrator (compiled Radau IIA(5)).
+
+Reference solutions: closed forms where they exist, otherwise scipy's
+solve_ivp(method="Radau") at rtol 1e-10.  Every bound below was set from the
+method's expected accuracy (global error ~ rtol), not tuned to pass; each
+test checks a property that a broken integrator would violate.
+"""
+
+import numpy as np
+import pytest
+from numba import njit
+from scipy.integrate import solve_ivp
+
+from pecfin.integrator import STATS_FIELDS, solve, solve_batch
+
+N_STEPS, N_REJ, N_RHS, N_JAC, N_LU = range(5)
+assert STATS_FIELDS == ("n_steps", "n_rejected", "n_rhs", "n_jac", "n_lu")
+
+
+# --------------------------------------------------------------------------
+# problems
+# --------------------------------------------------------------------------
+@njit
+def linear_rhs(t, y, p):
+    """y' = A y + b sin(w t); A (3x3, row-major) in p[0:9], b in p[9:12], w = p[12]."""
+    out = np.empty(3)
+    s = np.sin(p[12] * t)
+    for i in range(3):
+        acc = p[9 + i] * s
+        for j in range(3):
+            acc += p[3 * i + j] * y[j]
+        out[i] = acc
+    return out
+
+
+LIN_V = np.array([[1.0, 0.3, -0.2], [0.5, 1.0, 0.4], [-0.3, 0.2, 1.0]])
+LIN_LAM = np.array([-1.0, -1e3, -1e6])
+
+
+def linear_problem():
+    """Eigenvalues -1, -1e3, -1e6 with non-orthogonal eigenvectors (coupled modes)."""
+    v, lam = LIN_V, LIN_LAM
+    vinv = np.linalg.inv(v)
+    a = v @ np.diag(lam) @ vinv
+    b = np.array([1.0, -2.0, 0.5]) * 1e3
+    w = 2.0 * np.pi
+    p = np.concatenate([a.ravel(), b, [w]])
+    return p, np.array([1.0, 0.0, -1.0]), lambda t, y0: linear_exact(t, y0, b, w)
+
+
+def linear_exact(t, y0, b, w):
+    """Closed form, mode by mode (u = V^-1 y: u' = lam u + c sin(w t), c = V^-1 b)."""
+    v, lam = LIN_V, LIN_LAM
+    vinv = np.linalg.inv(v)
+    c = vinv @ b
+    beta = -w * c / (lam ** 2 + w ** 2)    # u_p = alpha sin + beta cos
+    alpha = -lam * c / (lam ** 2 + w ** 2)
+    u0 = vinv @ y0
+    t = np.atleast_1d(t)[:, None]
+    u = (u0 - beta) * np.exp(lam * t) + alpha * np.sin(w * t) + beta * np.cos(w * t)
+    return u @ v.T
+
+
+@njit
+def robertson_rhs(t, y, p):
+    out = np.empty(3)
+    out[0] = -p[0] * y[0] + p[1] * y[1] * y[2]
+    out[2] = p[2] * y[1] * y[1]
+    out[1] = -out[0] - out[2]
+    return out
+
+
+ROBERTSON_P = np.array([0.04, 1e4, 3e7])
+
+
+@njit
+def stroke(t, amp, t1):
+    """C1 half-cosine strokes: -amp cos(pi t/t1) forward in t1, back in 5 t1."""
+    period = 6.0 * t1
+    tau = t - period * np.floor(t / period)
+    if tau < t1:
+        w = np.pi / t1
+        return -amp * np.cos(w * tau), amp * w * np.sin(w * tau)
+    w = np.pi / (5.0 * t1)
+    s = tau - t1
+    return amp * np.cos(w * s), -amp * w * np.sin(w * s)
+
+
+@njit
+def chain_rhs(t, y, p):
+    """2 masses; mass 1 driven by the stroke through k1, c1; coupled by k2, c2."""
+    m1, c1, k1, m2, c2, k2, c3, amp, t1 = p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8]
+    a, da = stroke(t, amp, t1)
+    f12 = k2 * (y[0] - y[2]) + c2 * (y[1] - y[3])
+    out = np.empty(4)
+    out[0] = y[1]
+    out[1] = (k1 * (a - y[0]) + c1 * (da - y[1]) - f12) / m1
+    out[2] = y[3]
+    out[3] = (f12 - c3 * y[3]) / m2
+    return out
+
+
+# eigenvalues of the chain: about -2.1e5, -5.8e3, -9.2, -4.5 (time constants 5e-6 .. 0.2 s)
+CHAIN_P = np.array([1e-4, 10.0, 100.0, 1e-3, 10.0, 50.0, 1.0, 0.5, 0.1])
+CHAIN_Y0 = np.array([-0.5, 0.0, -0.5, 0.0])
+CHAIN_T_END = 10.0
+CHAIN_T_OUT = np.linspace(0.0, CHAIN_T_END, 201)
+CHAIN_STOPS = np.unique(np.concatenate([np.arange(0.0, 10.0, 0.6), np.arange(0.1, 10.0, 0.6)]))
+
+
+@njit
+def misc_rhs(t, y, p):
+    """Small problems sharing one compilation, chosen by p[0]:
+    0: y' = y^2 (blows up at t = 1/y0);  1: y' = -y, NaN for t > p[1];  2: y' = -p[1] y."""
+    mode = p[0]
+    out = np.empty(y.shape[0])
+    for i in range(y.shape[0]):
+        if mode == 0.0:
+            out[i] = y[i] * y[i]
+        elif mode == 1.0:
+            out[i] = np.nan if t > p[1] else -y[i]
+        else:
+            out[i] = -p[1] * y[i]
+    return out
+
+
+def rel_err(y, ref):
+    """Max over outputs of |y - ref| / max|ref| per component."""
+    return float(np.max(np.abs(y - ref) / np.max(np.abs(ref), axis=0)))
+
+
+@pytest.fixture(scope="module")
+def chain_reference():
+    f = lambda t, y: chain_rhs(t, y, CHAIN_P)  # noqa: E731
+    r = solve_ivp(f, (0.0, CHAIN_T_END), CHAIN_Y0, method="Radau", rtol=1e-10, atol=1e-10,
+                  t_eval=CHAIN_T_OUT)
+    assert r.success
+    return r.y.T
+
+
+# --------------------------------------------------------------------------
+# accuracy
+# --------------------------------------------------------------------------
+def test_linear_stiff_exact_solution_and_convergence():
+    p, y0, exact = linear_problem()
+    t_out = np.linspace(0.0, 5.0, 251)
+    ref = exact(t_out, y0)
+    errs = {}
+    for rtol in (1e-5, 1e-7, 1e-9):
+        status, y_out, stats, t_last, y_last = solve(linear_rhs, 0.0, y0, t_out, p, rtol,
+                                                     rtol * 1e-2, 0.0, 100_000)
+        assert status == 0
+        assert t_last == t_out[-1]
+        np.testing.assert_array_equal(y_last, y_out[-1])
+        errs[rtol] = rel_err(y_out, ref)
+        assert errs[rtol] < 3.0 * rtol, (rtol, errs[rtol])
+        # linear problem: Newton converges at once, the first Jacobian is kept
+        assert stats[N_JAC] == 1
+        assert stats[N_LU] < stats[N_STEPS]
+    # convergence: two decades of rtol buy well over one decade of accuracy
+    assert errs[1e-7] < errs[1e-5] / 10.0
+    assert errs[1e-9] < errs[1e-7] / 10.0
+
+
+def test_fast_mode_does_not_ring():
+    """Start far off the slow manifold: the -1e6 mode must be damped at once (L-stability)."""
+    p, _, exact = linear_problem()
+    y0 = np.array([5.0, -5.0, 5.0])
+    t_out = np.array([1e-5, 1e-4, 1e-3, 1e-2, 0.1, 1.0])
+    st, y_out, stats, _, _ = solve(linear_rhs, 0.0, y0, t_out, p, 1e-6, 1e-8, 0.0, 100_000)
+    assert st == 0
+    ref = exact(t_out, y0)
+    assert np.max(np.abs(y_out - ref) / np.max(np.abs(ref), axis=0)) < 3e-6
+
+
+def test_robertson_against_scipy_radau():
+    y0 = np.array([1.0, 0.0, 0.0])
+    t_out = np.array([0.0, 1e-4, 1e-2, 1.0, 40.0, 1e3, 1e4, 1e5])
+    f = lambda t, y: robertson_rhs(t, y, ROBERTSON_P)  # noqa: E731
+    r = solve_ivp(f, (0.0, 1e5), y0, method="Radau", rtol=1e-10, atol=1e-14, t_eval=t_out)
+    assert r.success
+    ref = r.y.T
+    atol = np.array([1e-10, 1e-14, 1e-10])
+    st, y_out, stats, _, _ = solve(robertson_rhs, 0.0, y0, t_out, ROBERTSON_P, 1e-7, atol,
+                                   0.0, 100_000)
+    assert st == 0
+    # relative error of every component at every output (y2 ~ 1e-5 .. 1e-8)
+    rel = np.abs(y_out[1:] - ref[1:]) / np.abs(ref[1:])
+    assert rel.max() < 1e-5, rel.max()
+    # mass conservation is built into the method (linear invariant)
+    np.testing.assert_allclose(y_out.sum(axis=1), 1.0, rtol=0, atol=1e-12)
+    # 9 decades of time in few steps (scipy's Radau: ~360 steps, ~440 LUs, ~185 Jacobians
+    # at these tolerances), with Jacobian and LU reused over many steps
+    assert stats[N_STEPS] < 600
+    assert stats[N_LU] < stats[N_STEPS] / 3
+    assert stats[N_JAC] < stats[N_STEPS] / 10
+
+
+def test_chain_with_c1_strokes_against_scipy_radau(chain_reference):
+    results = {}
+    for label, stops in (("plain", None), ("t_stops", CHAIN_STOPS)):
+        if stops is None:
+            out = solve(chain_rhs, 0.0, CHAIN_Y0, CHAIN_T_OUT, CHAIN_P, 1e-6, 1e-8, 0.0, 100_000)
+        else:
+            out = solve(chain_rhs, 0.0, CHAIN_Y0, CHAIN_T_OUT, CHAIN_P, 1e-6, 1e-8, 0.0, 100_000,
+                        stops)
+        st, y_out, stats, t_last, _ = out
+        assert st == 0 and t_last == CHAIN_T_END
+        err = rel_err(y_out, chain_reference)
+        results[label] = (err, stats)
+        print(f"chain {label}: rel err {err:.2e}, " +
+              ", ".join(f"{k} {v}" for k, v in zip(STATS_FIELDS, stats)))
+        assert err < 2e-6, (label, err)  # ~rtol (the method's local error control)
+        assert stats[N_JAC] == 1  # linear in y: the Jacobian is never recomputed
+        assert stats[N_STEPS] + stats[N_REJ] < 4000
+    # announcing the stroke changes removes most rejections
+    assert results["t_stops"][1][N_REJ] < results["plain"][1][N_REJ] / 2
+    # and tighter tolerances converge to the reference
+    st, y_tight, _, _, _ = solve(chain_rhs, 0.0, CHAIN_Y0, CHAIN_T_OUT, CHAIN_P, 1e-8, 1e-10,
+                                 0.0, 100_000, CHAIN_STOPS)
+    assert st == 0
+    assert rel_err(y_tight, chain_reference) < results["t_stops"][0] / 10.0
+
+
+def test_dense_output_between_steps_is_accurate():
+    """Many output points per step: interpolated values as accurate as the step values."""
+    p, y0, exact = linear_problem()
+    t_coarse = np.array([0.0, 5.0])
+    t_fine = np.linspace(0.0, 5.0, 5001)
+    _, _, stats_c, _, _ = solve(linear_rhs, 0.0, y0, t_coarse, p, 1e-7, 1e-9, 0.0, 100_000)
+    st, y_out, stats_f, _, _ = solve(linear_rhs, 0.0, y0, t_fine, p, 1e-7, 1e-9, 0.0, 100_000)
+    assert st == 0
+    # outputs do not change the steps (no stepping to output points)
+    np.testing.assert_array_equal(stats_c, stats_f)
+    assert stats_f[N_STEPS] < 5000
+    assert rel_err(y_out, exact(t_fine, y0)) < 3e-7
+
+
+# --------------------------------------------------------------------------
+# outputs, statuses and failures
+# --------------------------------------------------------------------------
+def test_output_at_t0_is_y0_exactly():
+    y0 = np.array([0.1234567890123, -7.0, 3.0e-9])
+    t_out = np.array([2.5, 2.5, 3.0])
+    p = np.array([2.0, 0.7])
+    st, y_out, _, _, _ = solve(misc_rhs, 2.5, y0, t_out, p, 1e-6, 1e-12, 0.0, 1000)
+    assert st == 0
+    assert np.array_equal(y_out[0], y0) and np.array_equal(y_out[1], y0)
+    np.testing.assert_allclose(y_out[2], y0 * np.exp(-0.7 * 0.5), rtol=1e-5)
+    # only t0 requested: no step at all
+    st, y_out, stats, t_last, y_last = solve(misc_rhs, 2.5, y0, np.array([2.5]), p, 1e-6, 1e-12,
+                                             0.0, 1000)
+    assert st == 0 and np.array_equal(y_out[0], y0) and stats[N_STEPS] == 0 and t_last == 2.5
+
+
+def test_blow_up_reports_failure_time_and_nan_outputs():
+    t_out = np.linspace(0.0, 2.0, 41)
+    p = np.array([0.0, 0.0])
+    st, y_out, stats, t_fail, y_fail = solve(misc_rhs, 0.0, np.array([1.0]), t_out, p, 1e-6,
+                                             1e-9, 0.0, 100_000)
+    assert st in (2, 3)
+    assert abs(t_fail - 1.0) < 1e-3
+    assert y_fail[0] > 1e3  # y = 1/(1 - t)
+    reached = t_out <= t_fail
+    assert np.all(np.isnan(y_out[~reached]))
+    assert not np.any(np.isnan(y_out[reached]))
+    exact = 1.0 / (1.0 - t_out[t_out < 0.9])
+    np.testing.assert_allclose(y_out[t_out < 0.9, 0], exact, rtol=1e-5)
+
+
+def test_max_steps_is_honoured():
+    t_out = np.linspace(0.0, 0.9, 10)
+    p = np.array([0.0, 0.0])
+    st, y_out, stats, t_last, y_last = solve(misc_rhs, 0.0, np.array([1.0]), t_out, p, 1e-8,
+                                             1e-10, 0.0, 7)
+    assert st == 1
+    assert stats[N_STEPS] + stats[N_REJ] == 7
+    assert 0.0 < t_last < 0.9
+    assert np.isnan(y_out[-1, 0])
+    np.testing.assert_allclose(y_last[0], 1.0 / (1.0 - t_last), rtol=1e-6)
+
+
+def test_non_finite_derivative_gives_status_3():
+    p = np.array([1.0, 0.5])  # derivative NaN for t > 0.5
+    t_out = np.linspace(0.0, 1.0, 11)
+    st, y_out, _, t_fail, y_fail = solve(misc_rhs, 0.0, np.array([1.0, 2.0]), t_out, p, 1e-6,
+                                         1e-9, 0.0, 100_000)
+    assert st == 3
+    assert 0.45 <= t_fail <= 0.5 + 1e-9
+    np.testing.assert_allclose(y_fail, np.array([1.0, 2.0]) * np.exp(-t_fail), rtol=1e-5)
+    assert np.all(np.isnan(y_out[t_out > 0.5 + 1e-9]))
+    # NaN already at t0
+    st, y_out, _, t_fail, _ = solve(misc_rhs, 0.0, np.array([np.nan]), t_out, np.array([2.0, 1.0]),
+                                    1e-6, 1e-9, 0.0, 100)
+    assert st == 3 and t_fail == 0.0 and np.all(np.isnan(y_out[1:]))
+
+
+def test_atol_scalar_equals_atol_array():
+    p, y0, _ = linear_problem()
+    t_out = np.linspace(0.0, 1.0, 11)
+    a = solve(linear_rhs, 0.0, y0, t_out, p, 1e-6, 1e-9, 0.0, 100_000)
+    b = solve(linear_rhs, 0.0, y0, t_out, p, 1e-6, np.full(3, 1e-9), 0.0, 100_000)
+    np.testing.assert_array_equal(a[1], b[1])
+    np.testing.assert_array_equal(a[2], b[2])
+
+
+def test_invalid_inputs_raise():
+    p = np.array([2.0, 1.0])
+    y0 = np.array([1.0])
+    with pytest.raises(ValueError):
+        solve(misc_rhs, 0.0, y0, np.array([0.0, 1.0, 0.5]), p, 1e-6, 1e-9, 0.0, 100)
+    with pytest.raises(ValueError):
+        solve(misc_rhs, 1.0, y0, np.array([0.5, 2.0]), p, 1e-6, 1e-9, 0.0, 100)
+    with pytest.raises(ValueError):
+        solve(misc_rhs, 0.0, y0, np.array([1.0]), p, 1e-6, np.ones(2), 0.0, 100)
+    with pytest.raises(ValueError):
+        solve(misc_rhs, 0.0, y0, np.array([1.0]), p, 0.0, 1e-9, 0.0, 100)
+
+
+# --------------------------------------------------------------------------
+# batch
+# --------------------------------------------------------------------------
+def test_solve_batch_equals_serial():
+    ps = np.array([CHAIN_P, CHAIN_P * np.array([1, 1, 2, 1, 1, 1, 1, 0.5, 1.5]),
+                   CHAIN_P * np.array([2, 1, 1, 1, 3, 1, 1, 1, 0.7])])
+    y0s = np.array([CHAIN_Y0, CHAIN_Y0 * 0.5, CHAIN_Y0])
+    t_out = np.linspace(0.0, 2.0, 21)
+    st, y_out, stats, t_last, y_last = solve_batch(chain_rhs, 0.0, y0s, t_out, ps, 1e-6, 1e-8,
+                                                   0.0, 100_000)
+    assert y_out.shape == (3, 21, 4) and stats.shape == (3, 5)
+    for b in range(3):
+        s1, y1, st1, tl1, yl1 = solve(chain_rhs, 0.0, y0s[b], t_out, ps[b], 1e-6, 1e-8, 0.0,
+                                      100_000)
+        assert st[b] == s1 == 0
+        np.testing.assert_array_equal(y_out[b], y1)
+        np.testing.assert_array_equal(stats[b], st1)
+        assert t_last[b] == tl1
+        np.testing.assert_array_equal(y_last[b], yl1)
+    assert not np.array_equal(y_out[0], y_out[1])
