@@ -123,8 +123,20 @@ def _fake_run_point(config, mode, frequency, formulation=None, **kw):
             "turn_radius_m": 0.06, "notes": []}, res
 
 
+def _fake_run_points(configs, **kw):
+    out = []
+    for c in configs:
+        try:
+            out.append(_fake_run_point(c, c.actuation.mode, c.actuation.frequency,
+                                       c.simulation.formulation)[0])
+        except SimulationError as exc:
+            out.append({"error": str(exc), "notes": []})
+    return out
+
+
 def test_cli_pipeline_on_fake_runs(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(ex, "run_point", _fake_run_point)
+    monkeypatch.setattr(ex, "run_points", _fake_run_points)
     data = tmp_path / "data.csv"
     data.write_text("mode,frequency_hz,quantity,value,std\nforward,1.0,speed_m_s,0.012,0.002\n"
                     "turn-left,1.0,turn_radius_m,0.05,0.01\n")

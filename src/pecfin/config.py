@@ -343,6 +343,12 @@ def validate(cfg: Config) -> None:
         raise ConfigError("actuation.power_end", act.power_end,
                           f"must exceed actuation.power_start = {act.power_start:g} deg "
                           "(the power stroke moves the tip aft)")
+    aspect = max(am.ellipsoid_length, am.ellipsoid_diameter) / min(am.ellipsoid_length,
+                                                                  am.ellipsoid_diameter)
+    if aspect > 100.0:
+        raise ConfigError("added_mass.ellipsoid_length", am.ellipsoid_length,
+                          f"the spheroid's length/diameter (diameter {am.ellipsoid_diameter:g} m) "
+                          "must lie between 1/100 and 100")
     if am.strip_front <= am.strip_rear:
         raise ConfigError("added_mass.strip_front", am.strip_front,
                           f"must exceed added_mass.strip_rear = {am.strip_rear:g} m")

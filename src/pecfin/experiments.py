@@ -147,6 +147,28 @@ def measure(config: Config, mode: str, frequency: float, formulation: str | None
     return row
 
 
+def run_points(configs, **kw) -> list[dict]:
+    """Steady metrics of many configurations at once: :func:`pecfin.batch.run_batch`."""
+    from .batch import run_batch
+    return run_batch(configs, **kw)
+
+
+def _row(mode, frequency, formulation, m) -> dict:
+    """A :func:`measure` row from the metrics of :func:`pecfin.batch.run_batch`."""
+    row = {"mode": mode, "frequency_hz": float(frequency), "formulation": formulation,
+           "speed_m_s": None, "turn_period_s": None, "turn_radius_m": None,
+           "time_to_0_5m_s": None, "status": "steady", "notes": list(m.get("notes", [])),
+           "simulated_s": float("nan"), "wall_s": 0.0}
+    if m.get("error"):
+        row["status"], row["notes"] = "failed", [f"simulation failed: {m['error']}"]
+        return row
+    for q in quantities_of(mode) + (("time_to_0_5m_s",) if mode == "forward" else ()):
+        row[q] = m.get(q)
+    if any(row[q] is None for q in quantities_of(mode)):
+        row["status"] = "not steady"
+    return row
+
+
 def cycle_forces(result) -> dict:
     """Averages over the last whole stroke cycle of a run [N, m/s]: ``thrust_mean_N`` (the
     fins' hydrodynamic force along x), ``thrust_peak_N``, ``body_drag_mean_N`` (minus the
@@ -192,14 +214,21 @@ def run_grid(config: Config, frequencies=None, formulations=FORMULATIONS,
     if own:
         bar = _bar(progress, len(modes) * len(formulations) * len(frequencies), "grid")
     rows = []
+    points = [(mode, form, f) for mode in modes for form in formulations for f in frequencies]
+    forced = [any(abs(f - g) < 1e-9 for g in forces_at) for _, _, f in points]
+    # every point without force diagnostics in one compiled, parallel batch (pecfin.batch);
+    # its metrics equal run_point's
+    todo = [i for i, fz in enumerate(forced) if not fz]
+    batched = dict(zip(todo, run_points(
+        [config.replace({"actuation.mode": points[i][0], "actuation.frequency": points[i][2],
+                         "simulation.formulation": points[i][1]}) for i in todo],
+        output_rate=config.simulation.output_rate))) if todo else {}
     try:
-        for mode in modes:
-            for form in formulations:
-                for f in frequencies:
-                    bar.set_postfix_str(f"{config.name}: {mode} {form} {f:g} Hz")
-                    rows.append(measure(config, mode, f, form,
-                                        forces=any(abs(f - g) < 1e-9 for g in forces_at)))
-                    bar.update(1)
+        for i, (mode, form, f) in enumerate(points):
+            bar.set_postfix_str(f"{config.name}: {mode} {form} {f:g} Hz")
+            rows.append(_row(mode, f, form, batched[i]) if i in batched
+                        else measure(config, mode, f, form, forces=forced[i]))
+            bar.update(1)
     finally:
         if own:
             bar.close()

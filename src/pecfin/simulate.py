@@ -206,8 +206,15 @@ def stroke_switch_times(model, t0: float, t1: float) -> np.ndarray:
 
 
 #: the compiled solver's status codes (pecfin.integrator.solve)
-_STATUS = {1: "too many steps", 2: "step size collapsed", 3: "non-finite state or derivative"}
-MAX_STEPS = 50_000_000
+_STATUS = {1: "too many steps (the run is stiffer than its tolerances allow)",
+           2: "step size collapsed", 3: "non-finite state or derivative"}
+MAX_STEPS = 50_000_000           # batch kernel's cap; single runs use max_steps_for(duration)
+
+
+def max_steps_for(duration: float) -> int:
+    """Step budget of a run: default runs take ~30 steps per simulated second and rtol = 1e-10
+    runs ~700; beyond 20,000 per second the run is stopped as too stiff for its tolerances."""
+    return int(100_000 + 20_000 * duration)
 
 
 def _first_divergence(t, y, n_fin):
@@ -226,7 +233,8 @@ def _integrate_compiled(model, y0, t_out, sim, n_fin):
     stops = stroke_switch_times(model, float(t_out[0]), float(t_out[-1]))
     start = time.perf_counter()
     status, out, stats, t_last, y_last = _radau_solve(
-        rhs, float(t_out[0]), y0, t_out, model.p, sim.rtol, sim.atol, 0.0, MAX_STEPS, stops)
+        rhs, float(t_out[0]), y0, t_out, model.p, sim.rtol, sim.atol, 0.0,
+        max_steps_for(float(t_out[-1] - t_out[0])), stops)
     wall = time.perf_counter() - start
     i = _first_divergence(t_out, out, n_fin)
     if i is not None and np.all(np.isfinite(out[i])):

@@ -1,0 +1,147 @@
+"""pecfin's speed, measured against a straightforward baseline in the same run.
+
+    python benchmarks/run.py            # the table
+    python benchmarks/run.py --json     # one JSON object
+    python benchmarks/run.py --quick    # shorter baseline and smaller batches
+
+Baseline: the same equations as vectorised NumPy (pecfin.reference with numba disabled)
+integrated by scipy's solve_ivp(method="BDF", rtol=1e-6), in a subprocess
+(benchmarks/baseline.py). Fast path: pecfin.simulate at its defaults (compiled right-hand
+side, compiled Radau IIA). Compile time is measured in a fresh process with an empty cache.
+"""
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def _sub(code, env=None):
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**os.environ, **(env or {})}, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def baseline(duration):
+    out = subprocess.run([sys.executable, os.path.join(HERE, "baseline.py"), "--duration",
+                          str(duration)], capture_output=True, text=True, check=True,
+                         env={**os.environ, "NUMBA_DISABLE_JIT": "1"})
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def compile_time():
+    """Import + first 60 s simulation in a fresh process with an empty numba cache."""
+    code = ("import time, json; t = time.perf_counter(); import pecfin; "
+            "r = pecfin.simulate(duration=60.0); "
+            "print(json.dumps({'first_run_s': time.perf_counter() - t, 'sim_s': r.wall_s}))")
+    with tempfile.TemporaryDirectory() as d:
+        cold = _sub(code, {"NUMBA_CACHE_DIR": d})
+        warm = _sub(code, {"NUMBA_CACHE_DIR": d})
+    return cold, warm
+
+
+def best(f, repeat=5):
+    times = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        f()
+        times.append(time.perf_counter() - t)
+    return min(times)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args(argv)
+    import numpy as np
+
+    import pecfin
+    from pecfin.batch import run_batch
+    from pecfin.experiments import run_point
+
+    T = 60.0
+    cfg = pecfin.preset("aim2013")
+    base = baseline(20.0 if args.quick else T)
+    base_60 = base["wall_s"] * T / base["duration_s"]
+
+    pecfin.simulate(cfg, duration=2.0)                       # warm up
+    fast = best(lambda: pecfin.simulate(cfg, duration=T))
+    res = pecfin.simulate(cfg, duration=T)
+    cold, warm = compile_time()
+
+    # accuracy of the defaults against rtol = 1e-9
+    acc = {}
+    for mode, key in (("forward", "speed_m_s"), ("turn-left", "turn_period_s"),
+                      ("turn-left", "turn_radius_m")):
+        a, _ = run_point(cfg, mode, 1.5)
+        b, _ = run_point(cfg, mode, 1.5, rtol=1e-9, atol=1e-12)
+        acc[f"{mode} {key}"] = abs(a[key] / b[key] - 1)
+
+    # batches: frequency x stiffness x stroke-angle grids, 30 s swims
+    sizes = [10, 100, 1000] if args.quick else [10, 100, 1000, 10000]
+    rng = np.random.default_rng(0)
+    batch = {}
+    for N in sizes:
+        f = rng.uniform(0.75, 2.0, N)
+        ei = 7.8e-5 * 10 ** rng.uniform(-0.5, 0.5, N)
+        ang = rng.uniform(30.0, 60.0, N)
+        t = time.perf_counter()
+        configs = [cfg.replace({"actuation.frequency": float(f[i]),
+                                "fins.bending_stiffness": float(ei[i]),
+                                "actuation.power_end": float(ang[i])}) for i in range(N)]
+        t_build = time.perf_counter() - t
+        if N == sizes[0]:
+            run_batch(configs[:2], duration=30.0)           # compile
+        t = time.perf_counter()
+        out = run_batch(configs, duration=30.0)
+        t_run = time.perf_counter() - t
+        ok = sum(1 for o in out if o.get("speed_m_s") is not None or not o.get("error"))
+        batch[N] = {"configs_per_s": N / (t_run + t_build), "run_s": t_run, "build_s": t_build,
+                    "realtime_per_core": N * 30.0 / t_run / (os.cpu_count() or 1), "ok": ok}
+
+    # reproduce: the full default grid, both formulations (computation, after warm-up)
+    from pecfin.experiments import reproduce
+    with tempfile.TemporaryDirectory() as d:
+        reproduce(cfg, out_dir=d, sensitivity=False, printed=False, progress=False)
+        t = time.perf_counter()
+        reproduce(cfg, out_dir=d, sensitivity=False, printed=False, progress=False)
+        rep = time.perf_counter() - t
+
+    out = {
+        "baseline_wall_s_60s": base_60, "fast_wall_s_60s": fast,
+        "realtime_factor": T / fast, "speedup_vs_baseline": base_60 / fast,
+        "steps": res.n_steps, "rhs_calls": res.n_rhs,
+        "compile_cold_s": cold["first_run_s"], "first_run_warm_cache_s": warm["first_run_s"],
+        "accuracy_vs_rtol_1e-9": acc,
+        "batch": batch, "batch_configs_per_s": batch[sizes[-1]]["configs_per_s"],
+        "reproduce_wall_s": rep, "cores": os.cpu_count(),
+    }
+    if args.json:
+        print(json.dumps(out))
+        return
+    print(f"pecfin {pecfin.__version__} benchmarks on {os.cpu_count()} cores")
+    print(f"{'one 60 s forward swim (aim2013, 1.5 Hz)':44s} {'wall [s]':>10s} {'x real time':>12s}")
+    print(f"{'  baseline: NumPy RHS + solve_ivp BDF 1e-6':44s} {base_60:10.3f} {T / base_60:12.1f}"
+          + ("  (from a 20 s run)" if args.quick else ""))
+    print(f"{'  pecfin (compiled RHS + Radau IIA, rtol 1e-4)':44s} {fast:10.4f} {T / fast:12.0f}")
+    print(f"  speed-up vs baseline: {base_60 / fast:.0f}x   ({res.n_steps} steps, {res.n_rhs} RHS calls)")
+    print(f"  compile: {cold['first_run_s']:.1f} s on an empty cache; first run with a warm "
+          f"cache {warm['first_run_s']:.2f} s (import included)")
+    print("accuracy of the defaults vs rtol 1e-9 (relative):")
+    for k, v in acc.items():
+        print(f"  {k:28s} {v:.2e}")
+    print(f"{'batch of 30 s swims':20s} {'N':>6s} {'configs/s':>10s} {'run [s]':>8s} "
+          f"{'build [s]':>9s} {'x real time per core':>21s}")
+    for N, b in batch.items():
+        print(f"{'':20s} {N:6d} {b['configs_per_s']:10.1f} {b['run_s']:8.2f} {b['build_s']:9.2f} "
+              f"{b['realtime_per_core']:21.0f}")
+    print(f"pecfin reproduce, full default grid, both formulations, after warm-up: {rep:.2f} s")
+
+
+if __name__ == "__main__":
+    main()

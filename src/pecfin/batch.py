@@ -1,0 +1,158 @@
+"""Many configurations at once: one compiled, parallel loop over the batch.
+
+Each configuration is integrated by the same compiled Radau IIA core as
+:func:`pecfin.simulate` (so results agree with single runs), but only the states at the
+cycle starts are kept: exactly what the stroboscopic metrics need. The batch is processed in
+chunks, so memory stays flat in N. Threads: numba's (``numba.set_num_threads``), all cores by
+default.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import prange, types
+
+from . import layout as L
+from .config import Config
+from .dynamics import rhs
+from .integrator import _RHS_TYPE, _radau5
+from .metrics import summary
+from .model import build_model
+from .simulate import MAX_STEPS, SimulationResult, output_times, stroke_switch_times
+from ._jit import numba
+
+_KERNEL_SIGNATURE = types.void(
+    _RHS_TYPE, types.float64[::1], types.float64[:, ::1], types.float64[:, ::1],
+    types.int64[::1], types.float64[:, ::1], types.float64[:, ::1], types.int64[::1],
+    types.float64, types.float64[::1], types.float64[:, :, ::1], types.int64[::1],
+    types.int64[:, ::1])
+
+
+def _kernel_py(f, t0, y0, t_out, n_out, p, stops, n_stops, rtol, atol, y_out, status, stats):
+    for b in prange(y0.shape[0]):
+        st, tl, yl = _radau5(f, t0[b], y0[b], t_out[b, :n_out[b]], p[b], rtol, atol, 0.0,
+                             MAX_STEPS, stops[b, :n_stops[b]], y_out[b, :n_out[b]], stats[b])
+        status[b] = st
+
+
+_kernel = numba.njit(_KERNEL_SIGNATURE, parallel=True, cache=True)(_kernel_py)
+
+
+def _pad(rows, fill):
+    width = max(len(r) for r in rows)
+    out = np.full((len(rows), max(width, 1)), fill, dtype=float)
+    for i, r in enumerate(rows):
+        out[i, :len(r)] = r
+    return out
+
+
+def integrate_cycles(models, durations, states0=None, t0s=None, rtol=None, atol=None,
+                     output_rate=None):
+    """Integrate models (all with the same state size) and return their states at every cycle
+    start in [t0, t0 + duration] (and on a grid at ``output_rate`` [Hz] if given): a list of
+    (times, states, status) per model."""
+    B = len(models)
+    t0s = np.zeros(B) if t0s is None else np.asarray(t0s, float)
+    y0 = np.array([m.initial_state() if states0 is None else states0[i]
+                   for i, m in enumerate(models)], dtype=float)
+    if states0 is None:
+        y0 = np.hstack([y0, np.zeros((B, L.EXTRA_ENERGY))])
+    times, stops = [], []
+    for m, t0, d in zip(models, t0s, durations):
+        tc = m.cycle
+        if output_rate:
+            times.append(output_times(t0, d, output_rate, tc))
+            stops.append(stroke_switch_times(m, t0, t0 + d))
+            continue
+        k = np.arange(math.ceil(t0 / tc - 1e-9), math.floor((t0 + d) / tc + 1e-9) + 1)
+        t = np.union1d(k * tc, [t0, t0 + d])
+        times.append(t[(t >= t0) & (t <= t0 + d)])
+        stops.append(stroke_switch_times(m, t0, t0 + d))
+    n_out = np.array([t.size for t in times], dtype=np.int64)
+    T = _pad([t for t in times], np.nan)
+    for i, t in enumerate(times):
+        T[i, t.size:] = t[-1]
+    S = _pad(stops, np.inf)
+    n_stops = np.array([s.size for s in stops], dtype=np.int64)
+    P = _pad([m.p for m in models], 0.0)
+    sim = models[0].config.simulation
+    rtol = sim.rtol if rtol is None else rtol
+    atol = np.full(y0.shape[1], sim.atol if atol is None else atol)
+    y_out = np.full((B, T.shape[1], y0.shape[1]), np.nan)
+    status = np.zeros(B, dtype=np.int64)
+    stats = np.zeros((B, 5), dtype=np.int64)
+    _kernel(rhs, np.ascontiguousarray(t0s), np.ascontiguousarray(y0), T, n_out, P, S, n_stops,
+            float(rtol), atol, y_out, status, stats)
+    return [(times[i], y_out[i, :n_out[i]], int(status[i])) for i in range(B)]
+
+
+def run_batch(configs, *, duration=None, chunk: int = 256, until_steady: bool = True,
+              min_cycles: int = 15, max_cycles: int = 120, output_rate=None) -> list[dict]:
+    """Steady metrics of many configurations (each with its own mode and frequency).
+
+    Like :func:`pecfin.experiments.run_point` for each: from rest, ``max(60 s, min_cycles)``
+    cycles, extended by the same again while the metrics are not steady (``until_steady``),
+    up to ``max_cycles``. With ``duration`` every run has that fixed length. Only the cycle
+    starts are kept, unless ``output_rate`` [Hz] asks for a grid (then forward runs also get
+    ``time_to_0_5m_s``, as single runs do). Returns one metrics dict per config, in order
+    (``error`` set where the run failed).
+    """
+    configs = list(configs)
+    out: list[dict | None] = [None] * len(configs)
+    for start in range(0, len(configs), chunk):
+        idx = list(range(start, min(start + chunk, len(configs))))
+        models = [build_model(configs[i]) for i in idx]
+        groups: dict[int, list[int]] = {}
+        for j, m in enumerate(models):
+            groups.setdefault(m.n_state, []).append(j)
+        for members in groups.values():
+            ms = [models[j] for j in members]
+            for j, met in zip(members, _run_group(ms, duration, until_steady, min_cycles,
+                                                  max_cycles, output_rate)):
+                out[idx[j]] = met
+    return out
+
+
+def _run_group(models, duration, until_steady, min_cycles, max_cycles, output_rate):
+    chunks = [duration if duration is not None else max(60.0, min_cycles * m.cycle)
+              for m in models]
+    res = integrate_cycles(models, chunks, output_rate=output_rate)
+    done = [None] * len(models)
+    hist = [(t, s) for t, s, _ in res]
+    status = [st for _, _, st in res]
+    while True:
+        again = []
+        for i, m in enumerate(models):
+            if done[i] is not None:
+                continue
+            t, s = hist[i]
+            if status[i] != 0 or not np.all(np.isfinite(s)):
+                done[i] = {"error": f"simulation failed (solver status {status[i]})", "notes": []}
+                continue
+            r = SimulationResult(t=t, state=s, model=m, wall_s=0.0, solver="radau5")
+            met = summary(r)
+            if not output_rate:
+                met.pop("time_to_0_5m_s", None)        # needs more than the cycle starts
+            if met["notes"] and until_steady and duration is None \
+                    and t[-1] < max_cycles * m.cycle - 1e-9:
+                again.append(i)
+            else:
+                done[i] = met
+        if not again:
+            return done
+        more = integrate_cycles([models[i] for i in again],
+                                [min(chunks[i], max_cycles * models[i].cycle - hist[i][0][-1])
+                                 for i in again],
+                                states0=[hist[i][1][-1] for i in again],
+                                t0s=[hist[i][0][-1] for i in again], output_rate=output_rate)
+        for i, (t, s, st) in zip(again, more):
+            hist[i] = (np.concatenate([hist[i][0], t[1:]]), np.vstack([hist[i][1], s[1:]]))
+            status[i] = st
+
+
+def configs_for(base: Config, mode: str, frequencies, formulation=None) -> list[Config]:
+    """The config of each frequency, for one mode (and formulation)."""
+    extra = {"simulation.formulation": formulation} if formulation else {}
+    return [base.replace({"actuation.mode": mode, "actuation.frequency": float(f), **extra})
+            for f in frequencies]
