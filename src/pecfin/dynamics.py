@@ -128,11 +128,14 @@ def evaluate(t, y, p, servo):
     F0x, F0y, M0 = 0.0, 0.0, 0.0          # paper formulation: the fins' load on the body
 
     nb = 0 if paper else 3                 # body columns in a fin's compact block
-    e1x, e1y, e2x, e2y = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    px, py, F1, F2 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
-    g1, g2, gw = np.empty(nb + n), np.empty(nb + n), np.empty(nb + n)
-    Mc = np.empty((nb + n, nb + n))
-    Qc = np.empty(nb + n)
+    nc = nb + n
+    ws = np.empty(10 * n + 4 * nc + nc * nc)   # one workspace, viewed below
+    sn, cs = ws[0:n], ws[n:2 * n]
+    e1x, e1y, e2x, e2y = ws[2 * n:3 * n], ws[3 * n:4 * n], ws[4 * n:5 * n], ws[5 * n:6 * n]
+    px, py, F1, F2 = ws[6 * n:7 * n], ws[7 * n:8 * n], ws[8 * n:9 * n], ws[9 * n:10 * n]
+    o = 10 * n
+    g1, g2, gw, Qc = ws[o:o + nc], ws[o + nc:o + 2 * nc], ws[o + 2 * nc:o + 3 * nc], ws[o + 3 * nc:o + 4 * nc]
+    Mc = ws[o + 4 * nc:].reshape((nc, nc))
     for f in range(nf):
         sigma = 1.0 - 2.0 * f                                   # +1 left, -1 right
         th = y[L.BODY + f * n:L.BODY + (f + 1) * n]
@@ -142,8 +145,8 @@ def evaluate(t, y, p, servo):
         # chain geometry (fin.chain_geometry): span e1 = s, e2 = z x s, pivots A_i
         ax, ay = root_x, sigma * root_y
         for i in range(n):
-            sn, cs = np.sin(th[i]), np.cos(th[i])
-            e1x[i], e1y[i], e2x[i], e2y[i] = -sn, sigma * cs, -sigma * cs, -sn
+            sn[i], cs[i] = np.sin(th[i]), np.cos(th[i])
+            e1x[i], e1y[i], e2x[i], e2y[i] = -sn[i], sigma * cs[i], -sigma * cs[i], -sn[i]
             px[i], py[i] = ax, ay
             ax += l * e1x[i]
             ay += l * e1y[i]
@@ -155,8 +158,8 @@ def evaluate(t, y, p, servo):
             P1, P2, Sc, Ss = 0.0, 0.0, 0.0, 0.0
             g1[:], g2[:], gw[:] = 0.0, 0.0, 0.0
             for j in range(i):
-                d = th[i] - th[j]
-                sd, cd = l * np.sin(d), l * np.cos(d)
+                sd = l * (sn[i] * cs[j] - cs[i] * sn[j])         # l sin(theta_i - theta_j)
+                cd = l * (cs[i] * cs[j] + sn[i] * sn[j])         # l cos(theta_i - theta_j)
                 P1 += sd * om[j]
                 P2 += cd * om[j]
                 Sc += cd * om[j] * om[j]
