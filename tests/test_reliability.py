@@ -144,3 +144,40 @@ def test_same_config_same_result_and_provenance():
     assert np.array_equal(a.state, b.state) and np.array_equal(a.t, b.t)
     assert a.version == pecfin.__version__ and a.formulation == "coupled"
     assert a.config == BASE.replace({"actuation.mode": "turn-right", "simulation.duration": 3.0})
+
+
+def test_an_hour_of_swimming_stays_bounded_and_steady():
+    """Straight swimming is directionally stable (test below), so an hour keeps the cycle-
+    averaged speed at its steady value and the fins in range."""
+    from pecfin.metrics import per_cycle, steady_speed
+    res = pecfin.simulate(BASE, mode="forward", frequency=1.5, duration=3600.0,
+                          t_eval=np.arange(0.0, 3600.0 + 1e-9, 2.0))
+    speeds = per_cycle(res)["chord"] / res.cycle
+    steady = steady_speed(pecfin.simulate(BASE, frequency=1.5, duration=120.0)).value
+    assert np.all(np.isfinite(res.state))
+    np.testing.assert_allclose(speeds[-100:], steady, rtol=1e-3)
+    assert np.max(np.abs(res.state[:, L.BODY:L.BODY + 6])) < math.radians(60.0)
+    assert np.max(np.abs(res.psi)) < 1e-6 and np.max(np.abs(res.Y)) < 1e-6
+
+
+@pytest.mark.parametrize("formulation", ["coupled", "paper"])
+def test_straight_swimming_is_directionally_stable(formulation):
+    """Floquet multipliers of the periodic orbit (X, Y, psi excluded): all inside the unit
+    circle; the sway-yaw ones are reported in the issue notes."""
+    from pecfin.stability import floquet
+    F = floquet(BASE, 1.5, formulation)
+    assert F.stable and F.growth_rate < 0
+    assert F.sway_yaw.size >= 2 and np.max(np.abs(F.sway_yaw)) < 1.0
+    assert np.any(np.abs(F.sway_yaw) > 0.1)                # a slow sway-yaw mode exists
+
+
+def test_stroboscopic_radius_matches_a_circle_fit_over_whole_turns():
+    from pecfin.metrics import circle_fit, cycle_states, steady_turn
+    res = pecfin.simulate(BASE, mode="turn-left", frequency=2.0, duration=240.0)
+    period, radius = steady_turn(res)
+    t, s = cycle_states(res)
+    late = t > 240.0 - 2 * period.value                    # about two whole steady turns
+    assert late.sum() > 20
+    _, _, R = circle_fit(s[late, L.X], s[late, L.Y])
+    assert R == pytest.approx(radius.value, rel=1e-3)
+    assert 240.0 / period.value > 5                         # several whole turns simulated
