@@ -197,17 +197,21 @@ def test_dask_cluster_gives_the_same_dataset(cfg, reference):
     _same(ds, reference)
 
 
-def test_kill9_and_ctrl_c_then_resume(cfg, reference, tmp_path, capsys):
+def test_kill9_and_ctrl_c_then_resume(cfg, tmp_path, capsys):
     """Ctrl-C, then kill -9 of a resumed run, then --resume: the result equals an
     uninterrupted sweep and no journaled point runs again."""
     from pecfin.cli import main
+    # points slow enough (~0.7 s each: 20 s at rtol 1e-10) to interrupt a sweep half-way
+    slow_duration = 20.0
+    cfg = cfg.replace({"simulation.rtol": 1e-10, "simulation.atol": 1e-13})
+    reference = sweep(cfg, "forward", GRID, duration=slow_duration, workers=2, progress=False)
     toml = tmp_path / "robot.toml"
     cfg.save(toml)
     assert pecfin.load_config(toml).to_dict() == cfg.to_dict()
     out = tmp_path / "map.nc"
     jpath = journal_path(out)
     args = ["sweep", "--config", str(toml), "--set", "fins.bending_stiffness=5e-5,7.8e-5,1.2e-4",
-            "--set", "actuation.frequency=5,6", "--duration", str(DURATION), "--out", str(out),
+            "--set", "actuation.frequency=5,6", "--duration", str(slow_duration), "--out", str(out),
             "--no-progress"]
 
     def start(extra=(), log=None):

@@ -255,7 +255,8 @@ def _fail(t, y, cause, n_fin):
 
 
 def _integrate_scipy(model, y0, t_out, sim, n_fin):
-    """Step scipy's Radau/BDF/LSODA, checking every accepted step for divergence."""
+    """Step scipy's Radau/BDF/LSODA, checking every accepted step for divergence. A Python
+    callable profile cannot enter compiled code: 'radau5' then means scipy's Radau."""
     from scipy.integrate import BDF, LSODA, Radau
     p = model.p
     servo = model.servo
@@ -276,7 +277,8 @@ def _integrate_scipy(model, y0, t_out, sim, n_fin):
     j = 1
     start = time.perf_counter()
     with np.errstate(all="ignore"):
-        solver = {"Radau": Radau, "BDF": BDF, "LSODA": LSODA}[sim.solver](
+        method = {"Radau": Radau, "BDF": BDF, "LSODA": LSODA}.get(sim.solver, Radau)
+        solver = method(
             fun, float(t_out[0]), y0, float(t_out[-1]), rtol=sim.rtol, atol=sim.atol,
             **({} if sim.solver == "LSODA" else {"jac": jac}))
         steps = 0
@@ -304,7 +306,7 @@ def _integrate_scipy(model, y0, t_out, sim, n_fin):
                 j = k
     wall = time.perf_counter() - start
     return SimulationResult(t=t_out.copy(), state=out, model=model, wall_s=wall,
-                            solver=sim.solver, n_steps=steps, n_rhs=int(solver.nfev))
+                            solver=method.__name__, n_steps=steps, n_rhs=int(solver.nfev))
 
 
 def concatenate(first: SimulationResult, second: SimulationResult) -> SimulationResult:
