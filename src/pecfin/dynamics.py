@@ -80,6 +80,37 @@ def _spd_solve(A, b):
 
 
 @jit
+def body_kirchhoff(M, Q, u, v, r, mx, my, iz, yr, fx, fy, md):
+    """The body's part of M and Q: Kirchhoff's equations in body axes (MODEL.md 3, D5) with
+    K0 = [[m_x, 0, 0], [0, m_y, Y_rdot], [0, Y_rdot, I_z]] and the forces (f_x, f_y, M_D)."""
+    M[0, 0], M[1, 1], M[2, 2], M[1, 2], M[2, 1] = mx, my, iz, yr, yr
+    mu0, mu1 = mx * u, my * v + yr * r
+    Q[0] += fx + r * mu1
+    Q[1] += fy - r * mu0
+    Q[2] += md - (u * mu1 - v * mu0)
+
+
+@jit
+def printed_body_equations(dy, u, v, r, mb, mx, my, iz, fx, fy, tz):
+    """Eqs. (3)-(5) as printed (the paper formulation, D8), loaded by Eqs. (32)-(34)."""
+    dy[L.U] = ((mb - my) * v * r + fx) / mx
+    dy[L.V] = (-(mx - mb) * u * r + fy) / my
+    dy[L.R] = tz / iz
+
+
+@jit
+def kinematics_and_energy(dy, y, diag, n_base):
+    """Eqs. (6)-(8), and the energy integrals' rates when the state carries them."""
+    u, v, r, psi = y[L.U], y[L.V], y[L.R], y[L.PSI]
+    c, s = np.cos(psi), np.sin(psi)
+    dy[L.X] = u * c - v * s
+    dy[L.Y] = u * s + v * c
+    dy[L.PSI] = r
+    if y.shape[0] == n_base + L.EXTRA_ENERGY:
+        dy[n_base], dy[n_base + 1], dy[n_base + 2], dy[n_base + 3] = diag[6], diag[7], diag[8], diag[9]
+
+
+@jit
 def evaluate(t, y, p, servo):
     """State derivative and diagnostics at (t, y) for servo = (th0_L, thd0_L, th0_R, thd0_R).
 
@@ -93,7 +124,7 @@ def evaluate(t, y, p, servo):
     n, k = int(p[L.N_SEG]), int(p[L.N_QUAD])
     fins = p[L.FINS] == 1.0
     paper = p[L.FORM] == 1.0
-    u, v, r, psi = y[L.U], y[L.V], y[L.R], y[L.PSI]
+    u, v, r = y[L.U], y[L.V], y[L.R]
     rho, l, chord = p[L.RHO], p[L.SEGLEN], p[L.CHORD]
     m1, m2, kc, ki, mp = p[L.KM1], p[L.KM2], p[L.KC], p[L.KI], p[L.MP]
     KS = p[L.HEADER:L.HEADER + n]
@@ -119,12 +150,7 @@ def evaluate(t, y, p, servo):
     M = np.zeros((ndof, ndof))
     Q = np.zeros(ndof)
     if not paper:
-        # Kirchhoff's equations of the body (MODEL.md 3, D5): K0 = [[mx,0,0],[0,my,Y],[0,Y,Iz]]
-        M[0, 0], M[1, 1], M[2, 2], M[1, 2], M[2, 1] = mx, my, iz, yr, yr
-        mu0, mu1 = mx * u, my * v + yr * r
-        Q[0] = fx + r * mu1
-        Q[1] = fy - r * mu0
-        Q[2] = md - (u * mu1 - v * mu0)
+        body_kirchhoff(M, Q, u, v, r, mx, my, iz, yr, fx, fy, md)
     F0x, F0y, M0 = 0.0, 0.0, 0.0          # paper formulation: the fins' load on the body
 
     nb = 0 if paper else 3                 # body columns in a fin's compact block
@@ -255,22 +281,13 @@ def evaluate(t, y, p, servo):
             M0 += root_x * fy0 - sigma * root_y * fx0
 
     if paper:
-        # Eqs. (3)-(5) as printed, loaded by Eqs. (32)-(34)
-        dy[L.U] = ((mb - my) * v * r + fx + F0x) / mx
-        dy[L.V] = (-(mx - mb) * u * r + fy + F0y) / my
-        dy[L.R] = (md + M0) / iz
+        printed_body_equations(dy, u, v, r, mb, mx, my, iz, fx + F0x, fy + F0y, md + M0)
     else:
         nudot = _spd_solve(M, Q)
         dy[L.U], dy[L.V], dy[L.R] = nudot[0], nudot[1], nudot[2]
         if fins:
             dy[L.BODY + 2 * n:L.BODY + 4 * n] = nudot[3:]
-    # kinematics, Eqs. (6)-(8)
-    c, s = np.cos(psi), np.sin(psi)
-    dy[L.X] = u * c - v * s
-    dy[L.Y] = u * s + v * c
-    dy[L.PSI] = r
-    if y.shape[0] == n_base + L.EXTRA_ENERGY:
-        dy[n_base], dy[n_base + 1], dy[n_base + 2], dy[n_base + 3] = diag[6], diag[7], diag[8], diag[9]
+    kinematics_and_energy(dy, y, diag, n_base)
     return dy, diag
 
 

@@ -12,7 +12,7 @@ import numpy as np
 from . import layout as L
 from ._jit import jit
 from .actuation import servo_angles
-from .dynamics import _joint_torques
+from .dynamics import _joint_torques, body_kirchhoff, kinematics_and_energy, printed_body_equations
 from .fin import chain_geometry, twist_bias, twist_jacobian
 from .hydro.blade_element import segment_forces
 from .hydro.body_forces import body_forces
@@ -30,7 +30,7 @@ def evaluate_reference(t, y, p, servo):
     n, k = int(p[L.N_SEG]), int(p[L.N_QUAD])
     fins = p[L.FINS] == 1.0
     paper = p[L.FORM] == 1.0
-    u, v, r, psi = y[L.U], y[L.V], y[L.R], y[L.PSI]
+    u, v, r = y[L.U], y[L.V], y[L.R]
     rho, l, chord = p[L.RHO], p[L.SEGLEN], p[L.CHORD]
     m1, m2, kc, ki, mp = p[L.KM1], p[L.KM2], p[L.KC], p[L.KI], p[L.MP]
     KS = p[L.HEADER:L.HEADER + n]
@@ -60,12 +60,7 @@ def evaluate_reference(t, y, p, servo):
     M = np.zeros((ndof, ndof))
     Q = np.zeros(ndof)
     if not paper:
-        # Kirchhoff's equations of the body (MODEL.md 3, D5): K0 = [[mx,0,0],[0,my,Y],[0,Y,Iz]]
-        M[0, 0], M[1, 1], M[2, 2], M[1, 2], M[2, 1] = mx, my, iz, yr, yr
-        mu0, mu1 = mx * u, my * v + yr * r
-        Q[0] = fx + r * mu1
-        Q[1] = fy - r * mu0
-        Q[2] = md - (u * mu1 - v * mu0)
+        body_kirchhoff(M, Q, u, v, r, mx, my, iz, yr, fx, fy, md)
     F0x, F0y, M0 = 0.0, 0.0, 0.0          # paper formulation: fins' load on the body
 
     for f in range(nf):
@@ -127,22 +122,13 @@ def evaluate_reference(t, y, p, servo):
         dy[L.BODY + f * n:L.BODY + (f + 1) * n] = om
 
     if paper:
-        # Eqs. (3)-(5) as printed, loaded by Eqs. (32)-(34)
-        dy[L.U] = ((mb - my) * v * r + fx + F0x) / mx
-        dy[L.V] = (-(mx - mb) * u * r + fy + F0y) / my
-        dy[L.R] = (md + M0) / iz
+        printed_body_equations(dy, u, v, r, mb, mx, my, iz, fx + F0x, fy + F0y, md + M0)
     else:
         nudot = np.linalg.solve(M, Q)
         dy[L.U], dy[L.V], dy[L.R] = nudot[0], nudot[1], nudot[2]
         if fins:
             dy[L.BODY + 2 * n:L.BODY + 4 * n] = nudot[3:]
-    # kinematics, Eqs. (6)-(8)
-    c, s = np.cos(psi), np.sin(psi)
-    dy[L.X] = u * c - v * s
-    dy[L.Y] = u * s + v * c
-    dy[L.PSI] = r
-    if y.shape[0] == n_base + L.EXTRA_ENERGY:
-        dy[n_base], dy[n_base + 1], dy[n_base + 2], dy[n_base + 3] = diag[6], diag[7], diag[8], diag[9]
+    kinematics_and_energy(dy, y, diag, n_base)
     return dy, diag
 
 
