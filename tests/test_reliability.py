@@ -72,6 +72,15 @@ def test_generated_configs_run_or_raise_pecfins_error(muts, drop_key):
     assert np.all(np.isfinite(res.state))
 
 
+def test_generated_cases_reach_both_outcomes(capsys):
+    """The generator above exercises valid configs (which simulate) and invalid ones."""
+    total = sum(counts.values())
+    with capsys.disabled():
+        print(f"\ngenerated configs: {total} ({counts['ran']} ran, {counts['config_error']} "
+              f"ConfigError, {counts['simulation_error']} SimulationError, 0 other exceptions)")
+    assert total >= N_CASES and counts["ran"] > 0 and counts["config_error"] > 0
+
+
 @settings(max_examples=max(N_CASES // 10, 50), deadline=None, derandomize=True)
 @given(st.text(max_size=60))
 def test_malformed_toml_raises_config_error(text):
