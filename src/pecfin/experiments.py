@@ -480,11 +480,22 @@ def sensitivities(config: Config, frequency: float = REFERENCE_FREQUENCY,
     start = time.perf_counter()
     table_notes = []
 
+    # every run of the table in one batch (pecfin.batch: parallel, equal to run_point)
+    perturbed = {name: _perturbed(base_cfg, name, rel_step) for name in parameters}
+    jobs = [(base_cfg, mode) for mode in modes]
+    for name in parameters:
+        for _, c in perturbed[name][4] or ():
+            if c is not base_cfg:
+                jobs += [(c, mode) for mode in modes]
+    found = run_points([c.replace({"actuation.mode": m, "actuation.frequency": float(frequency),
+                                   "simulation.formulation": formulation}) for c, m in jobs],
+                       min_cycles=min_cycles)
+    done = {(id(c), m): _row(m, frequency, formulation, met) for (c, m), met in zip(jobs, found)}
+
     def run(cfg, mode, label):
         bar.set_postfix_str(f"{label} {mode}")
-        row = measure(cfg, mode, frequency, formulation, min_cycles=min_cycles)
         bar.update(1)
-        return row
+        return done[(id(cfg), mode)]
 
     try:
         base = {}
@@ -495,7 +506,7 @@ def sensitivities(config: Config, frequency: float = REFERENCE_FREQUENCY,
                 table_notes.append(f"base {mode} run {row['status']}: " + "; ".join(row["notes"]))
         rows = []
         for name in parameters:
-            kind, unit, unit_size, x0, sides, notes = _perturbed(base_cfg, name, rel_step)
+            kind, unit, unit_size, x0, sides, notes = perturbed[name]
             out = {"parameter": name, "kind": kind, "unit": unit, "value": x0,
                    "value_unit": field_info(name)["unit"],
                    "step": (f"+-{100 * rel_step:g} %" if kind == "log" else
