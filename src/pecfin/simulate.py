@@ -157,8 +157,9 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
     Keyword arguments override the config's actuation and simulation fields. ``profile``
     replaces the strokes: a :class:`~pecfin.actuation.SampledProfile` or a callable
     ``fn(t) -> (theta_left, theta_right)`` in radians. ``energy`` (default) appends the
-    energy integrals of :mod:`pecfin.layout` to the state. ``state0`` and ``t0`` continue an earlier run
-    (the strokes' phase is absolute time); ``duration`` then counts from ``t0``.
+    energy integrals of :mod:`pecfin.layout` to the state. ``state0`` and ``t0`` continue an
+    earlier run (the strokes' phase is absolute time); ``duration`` then counts from ``t0``.
+    ``t_eval``: output times (starting at ``t0``) instead of the config's grid.
     Raises SimulationError if the run diverges.
     """
     if config is None:
@@ -188,6 +189,10 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
         t_out = output_times(t0, sim.duration, sim.output_rate, model.cycle)
     else:
         t_out = np.asarray(t_eval, float)
+        if t_out.ndim != 1 or t_out.size < 2 or not np.all(np.isfinite(t_out)) \
+                or np.any(np.diff(t_out) <= 0) or t_out[0] != t0:
+            raise ConfigError("t_eval", f"{t_out.size} times", f"finite, increasing times "
+                              f"starting at t0 = {t0:g} s")
     n_fin = model.n if model.fins else 0
     if sim.solver == "radau5" and not isinstance(model.profile, CallableProfile):
         return _integrate_compiled(model, y0, t_out, sim, n_fin)
