@@ -70,7 +70,7 @@ def integrate_cycles(models, durations, states0=None, t0s=None, rtol=None, atol=
         times.append(t[(t >= t0) & (t <= t0 + d)])
         stops.append(stroke_switch_times(m, t0, t0 + d))
     n_out = np.array([t.size for t in times], dtype=np.int64)
-    T = _pad([t for t in times], np.nan)
+    T = _pad(times, np.nan)
     for i, t in enumerate(times):
         T[i, t.size:] = t[-1]
     S = _pad(stops, np.inf)
