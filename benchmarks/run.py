@@ -74,13 +74,25 @@ def main(argv=None):
     res = pecfin.simulate(cfg, duration=T)
     cold, warm = compile_time()
 
-    # accuracy of the defaults against rtol = 1e-9
+    # accuracy of the defaults against rtol = 1e-9: at 1.5 Hz, and the worst case over
+    # 0.5-2 Hz in both formulations (steady metrics, from rest until steady)
     acc = {}
     for mode, key in (("forward", "speed_m_s"), ("turn-left", "turn_period_s"),
                       ("turn-left", "turn_radius_m")):
         a, _ = run_point(cfg, mode, 1.5)
         b, _ = run_point(cfg, mode, 1.5, rtol=1e-9, atol=1e-12)
         acc[f"{mode} {key}"] = abs(a[key] / b[key] - 1)
+    grid = [cfg.replace({"actuation.mode": m, "actuation.frequency": f,
+                         "simulation.formulation": form})
+            for form in ("coupled", "paper") for m in ("forward", "turn-left")
+            for f in (0.5, 1.0, 1.5, 2.0)]
+    fast_m = run_batch(grid)
+    tight_m = run_batch([c.replace({"simulation.rtol": 1e-9, "simulation.atol": 1e-12})
+                         for c in grid])
+    for key in ("speed_m_s", "turn_period_s", "turn_radius_m"):
+        acc[f"worst {key}, 0.5-2 Hz, both"] = max(abs(a[key] / b[key] - 1)
+                                                  for a, b in zip(fast_m, tight_m)
+                                                  if b.get(key) is not None)
 
     # batches: frequency x stiffness x stroke-angle grids, 30 s swims
     sizes = [10, 100, 1000] if args.quick else [10, 100, 1000, 10000]
@@ -132,9 +144,9 @@ def main(argv=None):
     print(f"  speed-up vs baseline: {base_60 / fast:.0f}x   ({res.n_steps} steps, {res.n_rhs} RHS calls)")
     print(f"  compile: {cold['first_run_s']:.1f} s on an empty cache; first run with a warm "
           f"cache {warm['first_run_s']:.2f} s (import included)")
-    print("accuracy of the defaults vs rtol 1e-9 (relative):")
+    print("accuracy of the defaults vs rtol 1e-9 (relative; 1.5 Hz unless said):")
     for k, v in acc.items():
-        print(f"  {k:28s} {v:.2e}")
+        print(f"  {k:36s} {v:.2e}")
     print(f"{'batch of 30 s swims':20s} {'N':>6s} {'configs/s':>10s} {'run [s]':>8s} "
           f"{'build [s]':>9s} {'x real time per core':>21s}")
     for N, b in batch.items():

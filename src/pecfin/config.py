@@ -133,7 +133,7 @@ class Simulation:
     solver: str = _p("radau5", "-", "integrator: 'radau5' (compiled Radau IIA, pecfin.integrator) "
                      "or scipy's 'Radau', 'BDF', 'LSODA'", choices=("radau5", "Radau", "BDF", "LSODA"))
     rtol: float = _p(1e-4, "-", "relative tolerance; steady speed, period and radius then agree "
-                     "with rtol = 1e-9 runs to ~1e-5 (benchmarks/run.py)", lo=1e-13, hi=1e-2)
+                     "with rtol = 1e-9 runs to < 3e-4 (benchmarks/run.py)", lo=1e-13, hi=1e-2)
     atol: float = _p(1e-6, "-", "absolute tolerance (SI units of each state)", lo=1e-15, hi=1e-2)
     output_rate: float = _p(100.0, "Hz", "samples per second of the stored time series",
                             lo=0.0, lo_open=True, hi=1.0e5)
