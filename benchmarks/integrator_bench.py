@@ -22,20 +22,15 @@ import numpy as np
 from numba import njit
 from scipy.integrate import solve_ivp
 
+from pecfin.actuation import stroke as servo_stroke
 from pecfin.integrator import solve
 
 
-@njit(cache=True)
+@njit
 def stroke(t, amp, t1):
-    """C1 stroke: -amp cos(pi t/t1) forward in t1, back as a cosine in 5 t1."""
-    period = 6.0 * t1
-    tau = t - period * np.floor(t / period)
-    if tau < t1:
-        w = np.pi / t1
-        return -amp * np.cos(w * tau), amp * w * np.sin(w * tau)
-    w = np.pi / (5.0 * t1)
-    s = tau - t1
-    return amp * np.cos(w * s), -amp * w * np.sin(w * s)
+    """C1 half-cosine strokes from -amp to amp in t1 and back in 5 t1: pecfin's own servo
+    profile (pecfin.actuation.stroke, D11) with f = 1/(2 t1)."""
+    return servo_stroke(t, 0.5 / t1, 5.0, -amp, amp)
 
 
 @njit(cache=True)

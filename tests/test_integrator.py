@@ -11,6 +11,7 @@ import pytest
 from numba import njit
 from scipy.integrate import solve_ivp
 
+from pecfin.actuation import stroke as servo_stroke
 from pecfin.integrator import STATS_FIELDS, solve, solve_batch
 
 N_STEPS, N_REJ, N_RHS, N_JAC, N_LU = range(5)
@@ -75,15 +76,9 @@ ROBERTSON_P = np.array([0.04, 1e4, 3e7])
 
 @njit
 def stroke(t, amp, t1):
-    """C1 half-cosine strokes: -amp cos(pi t/t1) forward in t1, back in 5 t1."""
-    period = 6.0 * t1
-    tau = t - period * np.floor(t / period)
-    if tau < t1:
-        w = np.pi / t1
-        return -amp * np.cos(w * tau), amp * w * np.sin(w * tau)
-    w = np.pi / (5.0 * t1)
-    s = tau - t1
-    return amp * np.cos(w * s), -amp * w * np.sin(w * s)
+    """C1 half-cosine strokes from -amp to amp in t1 and back in 5 t1: pecfin's own servo
+    profile (pecfin.actuation.stroke, D11) with f = 1/(2 t1)."""
+    return servo_stroke(t, 0.5 / t1, 5.0, -amp, amp)
 
 
 @njit

@@ -80,6 +80,15 @@ def _spd_solve(A, b):
 
 
 @jit
+def fin_arrays(p):
+    """n, k and the views of p's tail: K_S[n], K_D[n], quadrature nodes[k] and weights[k]."""
+    n, k = int(p[L.N_SEG]), int(p[L.N_QUAD])
+    h = L.HEADER
+    return (n, k, p[h:h + n], p[h + n:h + 2 * n], p[h + 2 * n:h + 2 * n + k],
+            p[h + 2 * n + k:h + 2 * n + 2 * k])
+
+
+@jit
 def body_kirchhoff(M, Q, u, v, r, mx, my, iz, yr, fx, fy, md):
     """The body's part of M and Q: Kirchhoff's equations in body axes (MODEL.md 3, D5) with
     K0 = [[m_x, 0, 0], [0, m_y, Y_rdot], [0, Y_rdot, I_z]] and the forces (f_x, f_y, M_D)."""
@@ -121,16 +130,12 @@ def evaluate(t, y, p, servo):
     Written as loops over segments and blade elements (fast when compiled); the same
     equations with dense Jacobians are :func:`pecfin.reference.evaluate_reference`.
     """
-    n, k = int(p[L.N_SEG]), int(p[L.N_QUAD])
+    n, k, KS, KD, nodes, weights = fin_arrays(p)
     fins = p[L.FINS] == 1.0
     paper = p[L.FORM] == 1.0
     u, v, r = y[L.U], y[L.V], y[L.R]
     rho, l, chord = p[L.RHO], p[L.SEGLEN], p[L.CHORD]
     m1, m2, kc, ki, mp = p[L.KM1], p[L.KM2], p[L.KC], p[L.KI], p[L.MP]
-    KS = p[L.HEADER:L.HEADER + n]
-    KD = p[L.HEADER + n:L.HEADER + 2 * n]
-    nodes = p[L.HEADER + 2 * n:L.HEADER + 2 * n + k]
-    weights = p[L.HEADER + 2 * n + k:L.HEADER + 2 * n + 2 * k]
     mx, my, iz, yr, mb = p[L.MX], p[L.MY], p[L.IZ], p[L.YR], p[L.MB]
     root_x, root_y = p[L.ROOTX], p[L.ROOTY]
 

@@ -329,6 +329,18 @@ def _initial_step(rhs, t0, y0, f0, p, t_span, atol, rtol):
 # The rhs is passed to the core as a first-class function (a C function
 # pointer) of one fixed signature, so the core is compiled once, cached to disk
 # and shared by every rhs; only the small ``solve`` wrappers are compiled per rhs.
+@njit(cache=True)
+def _next_boundary(t_stops, istop, t, t_end, tol):
+    """The next step boundary after t: the first stop beyond t + tol that lies before
+    t_end - tol, else t_end; returns (index of that stop, boundary)."""
+    nstops = t_stops.shape[0]
+    while istop < nstops and t_stops[istop] <= t + tol:
+        istop += 1
+    if istop < nstops and t_stops[istop] < t_end - tol:
+        return istop, t_stops[istop]
+    return istop, t_end
+
+
 RHS_SIGNATURE = types.float64[::1](types.float64, types.float64[::1], types.float64[::1])
 _RHS_TYPE = types.FunctionType(RHS_SIGNATURE)
 _CORE_SIGNATURE = types.Tuple((types.int64, types.float64, types.float64[::1]))(
@@ -383,14 +395,7 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
 
     # step boundaries: the sorted t_stops inside (t0, t_end), then t_end
     hmin_base = _HMIN_REL * abs(span)
-    nstops = t_stops.shape[0]
-    istop = 0
-    while istop < nstops and t_stops[istop] <= t + 100.0 * hmin_base:
-        istop += 1
-    if istop < nstops and t_stops[istop] < t_end - 100.0 * hmin_base:
-        tb = t_stops[istop]
-    else:
-        tb = t_end
+    istop, tb = _next_boundary(t_stops, 0, t, t_end, 100.0 * hmin_base)
     land = False
     nonfinite = False   # last failures came from non-finite rhs values
     landed = False      # since landing on a stop, no step accepted yet
@@ -668,12 +673,7 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
                 if t >= t_end:
                     return 0, t, y
                 # landed on a stop: continue with the step size before clipping
-                while istop < nstops and t_stops[istop] <= t + 100.0 * hmin_base:
-                    istop += 1
-                if istop < nstops and t_stops[istop] < t_end - 100.0 * hmin_base:
-                    tb = t_stops[istop]
-                else:
-                    tb = t_end
+                istop, tb = _next_boundary(t_stops, istop, t, t_end, 100.0 * hmin_base)
                 hnew = max(hnew, h_prop)
                 hnew = min(hnew, h_stop_hint)
                 land = False

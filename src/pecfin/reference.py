@@ -12,7 +12,7 @@ import numpy as np
 from . import layout as L
 from ._jit import jit
 from .actuation import servo_angles
-from .dynamics import _joint_torques, body_kirchhoff, kinematics_and_energy, printed_body_equations
+from .dynamics import _joint_torques, body_kirchhoff, fin_arrays, kinematics_and_energy, printed_body_equations
 from .fin import chain_geometry, twist_bias, twist_jacobian
 from .hydro.blade_element import segment_forces
 from .hydro.body_forces import body_forces
@@ -27,16 +27,12 @@ def evaluate_reference(t, y, p, servo):
     sum M_1 thetadot_0, joint dissipation sum K_D (dthetadot)^2, power given to the water
     -[sum dF.w + f_body.(u, v) + M_D r], and the servo power counting positive parts only.
     """
-    n, k = int(p[L.N_SEG]), int(p[L.N_QUAD])
+    n, k, KS, KD, nodes, weights = fin_arrays(p)
     fins = p[L.FINS] == 1.0
     paper = p[L.FORM] == 1.0
     u, v, r = y[L.U], y[L.V], y[L.R]
     rho, l, chord = p[L.RHO], p[L.SEGLEN], p[L.CHORD]
     m1, m2, kc, ki, mp = p[L.KM1], p[L.KM2], p[L.KC], p[L.KI], p[L.MP]
-    KS = p[L.HEADER:L.HEADER + n]
-    KD = p[L.HEADER + n:L.HEADER + 2 * n]
-    nodes = p[L.HEADER + 2 * n:L.HEADER + 2 * n + k]
-    weights = p[L.HEADER + 2 * n + k:L.HEADER + 2 * n + 2 * k]
     mx, my, iz, yr, mb = p[L.MX], p[L.MY], p[L.IZ], p[L.YR], p[L.MB]
 
     nf = 2 if fins else 0
