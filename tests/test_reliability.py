@@ -16,7 +16,8 @@ BASE = pecfin.preset("aim2013")
 N_CASES = int(os.environ.get("PECFIN_FUZZ_CASES", "10000"))
 KEYS = [(s, f.name) for s, cls in SECTIONS.items() for f in fields(cls)]
 
-values = st.one_of(
+scaled = st.tuples(st.just("scale"), st.floats(min_value=0.3, max_value=3.0))
+raw = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True),
     st.floats(min_value=-1e3, max_value=1e3),
     st.integers(min_value=-10**6, max_value=10**6),
@@ -25,10 +26,11 @@ values = st.one_of(
     st.lists(st.integers(), max_size=2), st.dictionaries(st.text(max_size=3), st.integers(), max_size=1),
     st.sampled_from(["forward", "turn-left", "coupled", "paper", "strip", "eq27", "Radau"]),
 )
-mutation = st.tuples(
-    st.one_of(st.sampled_from(KEYS), st.tuples(st.sampled_from(list(SECTIONS) + ["tail"]),
-                                               st.text(min_size=1, max_size=6))),
-    values)
+# half of the values scale the current one ("scale", x): mostly valid configs, which simulate
+values = st.booleans().flatmap(lambda b: scaled if b else raw)
+unknown_key = st.tuples(st.sampled_from(list(SECTIONS) + ["tail"]), st.text(min_size=1, max_size=6))
+keys = st.integers(0, 9).flatmap(lambda i: unknown_key if i == 0 else st.sampled_from(KEYS))
+mutation = st.tuples(keys, values)                      # one key in ten unknown
 counts = {"ran": 0, "config_error": 0, "simulation_error": 0}
 
 
@@ -51,6 +53,12 @@ def test_generated_configs_run_or_raise_pecfins_error(muts, drop_key):
     data = BASE.to_dict()
     names = []
     for (section, key), value in muts:
+        if isinstance(value, tuple):                    # ("scale", x): x times the current value
+            cur = data.get(section, {}).get(key)
+            if isinstance(cur, bool) or not isinstance(cur, (int, float)):
+                value = value[1]
+            else:
+                value = max(1, round(cur * value[1])) if isinstance(cur, int) else cur * value[1]
         data.setdefault(section, {})[key] = value
         names.append(f"{section}.{key}")
     if drop_key:
@@ -66,6 +74,8 @@ def test_generated_configs_run_or_raise_pecfins_error(muts, drop_key):
                                            "simulation.output_rate": 100.0}))
     except SimulationError as exc:
         counts["simulation_error"] += 1
+        if os.environ.get("PECFIN_FUZZ_SHOW"):
+            print("SIMERR", exc.cause, muts)
         assert exc.t is not None and exc.cause
         return
     counts["ran"] += 1
