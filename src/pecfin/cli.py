@@ -89,7 +89,7 @@ def _simulate(args) -> int:
         print(f"pecfin {res.version}: {res.mode} at {res.frequency:g} Hz, {res.formulation} "
               f"formulation, {res.t[-1]:g} s simulated in {res.wall_s:.3g} s")
         for k, v in out.items():
-            print(f"  {k:18s} {'not steady' if v is None else f'{v:.6g}'}")
+            print(f"  {k:24s} {'not steady' if v is None else f'{v:.6g}'}")
         for note in m["notes"]:
             print(f"  note: {note}")
         if args.out:

@@ -236,6 +236,8 @@ def _first_divergence(t, y, n_fin):
 def _integrate_compiled(model, y0, t_out, sim, n_fin):
     """The compiled Radau IIA solver on the compiled right-hand side."""
     stops = stroke_switch_times(model, float(t_out[0]), float(t_out[-1]))
+    # compile (or load from the cache) before timing: a zero-length run, one RHS call
+    _radau_solve(rhs, float(t_out[0]), y0, t_out[:1], model.p, sim.rtol, sim.atol, 0.0, 1, stops)
     start = time.perf_counter()
     status, out, stats, t_last, y_last = _radau_solve(
         rhs, float(t_out[0]), y0, t_out, model.p, sim.rtol, sim.atol, 0.0,
