@@ -151,10 +151,10 @@ def test_static_tip_deflection_of_the_chain():
 
 @pytest.mark.parametrize("n", [1, 2, 4])
 def test_free_oscillations_have_the_linear_chain_eigenfrequencies(n):
-    """Body clamped (huge mass), no fluid, no damping: the linearised model's eigenvalues are
+    """Body clamped (10 t, 1e4 kg m^2 against a 10 g fin), no fluid, no damping: the linearised model's eigenvalues are
     +-i omega with omega^2 the eigenvalues of M^-1 K of a chain of uniform rods."""
     cfg = BASE.replace({"fins.segments": n, "fluid.density": 0.0, "coefficients.yaw_damping": 0.0,
-                        "fins.damping": 0.0, "body.mass": 1e9, "body.inertia": 1e9,
+                        "fins.damping": 0.0, "body.mass": 1e4, "body.inertia": 1e4,
                         "actuation.mode": "turn-left", "actuation.idle_angle": 0.0,
                         "fins.mass": 0.01})
     model = pecfin.build_model(cfg)

@@ -34,7 +34,7 @@ mutation = st.tuples(keys, values)                      # one key in ten unknown
 counts = {"ran": 0, "config_error": 0, "simulation_error": 0}
 
 
-KNOWN = {f"{s}.{k}" for s, k in KEYS} | set(SECTIONS)
+KNOWN = {f"{s}.{k}" for s, k in KEYS} | set(SECTIONS) | {"config"}   # config: model's backstop
 
 
 def _check_error(exc, names):

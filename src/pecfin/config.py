@@ -1,5 +1,8 @@
 """Parameters of a pecfin robot: typed, validated, with units and sources; TOML in and out.
 
+Ranges are physical (no negative sizes, angles that keep the fin off the hull) and sane
+(sizes up to 10 m, masses up to 10 t: far beyond any robotic fish, short of overflow).
+
 A :class:`Config` is the static description of one robot and one experiment (MuJoCo's
 "model"); the changing state lives in the integrator. Every field carries its unit and where
 its value comes from (``field_info``). Angles are in degrees and frequencies in Hz here, at
@@ -33,18 +36,18 @@ def _p(default, unit, source, *, lo=None, hi=None, lo_open=False, hi_open=False,
 @dataclass(frozen=True)
 class Fluid:
     density: float = _p(998.0, "kg/m^3", "fresh water at 20 C (paper: not stated, MODEL.md 9)",
-                        lo=0.0)
+                        lo=0.0, hi=1e5)
 
 
 @dataclass(frozen=True)
 class Body:
     mass: float = _p(0.46, "kg", "paper Sec. III-A; body without pectoral fins (MODEL.md D0)",
-                     lo=0.0, lo_open=True)
+                     lo=0.0, lo_open=True, hi=1e4)
     inertia: float = _p(6.2e-4, "kg m^2", "uniform ellipsoid 15 x 6.6 cm: m_b (a^2+b^2)/5 "
-                        "(paper: not stated)", lo=0.0, lo_open=True)
-    length: float = _p(0.15, "m", "paper Sec. III-A", lo=0.0, lo_open=True)
-    width: float = _p(0.066, "m", "paper Sec. III-A", lo=0.0, lo_open=True)
-    height: float = _p(0.12, "m", "paper Sec. III-A", lo=0.0, lo_open=True)
+                        "(paper: not stated)", lo=0.0, lo_open=True, hi=1e4)
+    length: float = _p(0.15, "m", "paper Sec. III-A", lo=0.0, lo_open=True, hi=10.0)
+    width: float = _p(0.066, "m", "paper Sec. III-A", lo=0.0, lo_open=True, hi=10.0)
+    height: float = _p(0.12, "m", "paper Sec. III-A", lo=0.0, lo_open=True, hi=10.0)
 
 
 @dataclass(frozen=True)
@@ -54,19 +57,19 @@ class AddedMass:
     lateral_method: str = _p("ellipsoid", "-", "m_ay, I_az: 'ellipsoid' (Lamb's k2, k') or "
                              "'strip' (Eqs. 9-10); strips overestimate at L/H = 1.25 (MODEL.md 2)",
                              choices=("ellipsoid", "strip"))
-    ellipsoid_length: float = _p(0.15, "m", "l_e = body length", lo=0.0, lo_open=True)
+    ellipsoid_length: float = _p(0.15, "m", "l_e = body length", lo=0.0, lo_open=True, hi=10.0)
     ellipsoid_diameter: float = _p(0.089, "m", "d_e = sqrt(width x height), same volume as the "
-                                   "15 x 6.6 x 12 cm ellipsoid", lo=0.0, lo_open=True)
+                                   "15 x 6.6 x 12 cm ellipsoid", lo=0.0, lo_open=True, hi=10.0)
     strip_radius: float = _p(0.06, "m", "R of Eqs. (9)-(10): half the body height, the "
-                             "dimension normal to sway", lo=0.0, lo_open=True)
-    strip_front: float = _p(0.075, "m", "x1 of Eqs. (9)-(10), from C (nose)")
-    strip_rear: float = _p(-0.075, "m", "x2 of Eqs. (9)-(10), from C (tail)")
+                             "dimension normal to sway", lo=0.0, lo_open=True, hi=10.0)
+    strip_front: float = _p(0.075, "m", "x1 of Eqs. (9)-(10), from C (nose)", lo=-10.0, hi=10.0)
+    strip_rear: float = _p(-0.075, "m", "x2 of Eqs. (9)-(10), from C (tail)", lo=-10.0, hi=10.0)
     sway_yaw_coupling: bool = _p(True, "-", "keep the strips' Y_rdot = -pi rho R^2 (x1^2-x2^2)/2 "
                                  "(coupled formulation only; zero for the ellipsoid)")
     surge: float | None = _p(None, "kg", "m_ax given directly (overrides surge_method)",
-                             lo=0.0, optional=True)
-    sway: float | None = _p(None, "kg", "m_ay given directly", lo=0.0, optional=True)
-    yaw: float | None = _p(None, "kg m^2", "I_az given directly", lo=0.0, optional=True)
+                             lo=0.0, hi=1e4, optional=True)
+    sway: float | None = _p(None, "kg", "m_ay given directly", lo=0.0, hi=1e4, optional=True)
+    yaw: float | None = _p(None, "kg m^2", "I_az given directly", lo=0.0, hi=1e4, optional=True)
 
 
 @dataclass(frozen=True)
@@ -75,20 +78,21 @@ class Fins:
     segments: int = _p(3, "-", "n, paper Sec. III-A", lo=1, hi=64)
     quadrature_points: int = _p(4, "-", "Gauss-Legendre blade elements per segment (MODEL.md 4)",
                                 lo=1, hi=32)
-    span: float = _p(0.045, "m", "S, paper Sec. III-A", lo=0.0, lo_open=True)
-    chord: float = _p(0.03, "m", "c, paper Sec. III-A", lo=0.0, lo_open=True)
+    span: float = _p(0.045, "m", "S, paper Sec. III-A", lo=0.0, lo_open=True, hi=10.0)
+    chord: float = _p(0.03, "m", "c, paper Sec. III-A", lo=0.0, lo_open=True, hi=10.0)
     mass: float = _p(6.2e-4, "kg", "one fin: LDPE 920 kg/m^3 x 45 x 30 x 0.5 mm (paper: not "
-                     "stated)", lo=0.0)
+                     "stated)", lo=0.0, hi=1e4)
     bending_stiffness: float = _p(7.8e-5, "N m^2", "EI = K_S l with the paper's K_S = 5.2e-3 "
                                   "N m/rad at n = 3 (Eq. 25, MODEL.md D12); E = 0.25 GPa at "
-                                  "h = 0.5 mm", lo=0.0)
+                                  "h = 0.5 mm", lo=0.0, hi=1e6)
     damping: float = _p(8.55e-6, "N m^2 s", "b = K_D l with the paper's K_D = 5.7e-4 N m s/rad "
-                        "at n = 3 (MODEL.md D12)", lo=0.0)
+                        "at n = 3 (MODEL.md D12)", lo=0.0, hi=1e6)
     root_stiffness_scale: float = _p(1.0, "-", "joint-1 (root) stiffness as a multiple of EI/l",
-                                     lo=0.0)
-    root_x: float = _p(0.02, "m", "x_f: fin root ahead of C (paper: not stated, MODEL.md D1)")
+                                     lo=0.0, hi=1e6)
+    root_x: float = _p(0.02, "m", "x_f: fin root ahead of C (paper: not stated, MODEL.md D1)",
+                       lo=-10.0, hi=10.0)
     root_y: float = _p(0.033, "m", "y_f: half the body width (paper: not stated, MODEL.md D1)",
-                       lo=0.0, lo_open=True)
+                       lo=0.0, lo_open=True, hi=10.0)
     added_mass_model: str = _p("strip", "-", "'strip': 1/4 rho pi c^2 per unit span on the "
                                "normal velocity (MODEL.md D13); 'eq27': the paper's 1/4 rho pi l^2 c "
                                "per segment", choices=("strip", "eq27"))
@@ -97,13 +101,13 @@ class Fins:
 @dataclass(frozen=True)
 class Coefficients:
     area: float = _p(6.2e-3, "m^2", "S_A: frontal area of the 6.6 x 12 cm ellipse, pi/4 w h",
-                     lo=0.0)
+                     lo=0.0, hi=100.0)
     drag: float = _p(0.45, "-", "C_D: ellipsoid of fineness 1.7 at Re ~ 1e4 (~0.3) plus "
-                     "appendages, sphere ~0.47 as upper bound (MODEL.md D10)", lo=0.0)
+                     "appendages, sphere ~0.47 as upper bound (MODEL.md D10)", lo=0.0, hi=1e6)
     lift: float = _p(3.6, "1/rad", "C_L: Jones' low-aspect-ratio lift slope pi AR/2 of the side "
-                     "profile (AR = 1.0, area 0.0141 m^2), referred to S_A", lo=0.0)
+                     "profile (AR = 1.0, area 0.0141 m^2), referred to S_A", lo=0.0, hi=1e6)
     yaw_damping: float = _p(1.1e-3, "kg m^2", "C_M: cross-flow drag (C_d = 1.2) of 12 cm high "
-                            "strips rotating about C: rho C_d h L^4 / 64", lo=0.0)
+                            "strips rotating about C: rho C_d h L^4 / 64", lo=0.0, hi=1e6)
     lift_law: str = _p("bounded", "-", "'bounded': C_L sin(2 beta)/2, equal to C_L beta for small "
                        "beta (MODEL.md D9); 'linear': Eq. (30) as printed",
                        choices=("bounded", "linear"))

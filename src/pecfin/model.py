@@ -14,6 +14,7 @@ import numpy as np
 from . import layout as L
 from .actuation import MODES, SampledProfile, CallableProfile, cycle_period, servo_angles
 from .config import Config
+from .errors import ConfigError
 from .fin import segment_inertia
 from .hydro.added_mass import body_added_mass, fin_added_mass_per_segment
 
@@ -62,7 +63,23 @@ class Model:
 
 
 def build_model(cfg: Config, profile=None) -> Model:
-    """Derive the flat parameter array. ``profile``: None, a SampledProfile or a callable."""
+    """Derive the flat parameter array. ``profile``: None, a SampledProfile or a callable.
+
+    Raises ConfigError if a derived quantity overflows (absurd magnitudes in the config)."""
+    try:
+        with np.errstate(over="raise", invalid="raise"):
+            model = _build(cfg, profile)
+    except (OverflowError, FloatingPointError, ZeroDivisionError) as exc:
+        raise ConfigError("config", cfg.name, f"magnitudes whose derived quantities stay finite "
+                          f"({exc})") from None
+    if not np.all(np.isfinite(model.p)):
+        bad = [k for k, v in model.derived.items() if not np.all(np.isfinite(v))]
+        raise ConfigError("config", cfg.name, "magnitudes whose derived quantities stay finite "
+                          f"(not finite: {', '.join(bad) or 'a parameter'})")
+    return model
+
+
+def _build(cfg: Config, profile) -> Model:
     rho = cfg.fluid.density
     fin, co, act, body = cfg.fins, cfg.coefficients, cfg.actuation, cfg.body
     n, k = fin.segments, fin.quadrature_points
