@@ -332,3 +332,126 @@ def test_solve_batch_equals_serial():
         assert t_last[b] == tl1
         np.testing.assert_array_equal(y_last[b], yl1)
     assert not np.array_equal(y_out[0], y_out[1])
+
+
+# --------------------------------------------------------------------------
+# structured Newton systems
+# --------------------------------------------------------------------------
+def _structured_matrix(rng, n, struct):
+    """A random Jacobian with the structure ``struct`` declares."""
+    from pecfin.integrator import _split_structure
+    core, pos, vel, vloc, quad, cols = _split_structure(struct, n)
+    J = rng.normal(size=(n, n))
+    J[pos, :] = 0.0
+    J[pos, vel] = 1.0
+    J[np.ix_(np.concatenate([core, pos]), quad)] = 0.0
+    J[:, ~cols] = 0.0
+    return J
+
+
+@pytest.mark.parametrize("struct", [
+    np.array([2, 3, 2, 4, 6, 5, 7, 0, 1, 2, 0, 2], dtype=np.int64),   # pos 4,6; quad 0,1,2
+    np.array([0, 2, 0, 3, 0], dtype=np.int64),                        # quadratures only
+    np.array([3, 0, 0, 0, 1, 2, 3, 4, 5], dtype=np.int64),            # positions only
+    np.empty(0, dtype=np.int64),                                      # dense
+])
+def test_structured_solve_equals_dense_solve(struct):
+    """Block elimination gives the solution of the full (c I - J) x = b, real and complex."""
+    from pecfin.integrator import (_build_matrices, _lu_factor, _split_structure,
+                                   _structured_solve)
+    rng = np.random.default_rng(3)
+    n = 8 if struct.size != 9 else 6
+    core, pos, vel, vloc, quad, cols = _split_structure(struct, n)
+    J = _structured_matrix(rng, n, struct)
+    h = 0.01
+    m, nq = core.size, quad.size
+    e1, e2 = np.empty((m, m)), np.empty((m, m), complex)
+    q1, q2 = np.empty((nq, nq)), np.empty((nq, nq), complex)
+    _build_matrices(J, h, e1, e2, q1, q2, core, pos, vloc, quad)
+    from pecfin.integrator import _ALPH, _BETA, _MU_R
+    for c, e, q, dt in ((_MU_R / h, e1, q1, float), (complex(_ALPH / h, -_BETA / h), e2, q2, complex)):
+        piv, qpiv = np.empty(m, np.int64), np.empty(nq, np.int64)
+        assert _lu_factor(e, piv) == 0 and _lu_factor(q, qpiv) == 0
+        b = rng.normal(size=n) + (1j * rng.normal(size=n) if dt is complex else 0.0)
+        x = b.copy()
+        _structured_solve(c, e, piv, q, qpiv, J, x, np.empty(m, dt), np.empty(nq, dt), core, pos,
+                          vel, quad)
+        np.testing.assert_allclose(x, np.linalg.solve(c * np.eye(n) - J, b), rtol=1e-12,
+                                   atol=1e-12 * np.abs(b).max())
+
+
+def test_structure_matches_pecfin_rhs():
+    """The structure pecfin declares is the model's: theta' = thetadot exactly, no rate but the
+    quadratures' reads X, Y, psi or the energies, and nothing reads X, Y or the energies."""
+    import pecfin
+    from pecfin import layout as L
+    from pecfin.dynamics import rhs
+    from pecfin.integrator import _split_structure
+    from pecfin.model import build_model
+    rng = np.random.default_rng(5)
+    for form in ("coupled", "paper"):
+        m = build_model(pecfin.preset("aim2013").replace({"simulation.formulation": form}))
+        y = np.concatenate([m.initial_state((0.02, 0.003, 0.05)), rng.normal(size=4)])
+        y[L.BODY:] += 0.2 * rng.normal(size=y.size - L.BODY)
+        y[L.PSI] = 0.7
+        struct = L.newton_structure(y.size, m.n)
+        core, pos, vel, vloc, quad, cols = _split_structure(struct, y.size)
+        f0 = rhs(0.37, y, m.p)
+        J = np.empty((y.size, y.size))
+        for j in range(y.size):
+            yp = y.copy()
+            yp[j] += 1e-7 * max(1.0, abs(y[j]))
+            J[:, j] = (rhs(0.37, yp, m.p) - f0) / (yp[j] - y[j])
+        np.testing.assert_array_equal(f0[pos], y[vel])
+        assert np.all(J[np.ix_(np.concatenate([core, pos]), quad)] == 0.0)
+        assert np.all(J[:, ~cols] == 0.0)
+        assert np.any(J[np.ix_(quad, [L.PSI])] != 0.0)      # X and Y do read psi
+
+
+def test_structure_changes_the_work_not_the_solution(chain_reference):
+    """The chain solved with its second-order structure declared has the same accuracy against
+    the reference; a quadrature added on top is integrated as accurately, and declaring it
+    inert saves its Jacobian column and nothing else."""
+    struct = np.array([2, 0, 0, 0, 2, 1, 3], dtype=np.int64)
+    dense = solve(chain_rhs, 0.0, CHAIN_Y0, CHAIN_T_OUT, CHAIN_P, 1e-6, 1e-8, 0.0, 100_000,
+                  CHAIN_STOPS)
+    fast = solve(chain_rhs, 0.0, CHAIN_Y0, CHAIN_T_OUT, CHAIN_P, 1e-6, 1e-8, 0.0, 100_000,
+                 CHAIN_STOPS, struct)
+    assert dense[0] == fast[0] == 0
+    err_dense, err_fast = rel_err(dense[1], chain_reference), rel_err(fast[1], chain_reference)
+    assert err_fast < 2e-6 and err_dense < 2e-6     # ~rtol, as in the test above
+    assert rel_err(fast[1], dense[1]) < 2e-6
+    assert fast[2][N_JAC] == dense[2][N_JAC] == 1      # linear: one Jacobian either way
+    # with a quadrature: y4' = y1^2 (depends on the core, nothing depends on it)
+    quad = solve(chain_quad_rhs, 0.0, np.append(CHAIN_Y0, 0.0), CHAIN_T_OUT, CHAIN_P, 1e-6,
+                 1e-8, 0.0, 100_000, CHAIN_STOPS,
+                 np.array([2, 1, 1, 0, 2, 1, 3, 4, 4], dtype=np.int64))
+    assert quad[0] == 0
+    assert rel_err(quad[1][:, :4], chain_reference) < 2e-6
+    ref_q = np.concatenate([[0.0], np.cumsum(0.5 * (chain_reference[1:, 1] ** 2
+                                                   + chain_reference[:-1, 1] ** 2)
+                                            * np.diff(CHAIN_T_OUT))])
+    assert abs(quad[1][-1, 4] / ref_q[-1] - 1) < 1e-2      # trapezoid on 201 points: ~1e-3
+    # declaring y4 inert skips its (zero) Jacobian column, and changes nothing else
+    active = solve(chain_quad_rhs, 0.0, np.append(CHAIN_Y0, 0.0), CHAIN_T_OUT, CHAIN_P, 1e-6,
+                   1e-8, 0.0, 100_000, CHAIN_STOPS,
+                   np.array([2, 1, 0, 0, 2, 1, 3, 4], dtype=np.int64))
+    np.testing.assert_array_equal(active[1], quad[1])
+    assert active[2][N_RHS] - quad[2][N_RHS] == quad[2][N_JAC] == 1
+
+
+@njit
+def chain_quad_rhs(t, y, p):
+    """chain_rhs and the quadrature y4' = y1^2."""
+    out = np.empty(5)
+    out[:4] = chain_rhs(t, y[:4].copy(), p)
+    out[4] = y[1] * y[1]
+    return out
+
+
+def test_invalid_structure_raises():
+    y0 = np.array([1.0, 2.0])
+    for bad in ([1, 0, 0, 0], [1, 0, 0, 0, 5], [1, 1, 0, 0, 1, 1], [-1, 0, 0]):
+        with pytest.raises(ValueError):
+            solve(misc_rhs, 0.0, y0, np.array([1.0]), np.array([2.0, 1.0]), 1e-6, 1e-9, 0.0,
+                  100, None, np.array(bad, dtype=np.int64))

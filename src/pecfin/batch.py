@@ -8,6 +8,7 @@ default.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -19,20 +20,23 @@ from .dynamics import rhs
 from .integrator import _RHS_TYPE, _radau5
 from .metrics import summary
 from .model import build_model
-from .simulate import MAX_STEPS, SimulationResult, output_times, stroke_switch_times
+from .simulate import (MAX_STEPS, SimulationResult, absolute_tolerances, output_times,
+                       stroke_switch_times)
 from ._jit import numba
 
 _KERNEL_SIGNATURE = types.void(
     _RHS_TYPE, types.float64[::1], types.float64[:, ::1], types.float64[:, ::1],
     types.int64[::1], types.float64[:, ::1], types.float64[:, ::1], types.int64[::1],
-    types.float64, types.float64[::1], types.float64[:, :, ::1], types.int64[::1],
-    types.int64[:, ::1])
+    types.float64, types.float64[::1], types.int64[::1], types.float64[:, :, ::1],
+    types.int64[::1], types.int64[:, ::1])
 
 
-def _kernel_py(f, t0, y0, t_out, n_out, p, stops, n_stops, rtol, atol, y_out, status, stats):
+def _kernel_py(f, t0, y0, t_out, n_out, p, stops, n_stops, rtol, atol, struct, y_out, status,
+               stats):
     for b in prange(y0.shape[0]):
         st, tl, yl = _radau5(f, t0[b], y0[b], t_out[b, :n_out[b]], p[b], rtol, atol, 0.0,
-                             MAX_STEPS, stops[b, :n_stops[b]], y_out[b, :n_out[b]], stats[b])
+                             MAX_STEPS, stops[b, :n_stops[b]], struct, y_out[b, :n_out[b]],
+                             stats[b])
         status[b] = st
 
 
@@ -77,13 +81,15 @@ def integrate_cycles(models, durations, states0=None, t0s=None, rtol=None, atol=
     n_stops = np.array([s.size for s in stops], dtype=np.int64)
     P = _pad([m.p for m in models], 0.0)
     sim = models[0].config.simulation
-    rtol = sim.rtol if rtol is None else rtol
-    atol = np.full(y0.shape[1], sim.atol if atol is None else atol)
+    over = {k: v for k, v in (("rtol", rtol), ("atol", atol)) if v is not None}
+    sim = dataclasses.replace(sim, **over) if over else sim
+    n_fin = models[0].n if models[0].fins else 0
+    atol = absolute_tolerances(sim, y0.shape[1], n_fin)
     y_out = np.full((B, T.shape[1], y0.shape[1]), np.nan)
     status = np.zeros(B, dtype=np.int64)
     stats = np.zeros((B, 5), dtype=np.int64)
     _kernel(rhs, np.ascontiguousarray(t0s), np.ascontiguousarray(y0), T, n_out, P, S, n_stops,
-            float(rtol), atol, y_out, status, stats)
+            float(sim.rtol), atol, L.newton_structure(y0.shape[1], n_fin), y_out, status, stats)
     return [(times[i], y_out[i, :n_out[i]], int(status[i])) for i in range(B)]
 
 
@@ -103,9 +109,10 @@ def run_batch(configs, *, duration=None, chunk: int = 256, until_steady: bool = 
     for start in range(0, len(configs), chunk):
         idx = list(range(start, min(start + chunk, len(configs))))
         models = [build_model(configs[i]) for i in idx]
-        groups: dict[int, list[int]] = {}
+        groups: dict[tuple, list[int]] = {}
         for j, m in enumerate(models):
-            groups.setdefault(m.n_state, []).append(j)
+            s = m.config.simulation             # one tolerance set per kernel call
+            groups.setdefault((m.n_state, s.rtol, s.atol, s.fin_rate_scale), []).append(j)
         for members in groups.values():
             ms = [models[j] for j in members]
             for j, met in zip(members, _run_group(ms, duration, until_steady, min_cycles,

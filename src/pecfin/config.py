@@ -139,6 +139,13 @@ class Simulation:
     rtol: float = _p(1e-4, "-", "relative tolerance; steady speed, period and radius then agree "
                      "with rtol = 1e-9 runs to < 3e-4 (benchmarks/run.py)", lo=1e-13, hi=1e-2)
     atol: float = _p(1e-6, "-", "absolute tolerance (SI units of each state)", lo=1e-15, hi=1e-2)
+    fin_rate_scale: float = _p(3.0, "rad/s", "typical fin joint rate Omega (the servo's peak "
+                               "rate is 7.4 rad/s at 1.5 Hz): the joint rates' absolute tolerance "
+                               "is max(atol, rtol Omega), since at every stroke end the fin rests "
+                               "and atol alone would resolve a transient that does not change "
+                               "the swimming (MODEL.md §5: the fin is stiff; benchmarks/run.py); "
+                               "0: atol alone",
+                               lo=0.0, hi=1.0e3)
     output_rate: float = _p(100.0, "Hz", "samples per second of the stored time series",
                             lo=0.0, lo_open=True, hi=1.0e5)
 

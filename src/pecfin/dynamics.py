@@ -49,8 +49,9 @@ def _joint_torques(theta, thetadot, th0, thd0, KS, KD):
 
 @jit
 def _spd_solve(A, b):
-    """Solve A x = b for symmetric positive definite A by Cholesky (A is overwritten); NaN if
-    A is not positive definite (the integrator then reports the failure)."""
+    """Solve A x = b for symmetric positive definite A by Cholesky, reading and overwriting
+    only A's lower triangle; NaN if A is not positive definite (the integrator then reports
+    the failure)."""
     m = b.shape[0]
     x = b.copy()
     for j in range(m):
@@ -237,7 +238,7 @@ def evaluate(t, y, p, servo):
             hi = nb + i + 1                                      # entries beyond are zero
             for a in range(hi):
                 Qc[a] += g1[a] * (f1 - W1) + g2[a] * (f2 - W2) + gw[a] * (mh - W3)
-                for b in range(hi):
+                for b in range(a + 1):                           # lower triangle (Cholesky)
                     Mc[a, b] += (m1 * g1[a] * g1[b] + m2 * g2[a] * g2[b]
                                  + kc * (g2[a] * gw[b] + gw[a] * g2[b]) + ki * gw[a] * gw[b])
         # joints, Eq. (24): tau_i = K_S (theta_i - theta_{i-1}) + K_D (thetadot_i - thetadot_{i-1})
@@ -257,16 +258,15 @@ def evaluate(t, y, p, servo):
             prev, prevd = th[i], om[i]
             dy[L.BODY + f * n + i] = om[i]
         if not paper:
-            for a in range(3):
+            for a in range(3):                                   # lower triangles only
                 Q[a] += Qc[a]
-                for b in range(3):
+                for b in range(a + 1):
                     M[a, b] += Mc[a, b]
                 for b in range(n):
-                    M[a, col + b] += Mc[a, 3 + b]
                     M[col + b, a] += Mc[3 + b, a]
             for a in range(n):
                 Q[col + a] += Qc[3 + a]
-                for b in range(n):
+                for b in range(a + 1):
                     M[col + a, col + b] += Mc[3 + a, 3 + b]
         else:
             thdd = _spd_solve(Mc, Qc)

@@ -9,10 +9,10 @@ The right-hand side is an ``@njit`` function passed as the first argument::
         return dydt            # a NEW C-contiguous float64[n] array
 
     status, y_out, stats, t_last, y_last = solve(rhs, t0, y0, t_out, p, rtol, atol,
-                                                 h0, max_steps[, t_stops])
+                                                 h0, max_steps[, t_stops, struct])
     # batch of B problems (rows of p, and of y0), in parallel threads:
     status, y_out, stats, t_last, y_last = solve_batch(rhs, t0, y0, t_out, P, rtol, atol,
-                                                       h0, max_steps[, t_stops])
+                                                       h0, max_steps[, t_stops, struct])
 
 See :func:`solve` for the arguments and the return tuple.
 
@@ -32,26 +32,33 @@ Hairer's RADAU5 [HW]_ (Sec. IV.8), with the changes listed below.
   and after a stop.
 * **Linear algebra.**  The 3n x 3n Newton matrix is block-diagonalised
   (A^-1 = T Lambda T^-1): one real n x n system (gamma/h I - J) and one
-  complex one ((alpha - i beta)/h I - J).  Both are LU-factorised with partial
-  pivoting by the small compiled routines below (as fast as LAPACK through
-  numba for n ~ 10..50: ~20 us for the pair at n = 24).
+  complex one ((alpha - i beta)/h I - J).  With a ``struct`` (positions whose
+  rate is exactly a velocity state, and quadratures nothing else depends on:
+  for a fish, the fin angles and X, Y, psi, energies) each is solved by block
+  elimination (:func:`_structured_solve`): only the core (velocities and the
+  rest) is LU-factorised, and the quadratures get their own small system;
+  for pecfin's 22 states that is 9 + 7 instead of 22 unknowns, an LU pair in
+  1.5 us instead of 5 us.  The factorisations are the small compiled
+  partial-pivoting routines below.  The result equals the dense solve.
 * **Newton.**  Simplified Newton with Hairer's convergence-rate control
   (theta, faccon, predicted divergence -> smaller step); starting values are
   extrapolated from the previous step's collocation polynomial.  Stopping
   test: predicted remaining error <= 0.03 of the tolerance (RADAU5:
   min(0.03, sqrt(rtol)), which costs ~40 % more rhs calls at rtol 1e-6 for the
   same accuracy).
-* **Jacobian and LU reuse.**  The Jacobian (forward differences, n rhs calls,
-  increments sqrt(eps*max(1e-5, |y_j|))) is computed once and recomputed only
-  when the Newton contraction factor theta of the last step exceeded
-  ``_THET = 0.1`` (RADAU5 default 0.001, which recomputes it almost every
-  step on the nonlinear fin problem at a cost of n rhs calls), or after a
-  Newton failure with a stale Jacobian.  An error-test rejection with good
+* **Jacobian and LU reuse.**  The Jacobian (forward differences, one rhs call
+  per column that is not ``inert``, increments sqrt(eps*max(1e-5, |y_j|))) is
+  computed once and recomputed only when the Newton contraction factor theta
+  of the last step exceeded ``_THET = 0.3`` (RADAU5 default 0.001, which
+  recomputes it almost every step on the nonlinear fin problem; 0.1 made
+  pecfin's runs recompute it every ~11 steps, 0.3 every ~45, for 10 % fewer
+  rhs calls and the same accuracy), or after a Newton failure with a stale
+  Jacobian.  An error-test rejection with good
   Newton convergence only refactorises (RADAU5 recomputes J there too).  The
   LU factors are kept, and the step size left unchanged, while the proposed
   change h_new/h lies in [``_QUOT1``, ``_QUOT2``] = [0.9, 1.5] (RADAU5:
-  [1, 1.2]): an LU pair costs as much as ~20 rhs calls here.  A linear problem
-  uses a single Jacobian.
+  [1, 1.2]; on pecfin's runs [1, 1.2] takes 5 % fewer steps but as many rhs
+  calls, and more LUs).  A linear problem uses a single Jacobian.
 * **Step size.**  Gustafsson's predictive controller [G]_ (RADAU5 default),
   safety factor depending on the Newton iterations, 1/5 <= h_new/h <= 8;
   the predictive formula is skipped for the first step after a rejection or
@@ -125,7 +132,6 @@ References
 
 import numpy as np
 from numba import njit, prange, types
-from numba.extending import overload
 
 __all__ = ["solve", "solve_batch", "STATUS_MESSAGES", "STATS_FIELDS"]
 
@@ -166,7 +172,7 @@ _NIT = 7          # max Newton iterations
 _SAFE = 0.9
 _FACL = 5.0       # h_new >= h / _FACL
 _FACR = 0.125     # h_new <= h / _FACR
-_THET = 0.1       # recompute J after a step whose Newton rate theta exceeded this (RADAU5: 0.001)
+_THET = 0.3       # recompute J after a step whose Newton rate theta exceeded this (RADAU5: 0.001)
 _QUOT1 = 0.9      # keep h and LU if h_new/h in [_QUOT1, _QUOT2]
 _QUOT2 = 1.5      # (RADAU5: 1.2)
 _HMIN_REL = 1e-14
@@ -227,29 +233,6 @@ def _lu_solve(a, piv, b):
         b[i] = s / a[i, i]
 
 
-# --- atol: scalar or array ----------------------------------------------------
-def _atol_vector(atol, n):  # pragma: no cover - replaced by the overload
-    raise NotImplementedError
-
-
-@overload(_atol_vector)
-def _atol_vector_ov(atol, n):
-    if isinstance(atol, types.Array):
-        def impl(atol, n):
-            if atol.ndim != 1 or atol.shape[0] != n:
-                raise ValueError("atol must be a scalar or an array of length len(y0)")
-            out = np.empty(n)
-            for i in range(n):
-                out[i] = atol[i]
-            return out
-        return impl
-    if isinstance(atol, (types.Float, types.Integer)):
-        def impl(atol, n):
-            return np.full(n, float(atol))
-        return impl
-    return None
-
-
 @njit(cache=True)
 def _all_finite(v):
     for i in range(v.shape[0]):
@@ -269,30 +252,121 @@ def _rms(v, scal):
 
 
 @njit(cache=True)
-def _build_matrices(jac, h, e1, e2):
-    n = jac.shape[0]
+def _build_matrices(jac, h, e1, e2, q1, q2, core, pos, vloc, quad):
+    """The reduced iteration matrices for c = gamma/h (real: e1, q1) and c = (alpha - i beta)/h
+    (complex: e2, q2); see :func:`_structured_solve`."""
+    m = core.shape[0]
     fac1 = _MU_R / h
     mc = complex(_ALPH / h, -_BETA / h)
-    for i in range(n):
-        for j in range(n):
-            e1[i, j] = -jac[i, j]
-            e2[i, j] = -jac[i, j]
-        e1[i, i] += fac1
-        e2[i, i] += mc
+    for a in range(m):
+        for b in range(m):
+            e1[a, b] = -jac[core[a], core[b]]
+            e2[a, b] = -jac[core[a], core[b]]
+        e1[a, a] += fac1
+        e2[a, a] += mc
+        for k in range(pos.shape[0]):           # J_CP x_P with x_P = (b_P + x_V) / c
+            jk = jac[core[a], pos[k]]
+            e1[a, vloc[k]] -= jk / fac1
+            e2[a, vloc[k]] -= jk / mc
+    nq = quad.shape[0]
+    for a in range(nq):
+        for b in range(nq):
+            q1[a, b] = -jac[quad[a], quad[b]]
+            q2[a, b] = -jac[quad[a], quad[b]]
+        q1[a, a] += fac1
+        q2[a, a] += mc
 
 
 @njit(cache=True)
-def _fd_jacobian(rhs, t, y, f0, p, jac):
+def _structured_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad):
+    """Solve (c I - J) x = b in place (b real or complex) by block elimination.
+
+    The state splits into positions P with y_P' = y_V exactly (V, their velocities, are part
+    of the core C), quadratures Q that no core or position derivative depends on, and the
+    core C. Then x_P = (b_P + x_V) / c, the core solves the reduced system
+    (c I - J_CC - J_CP E_V / c) x_C = b_C + J_CP b_P / c (factors ``e``), and the
+    quadratures (c I - J_QQ) x_Q = b_Q + J_QC x_C + J_QP x_P (factors ``qm``). With no
+    structure C is the whole state and this is the plain LU solve.
+    """
+    m = core.shape[0]
+    npos = pos.shape[0]
+    ci = 1.0 / c
+    for a in range(m):
+        s = b[core[a]]
+        for k in range(npos):
+            s += jac[core[a], pos[k]] * b[pos[k]] * ci
+        xr[a] = s
+    _lu_solve(e, piv, xr)
+    nq = quad.shape[0]
+    for a in range(nq):
+        s = b[quad[a]]
+        for j in range(m):
+            s += jac[quad[a], core[j]] * xr[j]
+        xq[a] = s
+    for a in range(m):
+        b[core[a]] = xr[a]
+    for k in range(npos):
+        x = (b[pos[k]] + b[vel[k]]) * ci
+        b[pos[k]] = x
+        for a in range(nq):
+            xq[a] += jac[quad[a], pos[k]] * x
+    _lu_solve(qm, qpiv, xq)
+    for a in range(nq):
+        b[quad[a]] = xq[a]
+
+
+@njit(cache=True)
+def _split_structure(struct, n):
+    """Decode ``struct`` (see :func:`solve`): core, pos, vel, the position of each vel in the
+    core, quad, and the Jacobian columns to difference (all but the inert ones)."""
+    npos = nq = ni = 0
+    if struct.shape[0] > 0:
+        npos, nq, ni = struct[0], struct[1], struct[2]
+    pos = struct[3:3 + npos].copy()
+    vel = struct[3 + npos:3 + 2 * npos].copy()
+    quad = struct[3 + 2 * npos:3 + 2 * npos + nq].copy()
+    inert = struct[3 + 2 * npos + nq:3 + 2 * npos + nq + ni]
+    kind = np.zeros(n, dtype=np.int64)
+    for k in range(npos):
+        kind[pos[k]] = 1
+    for k in range(nq):
+        kind[quad[k]] = 2
+    core = np.empty(n - npos - nq, dtype=np.int64)
+    loc = np.full(n, -1, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        if kind[i] == 0:
+            core[m] = i
+            loc[i] = m
+            m += 1
+    vloc = np.empty(npos, dtype=np.int64)
+    for k in range(npos):
+        vloc[k] = loc[vel[k]]
+    cols = np.ones(n, dtype=np.bool_)
+    for k in range(ni):
+        cols[inert[k]] = False
+    return core, pos, vel, vloc, quad, cols
+
+
+@njit(cache=True)
+def _fd_jacobian(rhs, t, y, f0, p, jac, cols):
+    """Forward differences over the columns in ``cols`` (the others stay as they are: zero);
+    returns the number of rhs calls."""
     n = y.shape[0]
+    calls = 0
     for j in range(n):
+        if not cols[j]:
+            continue
         ysafe = y[j]
         delt = np.sqrt(_EPS * max(1e-5, abs(ysafe)))
         y[j] = ysafe + delt
         delt = y[j] - ysafe
         fj = rhs(t, y, p)
+        calls += 1
         y[j] = ysafe
         for i in range(n):
             jac[i, j] = (fj[i] - f0[i]) / delt
+    return calls
 
 
 @njit(cache=True)
@@ -346,11 +420,11 @@ _RHS_TYPE = types.FunctionType(RHS_SIGNATURE)
 _CORE_SIGNATURE = types.Tuple((types.int64, types.float64, types.float64[::1]))(
     _RHS_TYPE, types.float64, types.float64[::1], types.float64[::1], types.float64[::1],
     types.float64, types.float64[::1], types.float64, types.int64, types.float64[::1],
-    types.float64[:, ::1], types.int64[::1])
+    types.int64[::1], types.float64[:, ::1], types.int64[::1])
 
 
 @njit(_CORE_SIGNATURE, cache=True)
-def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, stats):
+def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_out, stats):
     """Core integrator; fills y_out (pre-filled with NaN) and stats in place.
 
     Returns (status, t_last, y_last).
@@ -406,11 +480,22 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
         land = True
 
     # work arrays
-    jac = np.empty((n, n))
-    e1 = np.empty((n, n))
-    e2 = np.empty((n, n), dtype=np.complex128)
-    piv1 = np.empty(n, dtype=np.int64)
-    piv2 = np.empty(n, dtype=np.int64)
+    core, pos, vel, vloc, quad, cols = _split_structure(struct, n)
+    m = core.shape[0]
+    nq = quad.shape[0]
+    jac = np.zeros((n, n))
+    e1 = np.empty((m, m))
+    e2 = np.empty((m, m), dtype=np.complex128)
+    eq1 = np.empty((nq, nq))
+    eq2 = np.empty((nq, nq), dtype=np.complex128)
+    piv1 = np.empty(m, dtype=np.int64)
+    piv2 = np.empty(m, dtype=np.int64)
+    qpiv1 = np.empty(nq, dtype=np.int64)
+    qpiv2 = np.empty(nq, dtype=np.int64)
+    xr1 = np.empty(m)
+    xr2 = np.empty(m, dtype=np.complex128)
+    xq1 = np.empty(nq)
+    xq2 = np.empty(nq, dtype=np.complex128)
     z1 = np.zeros(n)
     z2 = np.zeros(n)
     z3 = np.zeros(n)
@@ -447,18 +532,17 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
 
     while True:
         if need_jac:
-            _fd_jacobian(rhs, t, y, f0, p, jac)
+            stats[2] += _fd_jacobian(rhs, t, y, f0, p, jac, cols)
             stats[3] += 1
-            stats[2] += n
             caljac = True
             need_jac = False
             need_lu = True
             if not _all_finite(jac.ravel()):
                 return 3, t, y
         if need_lu:
-            _build_matrices(jac, h, e1, e2)
-            info1 = _lu_factor(e1, piv1)
-            info2 = _lu_factor(e2, piv2)
+            _build_matrices(jac, h, e1, e2, eq1, eq2, core, pos, vloc, quad)
+            info1 = _lu_factor(e1, piv1) + _lu_factor(eq1, qpiv1)
+            info2 = _lu_factor(e2, piv2) + _lu_factor(eq2, qpiv2)
             stats[4] += 1
             need_lu = False
             if info1 != 0 or info2 != 0:
@@ -540,8 +624,8 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
                 g3 = _TI31 * a1[i] + _TI32 * a2[i] + _TI33 * a3[i]
                 r1[i] = g1 - fac1 * w1[i]
                 rc[i] = complex(g2, g3) - mc * complex(w2[i], w3[i])
-            _lu_solve(e1, piv1, r1)
-            _lu_solve(e2, piv2, rc)
+            _structured_solve(fac1, e1, piv1, eq1, qpiv1, jac, r1, xr1, xq1, core, pos, vel, quad)
+            _structured_solve(mc, e2, piv2, eq2, qpiv2, jac, rc, xr2, xq2, core, pos, vel, quad)
             newt += 1
             dyno = 0.0
             for i in range(n):
@@ -603,7 +687,7 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
         for i in range(n):
             f2[i] = hee1 * z1[i] + hee2 * z2[i] + hee3 * z3[i]
             errv[i] = f2[i] + f0[i]
-        _lu_solve(e1, piv1, errv)
+        _structured_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel, quad)
         err = max(_rms(errv, scal), 1e-10)
         if err >= 1.0 and (first or reject or landed):
             for i in range(n):
@@ -612,7 +696,8 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
             stats[2] += 1
             for i in range(n):
                 errv[i] = fe[i] + f2[i]
-            _lu_solve(e1, piv1, errv)
+            _structured_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel,
+                              quad)
             err = max(_rms(errv, scal), 1e-10)
         if not np.isfinite(err):
             err = 1e10
@@ -715,50 +800,70 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, y_out, st
                 need_jac = True
 
 
-@njit(cache=True)
+def _check_structure(struct, n):
+    """The structure array of :func:`solve`, checked: int64, indices in range, positions,
+    velocities and quadratures disjoint."""
+    if struct is None:
+        return np.empty(0, dtype=np.int64)
+    s = np.ascontiguousarray(struct, dtype=np.int64).reshape(-1)
+    if s.size == 0:
+        return s
+    if s.size < 3 or np.any(s[:3] < 0) or s.size != 3 + 2 * s[0] + s[1] + s[2]:
+        raise ValueError("struct must be [n_pos, n_quad, n_inert, pos..., vel..., quad..., "
+                         "inert...]")
+    idx = s[3:]
+    if np.any(idx < 0) or np.any(idx >= n):
+        raise ValueError(f"struct indices must lie in [0, {n})")
+    parts = s[3:3 + 2 * s[0] + s[1]]
+    if np.unique(parts).size != parts.size:
+        raise ValueError("struct: positions, velocities and quadratures must be distinct states")
+    return s
+
+
 def _check_inputs(t0, t_out, rtol, atolv):
-    nout = t_out.shape[0]
-    if nout < 1:
+    if t_out.shape[0] < 1:
         raise ValueError("t_out must hold at least one time")
     if not (rtol > 0.0):
         raise ValueError("rtol must be > 0")
     if not (t_out[0] >= t0):
         raise ValueError("t_out[0] must be >= t0")
-    for k in range(1, nout):
-        if not (t_out[k] >= t_out[k - 1]):
-            raise ValueError("t_out must be non-decreasing")
-    for i in range(atolv.shape[0]):
-        if not (atolv[i] >= 0.0):
-            raise ValueError("atol must be >= 0")
+    if np.any(np.diff(t_out) < 0.0) or np.any(np.isnan(t_out)):
+        raise ValueError("t_out must be non-decreasing")
+    if not np.all(atolv >= 0.0):
+        raise ValueError("atol must be >= 0")
 
 
-@njit(cache=True)
-def _stops_array(t_stops):
-    if t_stops is None:
-        return np.empty(0)
-    out = t_stops.copy()
-    out.sort()
-    return out
+def _arrays(t0, y0, t_out, rtol, atol, t_stops, struct, n):
+    """The compiled kernels' argument arrays, checked."""
+    t_out = np.ascontiguousarray(t_out, dtype=np.float64).reshape(-1)
+    atolv = np.array(np.broadcast_to(np.asarray(atol, dtype=np.float64), (n,)))  # writable
+    _check_inputs(float(t0), t_out, float(rtol), atolv)
+    stops = np.empty(0) if t_stops is None else np.sort(
+        np.asarray(t_stops, dtype=np.float64).reshape(-1))
+    return t_out, atolv, stops, _check_structure(struct, n)
 
 
 _F64 = types.float64
 _I64 = types.int64
 _A1 = types.float64[::1]
 _A2 = types.float64[:, ::1]
-_SOLVE_SIGNATURES = [
-    (_RHS_TYPE, _F64, _A1, _A1, _A1, _F64, atol_type, _F64, _I64, stops_type)
-    for atol_type in (_F64, _A1)
-    for stops_type in (types.Omitted(None), _A1)
-]
+_IA1 = types.int64[::1]
 
 
-@njit(_SOLVE_SIGNATURES, cache=True)
-def solve(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None):
+@njit((_RHS_TYPE, _F64, _A1, _A1, _A1, _F64, _A1, _F64, _I64, _A1, _IA1), cache=True)
+def _solve_kernel(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct):
+    y_out = np.full((t_out.shape[0], y0.shape[0]), np.nan)
+    stats = np.zeros(5, dtype=np.int64)
+    status, t_last, y_last = _radau5(rhs, t0, y0.copy(), t_out, p, rtol, atol, h0,
+                                     max_steps, t_stops, struct, y_out, stats)
+    return status, y_out, stats, t_last, y_last.copy()
+
+
+def solve(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None, struct=None):
     """Integrate y' = rhs(t, y, p) from (t0, y0) and sample it at ``t_out``.
 
-    Compiled ahead for the argument types below (once, then loaded from
-    numba's cache); callable from Python and from ``@njit`` code, for any rhs
-    without recompilation.
+    A Python function around one compiled kernel (compiled once, then loaded from numba's
+    cache) that serves every rhs without recompilation.
 
     Parameters
     ----------
@@ -768,20 +873,28 @@ def solve(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None):
         float64[::1]) (numba compiles that specialisation on first use).
     t0 : float, initial time.
     y0 : float64[::1] [n], initial state (not modified).
-    t_out : float64[::1] [m >= 1], non-decreasing output times with
+    t_out : float64[m >= 1], non-decreasing output times with
         ``t_out[0] >= t0``; the integration ends exactly at ``t_out[-1]``.
     p : float64[::1], parameters passed through to ``rhs``.
     rtol : float > 0, relative tolerance.
-    atol : float, or float64[::1] [n] (per component), >= 0.  The step is
+    atol : float, or float64[n] (per component), >= 0.  The step is
         accepted when the RMS over components of err_i / (atol_i +
         rtol*|y_i|) is below 1 (err from the embedded order-3 estimator).
     h0 : float, first trial step; ``<= 0`` chooses it automatically.
     max_steps : int, maximum number of attempted steps (accepted + rejected).
-    t_stops : float64[::1], optional.  Times inside (t0, t_out[-1]) where
+    t_stops : float64[k], optional.  Times inside (t0, t_out[-1]) where
         the rhs is not smooth (e.g. stroke changes: the forcing's second
         derivative jumps).  Steps end exactly on them and restart with the
         step size that worked after the previous stop, which avoids most
         of the rejections at such points.  Omit it for none.
+    struct : int64[3 + 2 n_pos + n_quad + n_inert], optional.  The structure
+        ``[n_pos, n_quad, n_inert, pos..., vel..., quad..., inert...]`` that makes
+        the Newton systems small (see :func:`_structured_solve`): ``y[pos[k]]' =
+        y[vel[k]]`` exactly; no derivative outside ``quad`` depends on the
+        ``quad`` states; nothing depends on the ``inert`` states (their Jacobian
+        columns are zero and are not differenced).  Omit it for a dense system.
+        A wrong structure gives a wrong Newton matrix: slow convergence or
+        rejected steps, not a wrong solution beyond the tolerances.
 
     Returns
     -------
@@ -806,18 +919,13 @@ def solve(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None):
     y_last : float64[n]
         The state at ``t_last`` (a copy).
     """
-    n = y0.shape[0]
-    atolv = _atol_vector(atol, n)
-    _check_inputs(t0, t_out, rtol, atolv)
-    ts = _stops_array(t_stops)
-    y_out = np.full((t_out.shape[0], n), np.nan)
-    stats = np.zeros(5, dtype=np.int64)
-    status, t_last, y_last = _radau5(rhs, t0, y0.copy(), t_out, p, rtol, atolv, h0,
-                                     max_steps, ts, y_out, stats)
-    return status, y_out, stats, t_last, y_last.copy()
+    y0 = np.ascontiguousarray(y0, dtype=np.float64).reshape(-1)
+    t_out, atolv, stops, s = _arrays(t0, y0, t_out, rtol, atol, t_stops, struct, y0.shape[0])
+    return _solve_kernel(rhs, float(t0), y0, t_out, np.ascontiguousarray(p, dtype=np.float64),
+                         float(rtol), atolv, float(h0), int(max_steps), stops, s)
 
 
-def _batch_kernel_py(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops):
+def _batch_kernel_py(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct):
     nb = y0.shape[0]
     n = y0.shape[1]
     nout = t_out.shape[0]
@@ -828,7 +936,7 @@ def _batch_kernel_py(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops):
     y_last = np.empty((nb, n))
     for b in prange(nb):
         st, tl, yl = _radau5(rhs, t0, y0[b].copy(), t_out, p[b].copy(), rtol, atol, h0,
-                             max_steps, t_stops, y_out[b], stats[b])
+                             max_steps, t_stops, struct, y_out[b], stats[b])
         status[b] = st
         t_last[b] = tl
         for i in range(n):
@@ -836,24 +944,23 @@ def _batch_kernel_py(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops):
     return status, y_out, stats, t_last, y_last
 
 
-_BATCH_SIGNATURE = (_RHS_TYPE, _F64, _A2, _A1, _A2, _F64, _A1, _F64, _I64, _A1)
+_BATCH_SIGNATURE = (_RHS_TYPE, _F64, _A2, _A1, _A2, _F64, _A1, _F64, _I64, _A1, _IA1)
 # compiled (or loaded from the cache) on the first solve_batch call, not at import
 _batch_kernel = njit(parallel=True, cache=True)(_batch_kernel_py)
 
 
-def solve_batch(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None):
+def solve_batch(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None, struct=None):
     """Run ``solve`` on many independent problems in parallel (``numba.prange``).
 
-    A Python function (not callable from ``@njit`` code) around a compiled,
-    cached ``parallel=True`` kernel.  ``y0`` is a 2-D array [B, n] (or 1-D
-    [n], used for every problem) and ``p`` a 2-D array [B, k]: row b is one
-    problem; ``t0``, ``t_out``, ``rtol``, ``atol`` (scalar or [n]), ``h0``,
-    ``max_steps`` and ``t_stops`` are shared.  Threads: numba's
+    A Python function around a compiled, cached ``parallel=True`` kernel.  ``y0`` is a 2-D
+    array [B, n] (or 1-D [n], used for every problem) and ``p`` a 2-D array [B, k]: row b is
+    one problem; ``t0``, ``t_out``, ``rtol``, ``atol`` (scalar or [n]), ``h0``,
+    ``max_steps``, ``t_stops`` and ``struct`` are shared.  Threads: numba's
     (``numba.set_num_threads``).
 
     Returns ``(status int64[B], y_out float64[B, m, n], stats int64[B, 5],
     t_last float64[B], y_last float64[B, n])``; row b is exactly what
-    ``solve(rhs, t0, y0[b], t_out, p[b], rtol, atol, h0, max_steps, t_stops)``
+    ``solve(rhs, t0, y0[b], t_out, p[b], rtol, atol, h0, max_steps, t_stops, struct)``
     returns.
     """
     p = np.ascontiguousarray(p, dtype=np.float64)
@@ -865,14 +972,9 @@ def solve_batch(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None):
     y0 = np.ascontiguousarray(y0)
     if y0.ndim != 2 or y0.shape[0] != p.shape[0]:
         raise ValueError("y0 must be [n] or [B, n] with B = len(p)")
-    n = y0.shape[1]
-    t_out = np.ascontiguousarray(t_out, dtype=np.float64).reshape(-1)
-    atolv = np.ascontiguousarray(np.broadcast_to(np.asarray(atol, dtype=np.float64), (n,)))
-    _check_inputs(float(t0), t_out, float(rtol), atolv)
-    stops = np.empty(0) if t_stops is None else np.sort(
-        np.asarray(t_stops, dtype=np.float64).reshape(-1))
+    t_out, atolv, stops, s = _arrays(t0, y0[0], t_out, rtol, atol, t_stops, struct, y0.shape[1])
     if not _batch_kernel.signatures:
         _batch_kernel.compile(_BATCH_SIGNATURE)
         _batch_kernel.disable_compile()
     return _batch_kernel(rhs, float(t0), y0, t_out, p, float(rtol), atolv, float(h0),
-                         int(max_steps), stops)
+                         int(max_steps), stops, s)

@@ -27,3 +27,18 @@ HEADER = 33
 X, Y, PSI, U, V, R = 0, 1, 2, 3, 4, 5
 BODY = 6
 EXTRA_ENERGY = 4
+
+
+def newton_structure(n_state: int, n_fin: int):
+    """The state's structure for the integrator's Newton systems (pecfin.integrator.solve):
+    theta' = thetadot exactly (Eq. 24's chain written first order); X, Y, psi and the energy
+    integrals are quadratures that no other rate depends on (Eqs. 6-8: the forces are in body
+    axes), and nothing depends on X, Y or the energies at all. int64
+    [n_pos, n_quad, n_inert, pos..., vel..., quad..., inert...]."""
+    import numpy as np
+    pos = list(range(BODY, BODY + 2 * n_fin))
+    vel = list(range(BODY + 2 * n_fin, BODY + 4 * n_fin))
+    energy = list(range(BODY + 4 * n_fin, n_state))
+    quad = [X, Y, PSI] + energy
+    inert = [X, Y] + energy
+    return np.array([len(pos), len(quad), len(inert)] + pos + vel + quad + inert, dtype=np.int64)

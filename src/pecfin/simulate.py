@@ -216,6 +216,15 @@ _STATUS = {1: "too many steps (the run is stiffer than its tolerances allow)",
 MAX_STEPS = 50_000_000           # batch kernel's cap; single runs use max_steps_for(duration)
 
 
+def absolute_tolerances(sim, n_state: int, n_fin: int) -> np.ndarray:
+    """Per-state absolute tolerances: ``atol`` for every state, and max(atol, rtol Omega) for the
+    fin joint rates, Omega = ``fin_rate_scale`` [rad/s] (see the config field)."""
+    atol = np.full(n_state, float(sim.atol))
+    w = slice(L.BODY + 2 * n_fin, L.BODY + 4 * n_fin)
+    atol[w] = max(sim.atol, sim.rtol * sim.fin_rate_scale)
+    return atol
+
+
 def max_steps_for(duration: float) -> int:
     """Step budget of a run: default runs take ~30 steps per simulated second and rtol = 1e-10
     runs ~700; beyond 20,000 per second the run is stopped as too stiff for its tolerances."""
@@ -236,12 +245,15 @@ def _first_divergence(t, y, n_fin):
 def _integrate_compiled(model, y0, t_out, sim, n_fin):
     """The compiled Radau IIA solver on the compiled right-hand side."""
     stops = stroke_switch_times(model, float(t_out[0]), float(t_out[-1]))
+    struct = L.newton_structure(y0.size, n_fin)
+    atol = absolute_tolerances(sim, y0.size, n_fin)
     # compile (or load from the cache) before timing: a zero-length run, one RHS call
-    _radau_solve(rhs, float(t_out[0]), y0, t_out[:1], model.p, sim.rtol, sim.atol, 0.0, 1, stops)
+    _radau_solve(rhs, float(t_out[0]), y0, t_out[:1], model.p, sim.rtol, atol, 0.0, 1, stops,
+                 struct)
     start = time.perf_counter()
     status, out, stats, t_last, y_last = _radau_solve(
-        rhs, float(t_out[0]), y0, t_out, model.p, sim.rtol, sim.atol, 0.0,
-        max_steps_for(float(t_out[-1] - t_out[0])), stops)
+        rhs, float(t_out[0]), y0, t_out, model.p, sim.rtol, atol, 0.0,
+        max_steps_for(float(t_out[-1] - t_out[0])), stops, struct)
     wall = time.perf_counter() - start
     i = _first_divergence(t_out, out, n_fin)
     if i is not None and np.all(np.isfinite(out[i])):
@@ -286,7 +298,8 @@ def _integrate_scipy(model, y0, t_out, sim, n_fin):
     with np.errstate(all="ignore"):
         method = {"Radau": Radau, "BDF": BDF, "LSODA": LSODA}.get(sim.solver, Radau)
         solver = method(
-            fun, float(t_out[0]), y0, float(t_out[-1]), rtol=sim.rtol, atol=sim.atol,
+            fun, float(t_out[0]), y0, float(t_out[-1]), rtol=sim.rtol,
+            atol=absolute_tolerances(sim, y0.size, n_fin),
             **({} if sim.solver == "LSODA" else {"jac": jac}))
         steps = 0
         while j < t_out.size:
