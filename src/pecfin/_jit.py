@@ -45,3 +45,6 @@ if os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
 
 jit = numba.njit(cache=True, error_model="numpy")
+#: for small helpers of the right-hand side that take arrays: inlined into their caller at
+#: numba's IR level, so passing the arrays costs no reference counting
+jit_inline = numba.njit(cache=True, error_model="numpy", inline="always")

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from ._jit import jit
+from ._jit import jit, jit_inline
 from . import layout as L
 from .errors import ConfigError
 
@@ -58,7 +58,7 @@ def _table(t, p, base, fin):
     return ang, rate
 
 
-@jit
+@jit_inline
 def servo_angles(t, p):
     """(theta0_L, thetadot0_L, theta0_R, thetadot0_R) from the parameter array."""
     out = np.empty(4)

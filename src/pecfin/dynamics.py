@@ -20,7 +20,7 @@ Both are pure functions of (t, y, p): compiled by numba, or plain NumPy with NUM
 import numpy as np
 
 from . import layout as L
-from ._jit import jit
+from ._jit import jit, jit_inline
 from .actuation import servo_angles
 from .fin import chain_geometry, twist_jacobian
 from .hydro.blade_element import element_forces
@@ -47,7 +47,7 @@ def _joint_torques(theta, thetadot, th0, thd0, KS, KD):
     return tau, q, KD * rel_d * rel_d
 
 
-@jit
+@jit_inline
 def _spd_solve(A, b):
     """Solve A x = b for symmetric positive definite A by Cholesky, reading and overwriting
     only A's lower triangle; NaN if A is not positive definite (the integrator then reports
@@ -61,22 +61,22 @@ def _spd_solve(A, b):
         if not d > 0.0:
             return x + np.nan
         d = np.sqrt(d)
-        A[j, j] = d
+        A[j, j] = 1.0 / d                      # the diagonal holds 1/L_jj: no divisions below
         for i in range(j + 1, m):
             s = A[i, j]
             for k in range(j):
                 s -= A[i, k] * A[j, k]
-            A[i, j] = s / d
+            A[i, j] = s * A[j, j]
     for i in range(m):                      # L z = b
         s = x[i]
         for k in range(i):
             s -= A[i, k] * x[k]
-        x[i] = s / A[i, i]
+        x[i] = s * A[i, i]
     for i in range(m - 1, -1, -1):          # L^T x = z
         s = x[i]
         for k in range(i + 1, m):
             s -= A[k, i] * x[k]
-        x[i] = s / A[i, i]
+        x[i] = s * A[i, i]
     return x
 
 
@@ -89,7 +89,7 @@ def fin_arrays(p):
             p[h + 2 * n + k:h + 2 * n + 2 * k])
 
 
-@jit
+@jit_inline
 def body_kirchhoff(M, Q, u, v, r, mx, my, iz, yr, fx, fy, md):
     """The body's part of M and Q: Kirchhoff's equations in body axes (MODEL.md 3, D5) with
     K0 = [[m_x, 0, 0], [0, m_y, Y_rdot], [0, Y_rdot, I_z]] and the forces (f_x, f_y, M_D)."""
@@ -100,7 +100,7 @@ def body_kirchhoff(M, Q, u, v, r, mx, my, iz, yr, fx, fy, md):
     Q[2] += md - (u * mu1 - v * mu0)
 
 
-@jit
+@jit_inline
 def printed_body_equations(dy, u, v, r, mb, mx, my, iz, fx, fy, tz):
     """Eqs. (3)-(5) as printed (the paper formulation, D8), loaded by Eqs. (32)-(34)."""
     dy[L.U] = ((mb - my) * v * r + fx) / mx
@@ -108,7 +108,7 @@ def printed_body_equations(dy, u, v, r, mb, mx, my, iz, fx, fy, tz):
     dy[L.R] = tz / iz
 
 
-@jit
+@jit_inline
 def kinematics_and_energy(dy, y, diag, n_base):
     """Eqs. (6)-(8), and the energy integrals' rates when the state carries them."""
     u, v, r, psi = y[L.U], y[L.V], y[L.R], y[L.PSI]
@@ -120,7 +120,13 @@ def kinematics_and_energy(dy, y, diag, n_base):
         dy[n_base], dy[n_base + 1], dy[n_base + 2], dy[n_base + 3] = diag[6], diag[7], diag[8], diag[9]
 
 
-@jit
+#: rows of evaluate's workspace: per segment (sin, cos, span and normal axes, pivot, force)
+#: and per generalised coordinate of a fin's compact block (twist Jacobian rows, forces)
+_SN, _CS, _E1X, _E1Y, _E2X, _E2Y, _PX, _PY, _F1, _F2, _G1, _G2, _GW, _QC = range(14)
+_NROWS = 14
+
+
+@jit_inline
 def evaluate(t, y, p, servo):
     """State derivative and diagnostics at (t, y) for servo = (th0_L, thd0_L, th0_R, thd0_R).
 
@@ -131,7 +137,8 @@ def evaluate(t, y, p, servo):
     Written as loops over segments and blade elements (fast when compiled); the same
     equations with dense Jacobians are :func:`pecfin.reference.evaluate_reference`.
     """
-    n, k, KS, KD, nodes, weights = fin_arrays(p)
+    n, k = int(p[L.N_SEG]), int(p[L.N_QUAD])
+    ks0, kd0, nd0, wt0 = L.HEADER, L.HEADER + n, L.HEADER + 2 * n, L.HEADER + 2 * n + k  # p's tails
     fins = p[L.FINS] == 1.0
     paper = p[L.FORM] == 1.0
     u, v, r = y[L.U], y[L.V], y[L.R]
@@ -161,124 +168,131 @@ def evaluate(t, y, p, servo):
 
     nb = 0 if paper else 3                 # body columns in a fin's compact block
     nc = nb + n
-    ws = np.empty(10 * n + 4 * nc + nc * nc)   # one workspace, viewed below
-    sn, cs = ws[0:n], ws[n:2 * n]
-    e1x, e1y, e2x, e2y = ws[2 * n:3 * n], ws[3 * n:4 * n], ws[4 * n:5 * n], ws[5 * n:6 * n]
-    px, py, F1, F2 = ws[6 * n:7 * n], ws[7 * n:8 * n], ws[8 * n:9 * n], ws[9 * n:10 * n]
-    o = 10 * n
-    g1, g2, gw, Qc = ws[o:o + nc], ws[o + nc:o + 2 * nc], ws[o + 2 * nc:o + 3 * nc], ws[o + 3 * nc:o + 4 * nc]
-    Mc = ws[o + 4 * nc:].reshape((nc, nc))
+    # one workspace, rows named _SN ... _QC (indexed, not sliced: views cost reference counts in
+    # this hot loop), and the fin's compact mass matrix Mc (lower triangle)
+    W = np.empty((_NROWS, nc))
+    Mc = np.empty((nc, nc))
     for f in range(nf):
         sigma = 1.0 - 2.0 * f                                   # +1 left, -1 right
-        th = y[L.BODY + f * n:L.BODY + (f + 1) * n]
-        om = y[L.BODY + 2 * n + f * n:L.BODY + 2 * n + (f + 1) * n]
+        th0i = L.BODY + f * n                                   # y[th0i + i] = theta_i
+        om0i = L.BODY + 2 * n + f * n                           # y[om0i + i] = thetadot_i
         th0, thd0 = servo[2 * f], servo[2 * f + 1]
         col = 3 + f * n
         # chain geometry (fin.chain_geometry): span e1 = s, e2 = z x s, pivots A_i
         ax, ay = root_x, sigma * root_y
         for i in range(n):
-            sn[i], cs[i] = np.sin(th[i]), np.cos(th[i])
-            e1x[i], e1y[i], e2x[i], e2y[i] = -sn[i], sigma * cs[i], -sigma * cs[i], -sn[i]
-            px[i], py[i] = ax, ay
-            ax += l * e1x[i]
-            ay += l * e1y[i]
+            sni, csi = np.sin(y[th0i + i]), np.cos(y[th0i + i])
+            W[_SN, i], W[_CS, i] = sni, csi
+            W[_E1X, i], W[_E1Y, i], W[_E2X, i], W[_E2Y, i] = -sni, sigma * csi, -sigma * csi, -sni
+            W[_PX, i], W[_PY, i] = ax, ay
+            ax -= l * sni
+            ay += l * sigma * csi
         Mc[:, :] = 0.0
-        Qc[:] = 0.0
+        W[_QC, :] = 0.0
         for i in range(n):
+            e1x, e1y, e2x, e2y = W[_E1X, i], W[_E1Y, i], W[_E2X, i], W[_E2Y, i]
+            px, py = W[_PX, i], W[_PY, i]
+            omi = y[om0i + i]
             # pivot velocity from the fin's own motion (e1.pdot = P1, e2.pdot = P2) and the
             # centripetal sums of fin.twist_bias
             P1, P2, Sc, Ss = 0.0, 0.0, 0.0, 0.0
-            g1[:], g2[:], gw[:] = 0.0, 0.0, 0.0
+            W[_G1, :], W[_G2, :], W[_GW, :] = 0.0, 0.0, 0.0
             for j in range(i):
-                sd = l * (sn[i] * cs[j] - cs[i] * sn[j])         # l sin(theta_i - theta_j)
-                cd = l * (cs[i] * cs[j] + sn[i] * sn[j])         # l cos(theta_i - theta_j)
-                P1 += sd * om[j]
-                P2 += cd * om[j]
-                Sc += cd * om[j] * om[j]
-                Ss += sd * om[j] * om[j]
-                g1[nb + j], g2[nb + j] = sd, sigma * cd
+                sd = l * (W[_SN, i] * W[_CS, j] - W[_CS, i] * W[_SN, j])   # l sin(theta_i - theta_j)
+                cd = l * (W[_CS, i] * W[_CS, j] + W[_SN, i] * W[_SN, j])   # l cos(theta_i - theta_j)
+                omj = y[om0i + j]
+                P1 += sd * omj
+                P2 += cd * omj
+                Sc += cd * omj * omj
+                Ss += sd * omj * omj
+                W[_G1, nb + j], W[_G2, nb + j] = sd, sigma * cd
             P2 *= sigma
-            gw[nb + i] = sigma
-            j1r = -(e2x[i] * px[i] + e2y[i] * py[i])             # e1 . (z x p_i)
-            j2r = e1x[i] * px[i] + e1y[i] * py[i]                # e2 . (z x p_i)
-            a1 = e1x[i] * u + e1y[i] * v + j1r * r + P1          # twist relative to still water
-            a2 = e2x[i] * u + e2y[i] * v + j2r * r + P2
-            w = r + sigma * om[i]
+            W[_GW, nb + i] = sigma
+            j1r = -(e2x * px + e2y * py)                         # e1 . (z x p_i)
+            j2r = e1x * px + e1y * py                            # e2 . (z x p_i)
+            a1 = e1x * u + e1y * v + j1r * r + P1                # twist relative to still water
+            a2 = e2x * u + e2y * v + j2r * r + P2
+            w = r + sigma * omi
             # blade elements, Eqs. (15)-(21)
             f1, f2, mh, pw = 0.0, 0.0, 0.0, 0.0
             for q in range(k):
-                sq, wq = l * nodes[q], l * weights[q]
+                sq, wq = l * p[nd0 + q], l * p[wt0 + q]
                 w2 = a2 + sq * w
                 dft, dfn = element_forces(a1, w2, rho, chord)
                 f1 += wq * dft
                 f2 += wq * dfn
                 mh += wq * sq * dfn
                 pw += wq * (dft * a1 + dfn * w2)
-            F1[i], F2[i] = f1, f2
-            fxs, fys = f1 * e1x[i] + f2 * e2x[i], f1 * e1y[i] + f2 * e2y[i]
+            W[_F1, i], W[_F2, i] = f1, f2
+            fxs, fys = f1 * e1x + f2 * e2x, f1 * e1y + f2 * e2y
             diag[0] += fxs
             diag[1] += fys
-            diag[2] += mh + px[i] * fys - py[i] * fxs
+            diag[2] += mh + px * fys - py * fxs
             diag[8] -= pw
             # inertial wrench K b + ad*(xi) K xi of the segment (D7, D13); in the paper
             # formulation from the twist relative to the body (D8)
             if paper:
-                A1, A2, W, rr = P1, P2, sigma * om[i], 0.0
+                A1, A2, Wz, rr = P1, P2, sigma * omi, 0.0
             else:
-                A1, A2, W, rr = a1, a2, w, r
-                g1[0], g1[1], g1[2] = e1x[i], e1y[i], j1r
-                g2[0], g2[1], g2[2] = e2x[i], e2y[i], j2r
-                gw[2] = 1.0
-            b1 = sigma * om[i] * A2 - rr * P2 - Sc
-            b2 = -sigma * om[i] * A1 + rr * P1 + sigma * Ss
-            mu1s, mu2s = m1 * A1, m2 * A2 + kc * W
-            W1 = m1 * b1 - W * mu2s
-            W2 = m2 * b2 + W * mu1s
+                A1, A2, Wz, rr = a1, a2, w, r
+                W[_G1, 0], W[_G1, 1], W[_G1, 2] = e1x, e1y, j1r
+                W[_G2, 0], W[_G2, 1], W[_G2, 2] = e2x, e2y, j2r
+                W[_GW, 2] = 1.0
+            b1 = sigma * omi * A2 - rr * P2 - Sc
+            b2 = -sigma * omi * A1 + rr * P1 + sigma * Ss
+            mu1s, mu2s = m1 * A1, m2 * A2 + kc * Wz
+            W1 = m1 * b1 - Wz * mu2s
+            W2 = m2 * b2 + Wz * mu1s
             W3 = kc * b2 + A1 * mu2s - A2 * mu1s
             hi = nb + i + 1                                      # entries beyond are zero
             for a in range(hi):
-                Qc[a] += g1[a] * (f1 - W1) + g2[a] * (f2 - W2) + gw[a] * (mh - W3)
+                g1a, g2a, gwa = W[_G1, a], W[_G2, a], W[_GW, a]
+                W[_QC, a] += g1a * (f1 - W1) + g2a * (f2 - W2) + gwa * (mh - W3)
                 for b in range(a + 1):                           # lower triangle (Cholesky)
-                    Mc[a, b] += (m1 * g1[a] * g1[b] + m2 * g2[a] * g2[b]
-                                 + kc * (g2[a] * gw[b] + gw[a] * g2[b]) + ki * gw[a] * gw[b])
+                    g1b, g2b, gwb = W[_G1, b], W[_G2, b], W[_GW, b]
+                    Mc[a, b] += (m1 * g1a * g1b + m2 * g2a * g2b
+                                 + kc * (g2a * gwb + gwa * g2b) + ki * gwa * gwb)
         # joints, Eq. (24): tau_i = K_S (theta_i - theta_{i-1}) + K_D (thetadot_i - thetadot_{i-1})
         # acts -tau_i on segment i and +tau_i on segment i-1 (the servo arm for i = 1)
         prev, prevd = th0, thd0
         for i in range(n):
-            rel_d = om[i] - prevd
-            tau = KS[i] * (th[i] - prev) + KD[i] * rel_d
-            Qc[nb + i] -= tau
+            rel_d = y[om0i + i] - prevd
+            tau = p[ks0 + i] * (y[th0i + i] - prev) + p[kd0 + i] * rel_d
+            W[_QC, nb + i] -= tau
             if i > 0:
-                Qc[nb + i - 1] += tau
+                W[_QC, nb + i - 1] += tau
             else:
                 p_servo = -tau * thd0                           # servo torque M_1 = -tau_1
                 diag[6] += p_servo
                 diag[9] += max(p_servo, 0.0)                    # a servo recovers no energy
-            diag[7] += KD[i] * rel_d * rel_d
-            prev, prevd = th[i], om[i]
-            dy[L.BODY + f * n + i] = om[i]
+            diag[7] += p[kd0 + i] * rel_d * rel_d
+            prev, prevd = y[th0i + i], y[om0i + i]
+            dy[th0i + i] = y[om0i + i]
         if not paper:
             for a in range(3):                                   # lower triangles only
-                Q[a] += Qc[a]
+                Q[a] += W[_QC, a]
                 for b in range(a + 1):
                     M[a, b] += Mc[a, b]
                 for b in range(n):
                     M[col + b, a] += Mc[3 + b, a]
             for a in range(n):
-                Q[col + a] += Qc[3 + a]
+                Q[col + a] += W[_QC, 3 + a]
                 for b in range(a + 1):
                     M[col + a, col + b] += Mc[3 + a, 3 + b]
         else:
-            thdd = _spd_solve(Mc, Qc)
-            dy[L.BODY + 2 * n + f * n:L.BODY + 2 * n + (f + 1) * n] = thdd
+            thdd = _spd_solve(Mc, W[_QC])
+            for i in range(n):
+                dy[om0i + i] = thdd[i]
             # root force F_0 = sum_i (F_h,i - m_p a_i), a_i of the segment's midpoint relative
             # to the body (Eq. 22; n = sigma e2), and its moment r_C x F_0 (Eqs. 35-36)
             sx, sy, fx0, fy0 = 0.0, 0.0, 0.0, 0.0
             for i in range(n):
-                gx = l * (sigma * e2x[i] * thdd[i] - e1x[i] * om[i] * om[i])
-                gy = l * (sigma * e2y[i] * thdd[i] - e1y[i] * om[i] * om[i])
-                fx0 += F1[i] * e1x[i] + F2[i] * e2x[i] - mp * (sx + 0.5 * gx)
-                fy0 += F1[i] * e1y[i] + F2[i] * e2y[i] - mp * (sy + 0.5 * gy)
+                e1x, e1y, e2x, e2y = W[_E1X, i], W[_E1Y, i], W[_E2X, i], W[_E2Y, i]
+                omi = y[om0i + i]
+                gx = l * (sigma * e2x * thdd[i] - e1x * omi * omi)
+                gy = l * (sigma * e2y * thdd[i] - e1y * omi * omi)
+                fx0 += W[_F1, i] * e1x + W[_F2, i] * e2x - mp * (sx + 0.5 * gx)
+                fy0 += W[_F1, i] * e1y + W[_F2, i] * e2y - mp * (sy + 0.5 * gy)
                 sx += gx
                 sy += gy
             F0x += fx0
@@ -290,8 +304,8 @@ def evaluate(t, y, p, servo):
     else:
         nudot = _spd_solve(M, Q)
         dy[L.U], dy[L.V], dy[L.R] = nudot[0], nudot[1], nudot[2]
-        if fins:
-            dy[L.BODY + 2 * n:L.BODY + 4 * n] = nudot[3:]
+        for a in range(nf * n):
+            dy[L.BODY + 2 * n + a] = nudot[3 + a]
     kinematics_and_energy(dy, y, diag, n_base)
     return dy, diag
 

@@ -150,6 +150,8 @@ _C2 = (4.0 + _S6) / 10.0
 _C1M1 = _C1 - 1.0
 _C2M1 = _C2 - 1.0
 _C1MC2 = _C1 - _C2
+_INV_C1, _INV_C2, _INV_C1M1, _INV_C2M1, _INV_C1MC2 = (1.0 / _C1, 1.0 / _C2, 1.0 / _C1M1,
+                                                      1.0 / _C2M1, 1.0 / _C1MC2)
 # error estimator weights (Hairer's DD1..DD3)
 _DD1 = -(13.0 + 7.0 * _S6) / 3.0
 _DD2 = (-13.0 + 7.0 * _S6) / 3.0
@@ -211,7 +213,7 @@ def _lu_factor(a, piv):
     return info
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # no reference counting of its arrays
 def _lu_solve(a, piv, b):
     """Solve a x = b in place (b overwritten) with factors from _lu_factor."""
     n = a.shape[0]
@@ -233,7 +235,7 @@ def _lu_solve(a, piv, b):
         b[i] = s / a[i, i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # no reference counting of its arrays
 def _all_finite(v):
     for i in range(v.shape[0]):
         if not np.isfinite(v[i]):
@@ -247,6 +249,17 @@ def _rms(v, scal):
     n = v.shape[0]
     for i in range(n):
         q = v[i] / scal[i]
+        s += q * q
+    return np.sqrt(s / n)
+
+
+@njit(cache=True, inline="always")  # no reference counting of its arrays
+def _rms_scaled(v, iscal):
+    """RMS of v_i * iscal_i (iscal: inverse error scales)."""
+    s = 0.0
+    n = v.shape[0]
+    for i in range(n):
+        q = v[i] * iscal[i]
         s += q * q
     return np.sqrt(s / n)
 
@@ -277,7 +290,7 @@ def _build_matrices(jac, h, e1, e2, q1, q2, core, pos, vloc, quad):
         q2[a, a] += mc
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")  # no reference counting of its arrays
 def _structured_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad):
     """Solve (c I - J) x = b in place (b real or complex) by block elimination.
 
@@ -510,13 +523,13 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y
     cont1 = np.zeros(n)
     cont2 = np.zeros(n)
     cont3 = np.zeros(n)
-    scal = np.empty(n)
+    iscal = np.empty(n)
     errv = np.empty(n)
     f2 = np.empty(n)
     ynew = np.empty(n)
 
     for i in range(n):
-        scal[i] = atol_t[i] + rtol_t * abs(y[i])
+        iscal[i] = 1.0 / (atol_t[i] + rtol_t * abs(y[i]))   # inverse error scales
 
     need_jac = True
     need_lu = True
@@ -629,10 +642,10 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y
             newt += 1
             dyno = 0.0
             for i in range(n):
-                s = scal[i]
-                q1 = r1[i] / s
-                q2 = rc[i].real / s
-                q3 = rc[i].imag / s
+                s = iscal[i]
+                q1 = r1[i] * s
+                q2 = rc[i].real * s
+                q3 = rc[i].imag * s
                 dyno += q1 * q1 + q2 * q2 + q3 * q3
             dyno = np.sqrt(dyno / (3 * n))
             if not np.isfinite(dyno):
@@ -688,7 +701,7 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y
             f2[i] = hee1 * z1[i] + hee2 * z2[i] + hee3 * z3[i]
             errv[i] = f2[i] + f0[i]
         _structured_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel, quad)
-        err = max(_rms(errv, scal), 1e-10)
+        err = max(_rms_scaled(errv, iscal), 1e-10)
         if err >= 1.0 and (first or reject or landed):
             for i in range(n):
                 ys1[i] = y[i] + errv[i]
@@ -698,7 +711,7 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y
                 errv[i] = fe[i] + f2[i]
             _structured_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel,
                               quad)
-            err = max(_rms(errv, scal), 1e-10)
+            err = max(_rms_scaled(errv, iscal), 1e-10)
         if not np.isfinite(err):
             err = 1e10
 
@@ -732,11 +745,11 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y
                 z1i = z1[i]
                 z2i = z2[i]
                 z3i = z3[i]
-                c1 = (z2i - z3i) / _C2M1
-                ak = (z1i - z2i) / _C1MC2
-                acont3 = z1i / _C1
-                acont3 = (ak - acont3) / _C2
-                c2 = (ak - c1) / _C1M1
+                c1 = (z2i - z3i) * _INV_C2M1
+                ak = (z1i - z2i) * _INV_C1MC2
+                acont3 = z1i * _INV_C1
+                acont3 = (ak - acont3) * _INV_C2
+                c2 = (ak - c1) * _INV_C1M1
                 cont1[i] = c1
                 cont2[i] = c2
                 cont3[i] = c2 - acont3
@@ -752,7 +765,7 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y
                             cont2[i] + (s - _C1M1) * cont3[i]))
                 kout += 1
             for i in range(n):
-                scal[i] = atol_t[i] + rtol_t * abs(y[i])
+                iscal[i] = 1.0 / (atol_t[i] + rtol_t * abs(y[i]))
             caljac = False
             if land:
                 if t >= t_end:
