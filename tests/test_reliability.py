@@ -149,6 +149,14 @@ def test_extreme_damping_and_tiny_segment_mass_integrate():
         assert np.all(np.isfinite(res.state)) and res.X[-1] > 0
 
 
+def test_extremely_stiff_fins_reach_the_end_of_the_run():
+    """Damping x1e7 and stiffness x3e8 (found by the generator): a step that ended a rounding
+    error short of the end once left a step too small to take, and the run failed there."""
+    for upd in ({"fins.damping": 85.0}, {"fins.bending_stiffness": 24914.0}):
+        res = pecfin.simulate(BASE.replace(upd), duration=0.02)
+        assert res.t[-1] == 0.02 and np.all(np.isfinite(res.state))
+
+
 def test_free_hinge_no_thrust_robot_at_rest():
     cfg = BASE.replace({"fins.bending_stiffness": 0.0, "fins.damping": 0.0})
     for mode in ("forward", "turn-left"):

@@ -482,13 +482,14 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y
 
     # step boundaries: the sorted t_stops inside (t0, t_end), then t_end
     hmin_base = _HMIN_REL * abs(span)
-    istop, tb = _next_boundary(t_stops, 0, t, t_end, 100.0 * hmin_base)
+    btol = 100.0 * hmin_base   # a step ending this close to a boundary is stretched onto it
+    istop, tb = _next_boundary(t_stops, 0, t, t_end, btol)
     land = False
     nonfinite = False   # last failures came from non-finite rhs values
     landed = False      # since landing on a stop, no step accepted yet
     h_prop = h          # step proposed before clipping to a stop
     h_stop_hint = np.inf  # first accepted step after the previous stop (x growth)
-    if t + h >= tb:
+    if t + h >= tb - btol:
         h = tb - t
         land = True
 
@@ -771,7 +772,7 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y
                 if t >= t_end:
                     return 0, t, y
                 # landed on a stop: continue with the step size before clipping
-                istop, tb = _next_boundary(t_stops, istop, t, t_end, 100.0 * hmin_base)
+                istop, tb = _next_boundary(t_stops, istop, t, t_end, btol)
                 hnew = max(hnew, h_prop)
                 hnew = min(hnew, h_stop_hint)
                 land = False
@@ -785,13 +786,13 @@ def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y
             if reject:
                 hnew = min(hnew, h)
             reject = False
-            if t + hnew >= tb:
+            if t + hnew >= tb - btol:
                 h_prop = hnew
                 h = tb - t
                 land = True
             else:
                 qt = hnew / h
-                if theta <= _THET and _QUOT1 <= qt <= _QUOT2 and t + h < tb:
+                if theta <= _THET and _QUOT1 <= qt <= _QUOT2 and t + h < tb - btol:
                     continue  # keep h, Jacobian and LU
                 h = hnew
             if theta <= _THET:
