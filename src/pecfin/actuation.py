@@ -59,20 +59,22 @@ def _table(t, p, base, fin):
 
 
 @jit_inline
+def servo_angle(t, p, fin):
+    """(theta0, thetadot0) of fin 0 (left) or 1 (right) from the parameter array."""
+    if p[L.PROFILE] == 1.0:
+        n, k = int(p[L.N_SEG]), int(p[L.N_QUAD])
+        return _table(t, p, L.HEADER + 2 * n + 2 * k, fin)
+    if p[L.BEAT_L if fin == 0 else L.BEAT_R] == 1.0:
+        return stroke(t, p[L.FREQ], p[L.RATIO], p[L.TH_A], p[L.TH_B])
+    return p[L.IDLE], 0.0
+
+
+@jit_inline
 def servo_angles(t, p):
     """(theta0_L, thetadot0_L, theta0_R, thetadot0_R) from the parameter array."""
     out = np.empty(4)
-    if p[L.PROFILE] == 1.0:
-        n, k = int(p[L.N_SEG]), int(p[L.N_QUAD])
-        base = L.HEADER + 2 * n + 2 * k
-        out[0], out[1] = _table(t, p, base, 0)
-        out[2], out[3] = _table(t, p, base, 1)
-        return out
-    for fin, flag in ((0, L.BEAT_L), (1, L.BEAT_R)):
-        if p[flag] == 1.0:
-            out[2 * fin], out[2 * fin + 1] = stroke(t, p[L.FREQ], p[L.RATIO], p[L.TH_A], p[L.TH_B])
-        else:
-            out[2 * fin], out[2 * fin + 1] = p[L.IDLE], 0.0
+    out[0], out[1] = servo_angle(t, p, 0)
+    out[2], out[3] = servo_angle(t, p, 1)
     return out
 
 

@@ -21,7 +21,7 @@ import numpy as np
 
 from . import layout as L
 from ._jit import jit, jit_inline
-from .actuation import servo_angles
+from .actuation import servo_angle
 from .fin import chain_geometry, twist_jacobian
 from .hydro.blade_element import element_forces
 from .hydro.body_forces import body_forces
@@ -49,17 +49,18 @@ def _joint_torques(theta, thetadot, th0, thd0, KS, KD):
 
 @jit_inline
 def _spd_solve(A, b):
-    """Solve A x = b for symmetric positive definite A by Cholesky, reading and overwriting
-    only A's lower triangle; NaN if A is not positive definite (the integrator then reports
-    the failure)."""
+    """Solve A x = b for symmetric positive definite A by Cholesky, in place: x overwrites b,
+    and L (with 1/L_jj on the diagonal) A's lower triangle, the only part read. NaN if A is
+    not positive definite (the integrator then reports the failure)."""
     m = b.shape[0]
-    x = b.copy()
+    x = b
     for j in range(m):
         d = A[j, j]
         for k in range(j):
             d -= A[j, k] * A[j, k]
         if not d > 0.0:
-            return x + np.nan
+            x[:] = np.nan
+            return x
         d = np.sqrt(d)
         A[j, j] = 1.0 / d                      # the diagonal holds 1/L_jj: no divisions below
         for i in range(j + 1, m):
@@ -126,7 +127,7 @@ _SN, _CS, _E1X, _E1Y, _E2X, _E2Y, _PX, _PY, _F1, _F2, _G1, _G2, _GW, _QC = range
 _NROWS = 14
 
 
-@jit_inline
+@jit
 def evaluate(t, y, p, servo):
     """State derivative and diagnostics at (t, y) for servo = (th0_L, thd0_L, th0_R, thd0_R).
 
@@ -137,6 +138,12 @@ def evaluate(t, y, p, servo):
     Written as loops over segments and blade elements (fast when compiled); the same
     equations with dense Jacobians are :func:`pecfin.reference.evaluate_reference`.
     """
+    return _evaluate(t, y, p, servo[0], servo[1], servo[2], servo[3])
+
+
+@jit_inline
+def _evaluate(t, y, p, th0_l, thd0_l, th0_r, thd0_r):
+    """:func:`evaluate` with the servo angles and rates as scalars."""
     n, k = int(p[L.N_SEG]), int(p[L.N_QUAD])
     ks0, kd0, nd0, wt0 = L.HEADER, L.HEADER + n, L.HEADER + 2 * n, L.HEADER + 2 * n + k  # p's tails
     fins = p[L.FINS] == 1.0
@@ -149,6 +156,9 @@ def evaluate(t, y, p, servo):
 
     nf = 2 if fins else 0
     n_base = L.BODY + 4 * n * nf // 2
+    ndof = 3 + nf * n
+    nb = 0 if paper else 3                 # body columns in a fin's compact block
+    nc = nb + n
     dy = np.zeros(y.shape[0])
     diag = np.zeros(10)
     # (a non-finite state propagates NaN to dy: the integrator reports the divergence)
@@ -172,11 +182,12 @@ def evaluate(t, y, p, servo):
     # this hot loop), and the fin's compact mass matrix Mc (lower triangle)
     W = np.empty((_NROWS, nc))
     Mc = np.empty((nc, nc))
+
     for f in range(nf):
         sigma = 1.0 - 2.0 * f                                   # +1 left, -1 right
         th0i = L.BODY + f * n                                   # y[th0i + i] = theta_i
         om0i = L.BODY + 2 * n + f * n                           # y[om0i + i] = thetadot_i
-        th0, thd0 = servo[2 * f], servo[2 * f + 1]
+        th0, thd0 = (th0_l, thd0_l) if f == 0 else (th0_r, thd0_r)
         col = 3 + f * n
         # chain geometry (fin.chain_geometry): span e1 = s, e2 = z x s, pivots A_i
         ax, ay = root_x, sigma * root_y
@@ -313,7 +324,9 @@ def evaluate(t, y, p, servo):
 @jit
 def rhs(t, y, p):
     """dy/dt for the servo profile encoded in p (strokes or sampled table)."""
-    return evaluate(t, y, p, servo_angles(t, p))[0]
+    th0_l, thd0_l = servo_angle(t, p, 0)
+    th0_r, thd0_r = servo_angle(t, p, 1)
+    return _evaluate(t, y, p, th0_l, thd0_l, th0_r, thd0_r)[0]
 
 
 @jit

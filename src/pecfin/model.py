@@ -6,6 +6,7 @@ Everything derived here (added masses, per-joint K_S and K_D, segment inertia) i
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -79,6 +80,13 @@ def build_model(cfg: Config, profile=None) -> Model:
     return model
 
 
+@functools.lru_cache(maxsize=64)
+def _gauss_legendre(k: int):
+    """k-point Gauss-Legendre nodes and weights on [0, 1] (MODEL.md 4), computed once per k."""
+    nodes, weights = np.polynomial.legendre.leggauss(k)
+    return 0.5 * (nodes + 1.0), 0.5 * weights
+
+
 def _build(cfg: Config, profile) -> Model:
     rho = cfg.fluid.density
     fin, co, act, body = cfg.fins, cfg.coefficients, cfg.actuation, cfg.body
@@ -92,8 +100,7 @@ def _build(cfg: Config, profile) -> Model:
     KS = np.full(n, EI / l)                           # Eq. (25): K_S = E d h^3/(12 l) = EI/l (D12)
     KS[0] *= fin.root_stiffness_scale
     KD = np.full(n, b / l)                            # D12: K_D = b/l
-    nodes, weights = np.polynomial.legendre.leggauss(k)
-    nodes, weights = 0.5 * (nodes + 1.0), 0.5 * weights
+    nodes, weights = _gauss_legendre(k)
     beat_l, beat_r = MODES[act.mode]
     coupled = cfg.simulation.formulation == "coupled"
 
