@@ -44,7 +44,10 @@ import numba  # noqa: E402
 if os.environ.get("NUMBA_CACHE_DIR"):
     numba.config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
 
-jit = numba.njit(cache=True, error_model="numpy")
+#: fast-math flags that keep NaN and inf semantics (the integrator detects divergence by them):
+#: FMA contraction, reciprocals, reassociation, signed zeros ignored
+FASTMATH = {"contract", "arcp", "reassoc", "nsz"}
+jit = numba.njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 #: for small helpers of the right-hand side that take arrays: inlined into their caller at
 #: numba's IR level, so passing the arrays costs no reference counting
-jit_inline = numba.njit(cache=True, error_model="numpy", inline="always")
+jit_inline = numba.njit(cache=True, error_model="numpy", fastmath=FASTMATH, inline="always")

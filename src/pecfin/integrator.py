@@ -178,10 +178,13 @@ _THET = 0.3       # recompute J after a step whose Newton rate theta exceeded th
 _QUOT1 = 0.9      # keep h and LU if h_new/h in [_QUOT1, _QUOT2]
 _QUOT2 = 1.5      # (RADAU5: 1.2)
 _HMIN_REL = 1e-14
+# fast-math flags that keep NaN and inf semantics (failures are detected by them): FMA
+# contraction, reciprocals, reassociation, signed zeros ignored
+_FASTMATH = {"contract", "arcp", "reassoc", "nsz"}
 
 
 # --- small dense LU with partial pivoting (real or complex) -----------------
-@njit(cache=True)
+@njit(cache=True, fastmath=_FASTMATH)
 def _lu_factor(a, piv):
     """In-place LU with row pivoting (LAPACK getrf convention). 0 if regular."""
     n = a.shape[0]
@@ -213,7 +216,7 @@ def _lu_factor(a, piv):
     return info
 
 
-@njit(cache=True, inline="always")  # no reference counting of its arrays
+@njit(cache=True, fastmath=_FASTMATH, inline="always")  # no reference counting of its arrays
 def _lu_solve(a, piv, b):
     """Solve a x = b in place (b overwritten) with factors from _lu_factor."""
     n = a.shape[0]
@@ -235,7 +238,7 @@ def _lu_solve(a, piv, b):
         b[i] = s / a[i, i]
 
 
-@njit(cache=True, inline="always")  # no reference counting of its arrays
+@njit(cache=True, fastmath=_FASTMATH, inline="always")  # no reference counting of its arrays
 def _all_finite(v):
     for i in range(v.shape[0]):
         if not np.isfinite(v[i]):
@@ -253,7 +256,7 @@ def _rms(v, scal):
     return np.sqrt(s / n)
 
 
-@njit(cache=True, inline="always")  # no reference counting of its arrays
+@njit(cache=True, fastmath=_FASTMATH, inline="always")  # no reference counting of its arrays
 def _rms_scaled(v, iscal):
     """RMS of v_i * iscal_i (iscal: inverse error scales)."""
     s = 0.0
@@ -264,7 +267,7 @@ def _rms_scaled(v, iscal):
     return np.sqrt(s / n)
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=_FASTMATH)
 def _build_matrices(jac, h, e1, e2, q1, q2, core, pos, vloc, quad):
     """The reduced iteration matrices for c = gamma/h (real: e1, q1) and c = (alpha - i beta)/h
     (complex: e2, q2); see :func:`_structured_solve`."""
@@ -290,7 +293,7 @@ def _build_matrices(jac, h, e1, e2, q1, q2, core, pos, vloc, quad):
         q2[a, a] += mc
 
 
-@njit(cache=True, inline="always")  # no reference counting of its arrays
+@njit(cache=True, fastmath=_FASTMATH, inline="always")  # no reference counting of its arrays
 def _structured_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad):
     """Solve (c I - J) x = b in place (b real or complex) by block elimination.
 
@@ -436,7 +439,7 @@ _CORE_SIGNATURE = types.Tuple((types.int64, types.float64, types.float64[::1]))(
     types.int64[::1], types.float64[:, ::1], types.int64[::1])
 
 
-@njit(_CORE_SIGNATURE, cache=True)
+@njit(_CORE_SIGNATURE, cache=True, fastmath=_FASTMATH)
 def _radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_out, stats):
     """Core integrator; fills y_out (pre-filled with NaN) and stats in place.
 
