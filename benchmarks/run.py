@@ -44,6 +44,45 @@ def compile_time():
     return cold, warm
 
 
+def time_split(cfg, T, repeat=7):
+    """Where one run's time goes: the same run again with every right-hand side evaluated twice
+    (same steps); the difference is the RHS's share, the rest is the integrator's."""
+    import numpy as np
+    from numba import njit
+
+    from pecfin import layout as L
+    from pecfin.dynamics import rhs
+    from pecfin.integrator import solve
+    from pecfin.model import build_model
+    from pecfin.simulate import absolute_tolerances, output_times, stroke_switch_times
+
+    @njit
+    def rhs_twice(t, y, p):
+        a = rhs(t, y, p)
+        b = rhs(t, y, p)
+        a[0] += 0.0 * b[0]
+        return a
+
+    m = build_model(cfg)
+    y0 = np.concatenate([m.initial_state(), np.zeros(L.EXTRA_ENERGY)])
+    t_out = output_times(0.0, T, cfg.simulation.output_rate, m.cycle)
+    args = (m.p, cfg.simulation.rtol, absolute_tolerances(cfg.simulation, y0.size, m.n), 0.0,
+            10 ** 7, stroke_switch_times(m, 0.0, T), L.newton_structure(y0.size, m.n))
+    wall = {}
+    for f in (rhs, rhs_twice):
+        solve(f, 0.0, y0, t_out[:2], *args)
+    for _ in range(repeat):
+        for f in (rhs, rhs_twice):
+            t = time.perf_counter()
+            out = solve(f, 0.0, y0, t_out, *args)
+            wall[f] = min(wall.get(f, np.inf), time.perf_counter() - t)
+    n_rhs = int(out[2][2])
+    t_rhs = wall[rhs_twice] - wall[rhs]
+    return {"total_s": wall[rhs], "rhs_s": t_rhs, "integrator_s": wall[rhs] - t_rhs,
+            "rhs_calls": n_rhs, "rhs_us_per_call": 1e6 * t_rhs / n_rhs,
+            "steps": int(out[2][0]), "lu": int(out[2][4]), "jacobians": int(out[2][3])}
+
+
 def best(f, repeat=5):
     times = []
     for _ in range(repeat):
@@ -70,8 +109,9 @@ def main(argv=None):
     base_60 = base["wall_s"] * T / base["duration_s"]
 
     pecfin.simulate(cfg, duration=2.0)                       # warm up
-    fast = best(lambda: pecfin.simulate(cfg, duration=T))
+    fast = best(lambda: pecfin.simulate(cfg, duration=T), repeat=15)
     res = pecfin.simulate(cfg, duration=T)
+    split = time_split(cfg, T)
     cold, warm = compile_time()
 
     # accuracy of the defaults against rtol = 1e-9: at 1.5 Hz, and the worst case over
@@ -131,7 +171,8 @@ def main(argv=None):
         "compile_cold_s": cold["first_run_s"], "first_run_warm_cache_s": warm["first_run_s"],
         "accuracy_vs_rtol_1e-9": acc,
         "batch": batch, "batch_configs_per_s": batch[sizes[-1]]["configs_per_s"],
-        "reproduce_wall_s": rep, "cores": os.cpu_count(),
+        "reproduce_wall_s": rep, "cores": os.cpu_count(), "time_split": split,
+        "batch_vs_single_per_core": batch[sizes[-1]]["realtime_per_core"] / (T / fast),
     }
     if args.json:
         print(json.dumps(out))
@@ -144,6 +185,12 @@ def main(argv=None):
     print(f"  speed-up vs baseline: {base_60 / fast:.0f}x   ({res.n_steps} steps, {res.n_rhs} RHS calls)")
     print(f"  compile: {cold['first_run_s']:.1f} s on an empty cache; first run with a warm "
           f"cache {warm['first_run_s']:.2f} s (import included)")
+    sp = split
+    print(f"  where the time goes: RHS {sp['rhs_s'] * 1e3:.1f} ms "
+          f"({100 * sp['rhs_s'] / sp['total_s']:.0f} %, {sp['rhs_calls']} calls x "
+          f"{sp['rhs_us_per_call']:.2f} us), integrator {sp['integrator_s'] * 1e3:.1f} ms "
+          f"({1e6 * sp['integrator_s'] / sp['steps']:.1f} us per step: Newton solves, "
+          f"{sp['lu']} LU pairs, {sp['jacobians']} Jacobian(s), error estimates, dense output)")
     print("accuracy of the defaults vs rtol 1e-9 (relative; 1.5 Hz unless said):")
     for k, v in acc.items():
         print(f"  {k:36s} {v:.2e}")
@@ -152,6 +199,8 @@ def main(argv=None):
     for N, b in batch.items():
         print(f"{'':20s} {N:6d} {b['configs_per_s']:10.1f} {b['run_s']:8.2f} {b['build_s']:9.2f} "
               f"{b['realtime_per_core']:21.0f}")
+    print(f"  batch per core / single run: {out['batch_vs_single_per_core']:.2f} (the batch runs "
+          f"0.75-2 Hz, the single run 1.5 Hz)")
     print(f"pecfin reproduce, full default grid, both formulations, after warm-up: {rep:.2f} s")
 
 

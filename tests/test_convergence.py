@@ -33,3 +33,17 @@ def test_segments_converge():
             for n in (2, 4, 8, 16)}
     d = [abs(vals[4] - vals[2]), abs(vals[8] - vals[4]), abs(vals[16] - vals[8])]
     assert d[2] < d[1] < d[0], (vals, d)
+
+
+def test_fin_rate_tolerance_saves_steps_not_accuracy():
+    """The fin rates' absolute tolerance max(atol, rtol Omega): against a tight reference the
+    default run is as accurate as one with atol alone (within the default's 1e-4 budget), with
+    a quarter fewer steps or more; the heading after 6 s of turning is the measure."""
+    ref = _end(BASE, rtol=1e-10, atol=1e-13)[2]
+    runs = {}
+    for scale in (3.0, 0.0):
+        res = pecfin.simulate(BASE.replace({"simulation.fin_rate_scale": scale}),
+                              mode="turn-left", frequency=2.0, duration=6.0)
+        runs[scale] = (abs(res.state[-1, 2] / ref - 1), res.n_steps)
+    assert runs[3.0][0] < 1e-4 and runs[0.0][0] < 1e-4, runs
+    assert runs[3.0][1] < 0.75 * runs[0.0][1], runs

@@ -137,7 +137,7 @@ class Simulation:
     solver: str = _p("radau5", "-", "integrator: 'radau5' (compiled Radau IIA, pecfin.integrator) "
                      "or scipy's 'Radau', 'BDF', 'LSODA'", choices=("radau5", "Radau", "BDF", "LSODA"))
     rtol: float = _p(1e-4, "-", "relative tolerance; steady speed, period and radius then agree "
-                     "with rtol = 1e-9 runs to < 3e-4 (benchmarks/run.py)", lo=1e-13, hi=1e-2)
+                     "with rtol = 1e-9 runs to < 1e-4 (benchmarks/run.py)", lo=1e-13, hi=1e-2)
     atol: float = _p(1e-6, "-", "absolute tolerance (SI units of each state)", lo=1e-15, hi=1e-2)
     fin_rate_scale: float = _p(3.0, "rad/s", "typical fin joint rate Omega (the servo's peak "
                                "rate is 7.4 rad/s at 1.5 Hz): the joint rates' absolute tolerance "
