@@ -156,9 +156,6 @@ def _evaluate(t, y, p, th0_l, thd0_l, th0_r, thd0_r):
 
     nf = 2 if fins else 0
     n_base = L.BODY + 4 * n * nf // 2
-    ndof = 3 + nf * n
-    nb = 0 if paper else 3                 # body columns in a fin's compact block
-    nc = nb + n
     dy = np.zeros(y.shape[0])
     diag = np.zeros(10)
     # (a non-finite state propagates NaN to dy: the integrator reports the divergence)
@@ -182,7 +179,6 @@ def _evaluate(t, y, p, th0_l, thd0_l, th0_r, thd0_r):
     # this hot loop), and the fin's compact mass matrix Mc (lower triangle)
     W = np.empty((_NROWS, nc))
     Mc = np.empty((nc, nc))
-
     for f in range(nf):
         sigma = 1.0 - 2.0 * f                                   # +1 left, -1 right
         th0i = L.BODY + f * n                                   # y[th0i + i] = theta_i

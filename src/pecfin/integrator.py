@@ -108,18 +108,18 @@ non-finite values.  On failure the outputs not reached stay NaN and
 Compilation and caching
 -----------------------
 The rhs is passed to the core as a first-class function (a function pointer
-of the fixed signature ``RHS_SIGNATURE``), so the core, ``solve`` (4 variants:
-scalar/array atol, with/without ``t_stops``) and the ``solve_batch`` kernel
-are compiled once for all rhs and cached with ``cache=True`` (numba's cache
-directory; pecfin sets NUMBA_CACHE_DIR before numba is imported).  ``solve``
-is compiled at import (cold cache: ~10-20 s once; warm: < 1 s), the batch
-kernel on its first use (cold: ~10 s).  A new rhs costs only its own
-compilation (~0.2 s).  Consequences: ``solve`` accepts exactly float64
-C-contiguous 1-D arrays for y0, t_out, p (and atol, t_stops when arrays):
-use ``np.ascontiguousarray(x, dtype=float)``; the rhs must return a
-C-contiguous float64 array (``np.empty``, arithmetic on such arrays: fine;
-a slice such as ``y[::2]``: not).  Calling ``solve`` from ``@njit`` code links
-its machine code into the caller (~1-2 s of the caller's compilation).
+of the fixed signature ``RHS_SIGNATURE``), so the core, the one kernel behind
+``solve`` and the ``solve_batch`` kernel are compiled once for all rhs and
+cached with ``cache=True`` (numba's cache directory; pecfin sets
+NUMBA_CACHE_DIR before numba is imported).  ``solve``'s kernel is compiled at
+import (cold cache: ~10-20 s once; warm: < 1 s), the batch kernel on its
+first use (cold: ~10 s).  A new rhs costs only its own compilation (~0.2 s).
+``solve`` and ``solve_batch`` are Python functions that check and convert
+their arguments; the rhs must return a C-contiguous float64 array
+(``np.empty``, arithmetic on such arrays: fine; a slice such as ``y[::2]``:
+not).  From ``@njit`` code call ``_radau5`` itself, as ``pecfin.batch`` does.
+The core and its helpers use fast-math flags that keep NaN and inf semantics
+(contraction, reciprocals, reassociation), since failures are detected by them.
 
 References
 ----------

@@ -8,6 +8,8 @@ optionally followed by the energy integrals [W_servo, E_diss, W_water, W_servo+]
 work, joint dissipation, work done on the water, and servo work counting positive power only.
 With the fins removed (``fins.present = false``) it is the first six entries only.
 """
+import numpy as np
+
 # header of p
 N_SEG, N_QUAD, FINS, FORM = 0, 1, 2, 3            # n, k, fins present (0/1), 0 coupled / 1 paper
 RHO = 4                                           # water density [kg/m^3]
@@ -35,7 +37,6 @@ def newton_structure(n_state: int, n_fin: int):
     integrals are quadratures that no other rate depends on (Eqs. 6-8: the forces are in body
     axes), and nothing depends on X, Y or the energies at all. int64
     [n_pos, n_quad, n_inert, pos..., vel..., quad..., inert...]."""
-    import numpy as np
     pos = list(range(BODY, BODY + 2 * n_fin))
     vel = list(range(BODY + 2 * n_fin, BODY + 4 * n_fin))
     energy = list(range(BODY + 4 * n_fin, n_state))
