@@ -50,8 +50,8 @@ Hairer's RADAU5 [HW]_ (Sec. IV.8), with the changes listed below.
   per column that is not ``inert``, increments sqrt(eps*max(1e-5, |y_j|))) is
   computed once and recomputed only when the Newton contraction factor theta
   of the last step exceeded ``_THET = 0.3`` (RADAU5 default 0.001, which
-  recomputes it almost every step on the nonlinear fin problem; 0.1 made
-  pecfin's runs recompute it every ~11 steps, 0.3 every ~45, for 10 % fewer
+  recomputes it almost every step on the nonlinear fin problem; on 8 fin runs
+  from rest 0.1 recomputed it every ~9 steps, 0.3 every ~45, for 15 % fewer
   rhs calls and the same accuracy), or after a Newton failure with a stale
   Jacobian.  An error-test rejection with good
   Newton convergence only refactorises (RADAU5 recomputes J there too).  The
