@@ -62,8 +62,7 @@ def _table(t, p, base, fin):
 def servo_angle(t, p, fin):
     """(theta0, thetadot0) of fin 0 (left) or 1 (right) from the parameter array."""
     if p[L.PROFILE] == 1.0:
-        n, k = int(p[L.N_SEG]), int(p[L.N_QUAD])
-        return _table(t, p, L.HEADER + 2 * n + 2 * k, fin)
+        return _table(t, p, L.tails(int(p[L.N_SEG]), int(p[L.N_QUAD]))[4], fin)
     if p[L.BEAT_L if fin == 0 else L.BEAT_R] == 1.0:
         return stroke(t, p[L.FREQ], p[L.RATIO], p[L.TH_A], p[L.TH_B])
     return p[L.IDLE], 0.0

@@ -85,9 +85,8 @@ def _spd_solve(A, b):
 def fin_arrays(p):
     """n, k and the views of p's tail: K_S[n], K_D[n], quadrature nodes[k] and weights[k]."""
     n, k = int(p[L.N_SEG]), int(p[L.N_QUAD])
-    h = L.HEADER
-    return (n, k, p[h:h + n], p[h + n:h + 2 * n], p[h + 2 * n:h + 2 * n + k],
-            p[h + 2 * n + k:h + 2 * n + 2 * k])
+    ks0, kd0, nd0, wt0, end = L.tails(n, k)
+    return n, k, p[ks0:kd0], p[kd0:nd0], p[nd0:wt0], p[wt0:end]
 
 
 @jit_inline
@@ -145,7 +144,7 @@ def evaluate(t, y, p, servo):
 def _evaluate(t, y, p, th0_l, thd0_l, th0_r, thd0_r):
     """:func:`evaluate` with the servo angles and rates as scalars."""
     n, k = int(p[L.N_SEG]), int(p[L.N_QUAD])
-    ks0, kd0, nd0, wt0 = L.HEADER, L.HEADER + n, L.HEADER + 2 * n, L.HEADER + 2 * n + k  # p's tails
+    ks0, kd0, nd0, wt0, _ = L.tails(n, k)                   # read by index, not as views
     fins = p[L.FINS] == 1.0
     paper = p[L.FORM] == 1.0
     u, v, r = y[L.U], y[L.V], y[L.R]

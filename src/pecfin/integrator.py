@@ -267,30 +267,30 @@ def _rms_scaled(v, iscal):
     return np.sqrt(s / n)
 
 
+@njit(cache=True, fastmath=_FASTMATH, inline="always")
+def _shifted(jac, idx, fac1, mc, e1, e2):
+    """e1 = fac1 I - J[idx, idx] and e2 = mc I - J[idx, idx]."""
+    for a in range(idx.shape[0]):
+        for b in range(idx.shape[0]):
+            e1[a, b] = -jac[idx[a], idx[b]]
+            e2[a, b] = -jac[idx[a], idx[b]]
+        e1[a, a] += fac1
+        e2[a, a] += mc
+
+
 @njit(cache=True, fastmath=_FASTMATH)
 def _build_matrices(jac, h, e1, e2, q1, q2, core, pos, vloc, quad):
     """The reduced iteration matrices for c = gamma/h (real: e1, q1) and c = (alpha - i beta)/h
     (complex: e2, q2); see :func:`_structured_solve`."""
-    m = core.shape[0]
     fac1 = _MU_R / h
     mc = complex(_ALPH / h, -_BETA / h)
-    for a in range(m):
-        for b in range(m):
-            e1[a, b] = -jac[core[a], core[b]]
-            e2[a, b] = -jac[core[a], core[b]]
-        e1[a, a] += fac1
-        e2[a, a] += mc
+    _shifted(jac, core, fac1, mc, e1, e2)
+    for a in range(core.shape[0]):
         for k in range(pos.shape[0]):           # J_CP x_P with x_P = (b_P + x_V) / c
             jk = jac[core[a], pos[k]]
             e1[a, vloc[k]] -= jk / fac1
             e2[a, vloc[k]] -= jk / mc
-    nq = quad.shape[0]
-    for a in range(nq):
-        for b in range(nq):
-            q1[a, b] = -jac[quad[a], quad[b]]
-            q2[a, b] = -jac[quad[a], quad[b]]
-        q1[a, a] += fac1
-        q2[a, a] += mc
+    _shifted(jac, quad, fac1, mc, q1, q2)
 
 
 @njit(cache=True, fastmath=_FASTMATH, inline="always")  # no reference counting of its arrays

@@ -10,6 +10,8 @@ With the fins removed (``fins.present = false``) it is the first six entries onl
 """
 import numpy as np
 
+from ._jit import jit_inline
+
 # header of p
 N_SEG, N_QUAD, FINS, FORM = 0, 1, 2, 3            # n, k, fins present (0/1), 0 coupled / 1 paper
 RHO = 4                                           # water density [kg/m^3]
@@ -24,6 +26,14 @@ BEAT_L, BEAT_R = 29, 30                           # which fins beat (0/1)
 PROFILE = 31                                      # 0 strokes (D11), 1 sampled table
 MSEG = 32                                         # structural mass of one segment m_fin/n [kg]
 HEADER = 33
+
+
+@jit_inline
+def tails(n, k):
+    """Offsets in p of K_S[n], K_D[n], the quadrature nodes[k] and weights[k], and the sampled
+    profile's table (past the end when there is none)."""
+    return HEADER, HEADER + n, HEADER + 2 * n, HEADER + 2 * n + k, HEADER + 2 * n + 2 * k
+
 
 # state
 X, Y, PSI, U, V, R = 0, 1, 2, 3, 4, 5

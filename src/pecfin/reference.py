@@ -20,13 +20,8 @@ from .hydro.body_forces import body_forces
 
 @jit
 def evaluate_reference(t, y, p, servo):
-    """:func:`pecfin.dynamics.evaluate`, written with dense twist Jacobians (see module doc).
-
-    Diagnostics (see DIAGNOSTICS): the fins' hydrodynamic force on the robot in body axes and
-    its moment about C; the body's drag + lift force and yaw moment (Eqs. 29-34); servo power
-    sum M_1 thetadot_0, joint dissipation sum K_D (dthetadot)^2, power given to the water
-    -[sum dF.w + f_body.(u, v) + M_D r], and the servo power counting positive parts only.
-    """
+    """:func:`pecfin.dynamics.evaluate`, written with dense twist Jacobians (see module doc):
+    the same state derivative and diagnostics."""
     n, k, KS, KD, nodes, weights = fin_arrays(p)
     fins = p[L.FINS] == 1.0
     paper = p[L.FORM] == 1.0
