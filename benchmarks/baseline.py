@@ -27,7 +27,7 @@ def main(argv=None):
     from scipy.integrate import solve_ivp
 
     import pecfin
-    from pecfin.reference import rhs_reference
+    from pecfin.physics.reference import rhs_reference
     cfg = pecfin.preset("aim2013").replace({"actuation.mode": args.mode,
                                             "actuation.frequency": args.frequency})
     model = pecfin.build_model(cfg)

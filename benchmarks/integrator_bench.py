@@ -1,4 +1,4 @@
-"""Speed of pecfin.integrator.solve against scipy's solve_ivp (Radau, BDF).
+"""Speed of pecfin.solve.integrator.solve against scipy's solve_ivp (Radau, BDF).
 
 Both integrate the same numba-compiled right-hand sides, at the same
 tolerances, with the same dense output times; all ratios are measured in the
@@ -22,14 +22,14 @@ import numpy as np
 from numba import njit
 from scipy.integrate import solve_ivp
 
-from pecfin.actuation import stroke as servo_stroke
-from pecfin.integrator import solve
+from pecfin.physics.actuation import stroke as servo_stroke
+from pecfin.solve.integrator import solve
 
 
 @njit
 def stroke(t, amp, t1):
     """C1 half-cosine strokes from -amp to amp in t1 and back in 5 t1: pecfin's own servo
-    profile (pecfin.actuation.stroke, D11) with f = 1/(2 t1)."""
+    profile (pecfin.physics.actuation.stroke, D11) with f = 1/(2 t1)."""
     return servo_stroke(t, 0.5 / t1, 5.0, -amp, amp)
 
 

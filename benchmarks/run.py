@@ -4,9 +4,9 @@
     python benchmarks/run.py --json     # one JSON object
     python benchmarks/run.py --quick    # shorter baseline and smaller batches
 
-Baseline: the same equations as vectorised NumPy (pecfin.reference with numba disabled)
+Baseline: the same equations as vectorised NumPy (pecfin.physics.reference with numba disabled)
 integrated by scipy's solve_ivp(method="BDF", rtol=1e-6), in a subprocess
-(benchmarks/baseline.py). Fast path: pecfin.simulate at its defaults (compiled right-hand
+(benchmarks/baseline.py). Fast path: pecfin.solve.simulate at its defaults (compiled right-hand
 side, compiled Radau IIA). Compile time is measured in a fresh process with an empty cache.
 """
 import argparse
@@ -50,11 +50,11 @@ def time_split(cfg, T, repeat=7):
     import numpy as np
     from numba import njit
 
-    from pecfin import layout as L
-    from pecfin.dynamics import rhs
-    from pecfin.integrator import solve
-    from pecfin.model import build_model
-    from pecfin.simulate import absolute_tolerances, output_times, stroke_switch_times
+    from pecfin.physics import layout as L
+    from pecfin.physics.dynamics import rhs
+    from pecfin.solve.integrator import solve
+    from pecfin.model.build import build_model
+    from pecfin.solve.simulate import absolute_tolerances, output_times, stroke_switch_times
 
     @njit
     def rhs_twice(t, y, p):
@@ -100,8 +100,8 @@ def main(argv=None):
     import numpy as np
 
     import pecfin
-    from pecfin.batch import run_batch
-    from pecfin.experiments import run_point
+    from pecfin.analysis.points import run_batch
+    from pecfin.analysis.points import run_point
 
     T = 60.0
     cfg = pecfin.preset("aim2013")
@@ -157,7 +157,7 @@ def main(argv=None):
                     "realtime_per_core": N * 30.0 / t_run / (os.cpu_count() or 1), "ok": ok}
 
     # reproduce: the full default grid, both formulations (computation, after warm-up)
-    from pecfin.experiments import reproduce
+    from pecfin.studies.experiments import reproduce
     with tempfile.TemporaryDirectory() as d:
         reproduce(cfg, out_dir=d, sensitivity=False, printed=False, progress=False)
         t = time.perf_counter()

@@ -28,7 +28,7 @@ import os
 import numpy as np
 
 import pecfin
-from pecfin.sweep import journal_path, sweep
+from pecfin.studies.sweep import journal_path, sweep
 
 EI0 = 7.8e-5  # N m^2, the aim2013 default
 

@@ -6,7 +6,7 @@ import pytest
 
 import pecfin
 from pecfin import ConfigError
-from pecfin.config import from_dict, loads_config
+from pecfin.model.config import from_dict, loads_config
 
 BAD = [
     ("body.mass", -0.1, "(0"),

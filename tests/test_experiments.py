@@ -13,9 +13,9 @@ import numpy as np
 import pytest
 
 import pecfin
-from pecfin import experiments as ex
+from pecfin.studies import experiments as ex
 from pecfin.errors import ConfigError, SimulationError
-from pecfin.report import load_data, read_data
+from pecfin.app.report import load_data, read_data
 
 
 # --- pure logic ---------------------------------------------------------------------------------
@@ -141,7 +141,7 @@ def test_cli_pipeline_on_fake_runs(tmp_path, monkeypatch, capsys):
     data.write_text("mode,frequency_hz,quantity,value,std\nforward,1.0,speed_m_s,0.012,0.002\n"
                     "turn-left,1.0,turn_radius_m,0.05,0.01\n")
     out = tmp_path / "out"
-    from pecfin.cli import main
+    from pecfin.app.cli import main
     rc = main(["reproduce", "--out", str(out), "--frequencies", "0.5:1.5:0.25", "--data", str(data),
                "--no-progress"])
     assert rc == 0

@@ -1,4 +1,4 @@
-"""Tests of pecfin.integrator (compiled Radau IIA(5)).
+"""Tests of pecfin.solve.integrator (compiled Radau IIA(5)).
 
 Reference solutions: closed forms where they exist, otherwise scipy's
 solve_ivp(method="Radau") at rtol 1e-10.  Every bound below was set from the
@@ -11,8 +11,8 @@ import pytest
 from numba import njit
 from scipy.integrate import solve_ivp
 
-from pecfin.actuation import stroke as servo_stroke
-from pecfin.integrator import STATS_FIELDS, solve, solve_batch
+from pecfin.physics.actuation import stroke as servo_stroke
+from pecfin.solve.integrator import STATS_FIELDS, solve, solve_batch
 
 N_STEPS, N_REJ, N_RHS, N_JAC, N_LU = range(5)
 assert STATS_FIELDS == ("n_steps", "n_rejected", "n_rhs", "n_jac", "n_lu")
@@ -77,7 +77,7 @@ ROBERTSON_P = np.array([0.04, 1e4, 3e7])
 @njit
 def stroke(t, amp, t1):
     """C1 half-cosine strokes from -amp to amp in t1 and back in 5 t1: pecfin's own servo
-    profile (pecfin.actuation.stroke, D11) with f = 1/(2 t1)."""
+    profile (pecfin.physics.actuation.stroke, D11) with f = 1/(2 t1)."""
     return servo_stroke(t, 0.5 / t1, 5.0, -amp, amp)
 
 
@@ -339,7 +339,7 @@ def test_solve_batch_equals_serial():
 # --------------------------------------------------------------------------
 def _structured_matrix(rng, n, struct):
     """A random Jacobian with the structure ``struct`` declares."""
-    from pecfin.integrator import _split_structure
+    from pecfin.solve.integrator import _split_structure
     core, pos, vel, vloc, quad, cols = _split_structure(struct, n)
     J = rng.normal(size=(n, n))
     J[pos, :] = 0.0
@@ -357,7 +357,7 @@ def _structured_matrix(rng, n, struct):
 ])
 def test_structured_solve_equals_dense_solve(struct):
     """Block elimination gives the solution of the full (c I - J) x = b, real and complex."""
-    from pecfin.integrator import (_build_matrices, _lu_factor, _split_structure,
+    from pecfin.solve.integrator import (_build_matrices, _lu_factor, _split_structure,
                                    _structured_solve)
     rng = np.random.default_rng(3)
     n = 8 if struct.size != 9 else 6
@@ -368,7 +368,7 @@ def test_structured_solve_equals_dense_solve(struct):
     e1, e2 = np.empty((m, m)), np.empty((m, m), complex)
     q1, q2 = np.empty((nq, nq)), np.empty((nq, nq), complex)
     _build_matrices(J, h, e1, e2, q1, q2, core, pos, vloc, quad)
-    from pecfin.integrator import _ALPH, _BETA, _MU_R
+    from pecfin.solve.integrator import _ALPH, _BETA, _MU_R
     for c, e, q, dt in ((_MU_R / h, e1, q1, float), (complex(_ALPH / h, -_BETA / h), e2, q2, complex)):
         piv, qpiv = np.empty(m, np.int64), np.empty(nq, np.int64)
         assert _lu_factor(e, piv) == 0 and _lu_factor(q, qpiv) == 0
@@ -384,10 +384,10 @@ def test_structure_matches_pecfin_rhs():
     """The structure pecfin declares is the model's: theta' = thetadot exactly, no rate but the
     quadratures' reads X, Y, psi or the energies, and nothing reads X, Y or the energies."""
     import pecfin
-    from pecfin import layout as L
-    from pecfin.dynamics import rhs
-    from pecfin.integrator import _split_structure
-    from pecfin.model import build_model
+    from pecfin.physics import layout as L
+    from pecfin.physics.dynamics import rhs
+    from pecfin.solve.integrator import _split_structure
+    from pecfin.model.build import build_model
     rng = np.random.default_rng(5)
     for form in ("coupled", "paper"):
         m = build_model(pecfin.preset("aim2013").replace({"simulation.formulation": form}))

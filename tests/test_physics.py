@@ -5,11 +5,11 @@ import numpy as np
 import pytest
 
 import pecfin
-from pecfin import layout as L
-from pecfin.dynamics import center_of_mass, evaluate, mass_matrix_and_energy, rhs, _joint_torques
-from pecfin.fin import chain_geometry, twist_jacobian
-from pecfin.hydro.blade_element import segment_forces
-from pecfin.metrics import per_cycle
+from pecfin.physics import layout as L
+from pecfin.physics.dynamics import center_of_mass, evaluate, mass_matrix_and_energy, rhs, _joint_torques
+from pecfin.physics.chain import chain_geometry, twist_jacobian
+from pecfin.physics.hydro.blade_element import segment_forces
+from pecfin.solve.metrics import per_cycle
 
 BASE = pecfin.preset("aim2013")
 

@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 
 import pecfin
-from pecfin import layout as L
-from pecfin.dynamics import evaluate
-from pecfin.reference import evaluate_reference
+from pecfin.physics import layout as L
+from pecfin.physics.dynamics import evaluate
+from pecfin.physics.reference import evaluate_reference
 
 
 @pytest.mark.parametrize("formulation", ["coupled", "paper"])

@@ -7,9 +7,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 import pecfin
-from pecfin import ConfigError, SimulationError, layout as L
-from pecfin.actuation import SampledProfile
-from pecfin.config import SECTIONS, from_dict, loads_config
+from pecfin import ConfigError, SimulationError
+from pecfin.physics import layout as L
+from pecfin.physics.actuation import SampledProfile
+from pecfin.model.config import SECTIONS, from_dict, loads_config
 from dataclasses import fields
 
 BASE = pecfin.preset("aim2013")
@@ -176,7 +177,7 @@ def test_same_config_same_result_and_provenance():
 def test_an_hour_of_swimming_stays_bounded_and_steady():
     """Straight swimming is directionally stable (test below), so an hour keeps the cycle-
     averaged speed at its steady value and the fins in range."""
-    from pecfin.metrics import per_cycle, steady_speed
+    from pecfin.solve.metrics import per_cycle, steady_speed
     res = pecfin.simulate(BASE, mode="forward", frequency=1.5, duration=3600.0,
                           t_eval=np.arange(0.0, 3600.0 + 1e-9, 2.0))
     speeds = per_cycle(res)["chord"] / res.cycle
@@ -191,7 +192,7 @@ def test_an_hour_of_swimming_stays_bounded_and_steady():
 def test_straight_swimming_is_directionally_stable(formulation):
     """Floquet multipliers of the periodic orbit (X, Y, psi excluded): all inside the unit
     circle; the sway-yaw ones are reported in the issue notes."""
-    from pecfin.stability import floquet
+    from pecfin.analysis.stability import floquet
     F = floquet(BASE, 1.5, formulation)
     assert F.stable and F.growth_rate < 0
     assert F.sway_yaw.size >= 2 and np.max(np.abs(F.sway_yaw)) < 1.0
@@ -199,7 +200,7 @@ def test_straight_swimming_is_directionally_stable(formulation):
 
 
 def test_stroboscopic_radius_matches_a_circle_fit_over_whole_turns():
-    from pecfin.metrics import circle_fit, cycle_states, steady_turn
+    from pecfin.solve.metrics import circle_fit, cycle_states, steady_turn
     res = pecfin.simulate(BASE, mode="turn-left", frequency=2.0, duration=240.0)
     period, radius = steady_turn(res)
     t, s = cycle_states(res)

@@ -1,4 +1,4 @@
-"""Design sweeps (pecfin.sweep): grid parsing, failures, NetCDF/CSV output, Dask, resume.
+"""Design sweeps (pecfin.studies.sweep): grid parsing, failures, NetCDF/CSV output, Dask, resume.
 
 Real simulations are kept short (1.9 s at 5-6 Hz: three stroke cycles, enough for the mean
 powers, not for a steady speed); the bookkeeping tests replace ``simulate`` by a fake.
@@ -17,8 +17,8 @@ import xarray as xr
 
 import pecfin
 from pecfin import ConfigError, SimulationError
-from pecfin import sweep as sw
-from pecfin.sweep import (SweepInterrupted, csv_path, journal_path, parse_set, read_points,
+from pecfin.studies import sweep as sw
+from pecfin.studies.sweep import (SweepInterrupted, csv_path, journal_path, parse_set, read_points,
                           sweep)
 
 GRID = {"fins.bending_stiffness": [5e-5, 7.8e-5, 1.2e-4], "actuation.frequency": [5.0, 6.0]}
@@ -200,7 +200,7 @@ def test_dask_cluster_gives_the_same_dataset(cfg, reference):
 def test_kill9_and_ctrl_c_then_resume(cfg, tmp_path, capsys):
     """Ctrl-C, then kill -9 of a resumed run, then --resume: the result equals an
     uninterrupted sweep and no journaled point runs again."""
-    from pecfin.cli import main
+    from pecfin.app.cli import main
     # points slow enough (~0.7 s each: 20 s at rtol 1e-10) to interrupt a sweep half-way
     slow_duration = 20.0
     cfg = cfg.replace({"simulation.rtol": 1e-10, "simulation.atol": 1e-13})
@@ -321,7 +321,7 @@ def test_points_list_and_cli_points(cfg, fake, tmp_path, capsys):
     csvfile = tmp_path / "pts.csv"
     csvfile.write_text("actuation.frequency,fins.segments\n1.0,3\n2.0,6\n")
     out = tmp_path / "pts.nc"
-    from pecfin.cli import main
+    from pecfin.app.cli import main
     rc = main(["sweep", "--points", str(csvfile), "--mode", "turn-left", "--duration", "1",
                "--workers", "1", "--out", str(out), "--csv", "--no-progress"])
     assert rc == 0 and "2 points" in capsys.readouterr().out
@@ -377,7 +377,7 @@ def test_interrupt_and_resume_in_process(cfg, fake, tmp_path):
 
 
 def test_cli_user_errors_are_one_line(tmp_path, capsys):
-    from pecfin.cli import main
+    from pecfin.app.cli import main
     out = str(tmp_path / "x.nc")
     for argv, frag in [(["--set", "actuation.frequency=1:2"], "--set"),
                        (["--set", "actuation.frequency=1,2", "--set", "actuation.frequency=3"], "twice"),

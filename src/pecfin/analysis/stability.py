@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import layout as L
-from .experiments import run_point
-from .simulate import simulate
+from pecfin.physics import layout as L
+from pecfin.analysis.points import run_point
+from pecfin.solve.simulate import simulate
 
 
 @dataclass(frozen=True)

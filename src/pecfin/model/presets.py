@@ -1,8 +1,8 @@
 """Named parameter sets shipped with pecfin (``pecfin presets``)."""
 from __future__ import annotations
 
-from .config import Config
-from .errors import ConfigError
+from pecfin.model.config import Config
+from pecfin.errors import ConfigError
 
 #: name -> (description, dotted overrides of the defaults)
 PRESETS = {

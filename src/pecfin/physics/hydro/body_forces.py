@@ -7,7 +7,7 @@ M_D = -C_M r^2 sgn(r) (Eq. 31). Resolved in body axes by Eqs. (32)-(34).
 """
 import numpy as np
 
-from .._jit import jit
+from pecfin._jit import jit
 
 
 @jit

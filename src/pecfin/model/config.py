@@ -22,7 +22,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 import tomli_w
 
-from .errors import ConfigError
+from pecfin.errors import ConfigError
 
 
 def _p(default, unit, source, *, lo=None, hi=None, lo_open=False, hi_open=False,
@@ -134,7 +134,7 @@ class Simulation:
     duration: float = _p(60.0, "s", "simulated time", lo=0.0, lo_open=True, hi=1.0e6)
     formulation: str = _p("coupled", "-", "'coupled' (MODEL.md D7) or 'paper' (D8)",
                           choices=("coupled", "paper"))
-    solver: str = _p("radau5", "-", "integrator: 'radau5' (compiled Radau IIA, pecfin.integrator) "
+    solver: str = _p("radau5", "-", "integrator: 'radau5' (compiled Radau IIA, pecfin.solve.integrator) "
                      "or scipy's 'Radau', 'BDF', 'LSODA'", choices=("radau5", "Radau", "BDF", "LSODA"))
     rtol: float = _p(1e-4, "-", "relative tolerance; steady speed, period and radius then agree "
                      "with rtol = 1e-9 runs to < 1e-4 (benchmarks/run.py)", lo=1e-13, hi=1e-2)

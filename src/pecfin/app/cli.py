@@ -10,13 +10,13 @@ import json
 import os
 import sys
 
-from .errors import PecfinError
+from pecfin.errors import PecfinError
 
 #: subcommands implemented in their own modules: name -> (module, help)
 EXTERNAL = {
-    "reproduce": ("pecfin.experiments", "run the paper's experiments (Figs. 6-8) and write a report"),
-    "fit": ("pecfin.fit", "identify parameters (C_D, C_L, C_M, ...) from measured data"),
-    "sweep": ("pecfin.sweep", "design sweeps over config fields, saved as NetCDF"),
+    "reproduce": ("pecfin.studies.experiments", "run the paper's experiments (Figs. 6-8) and write a report"),
+    "fit": ("pecfin.studies.fit", "identify parameters (C_D, C_L, C_M, ...) from measured data"),
+    "sweep": ("pecfin.studies.sweep", "design sweeps over config fields, saved as NetCDF"),
 }
 
 
@@ -27,8 +27,8 @@ def _add_config_args(p):
 
 
 def _resolve_config(args):
-    from .config import load_config
-    from .presets import preset
+    from pecfin.model.config import load_config
+    from pecfin.model.presets import preset
     if getattr(args, "config", None):
         return load_config(args.config)
     return preset(getattr(args, "preset", None) or "aim2013")
@@ -37,7 +37,7 @@ def _resolve_config(args):
 def _parser():
     ap = argparse.ArgumentParser(prog="pecfin", description="Robotic fish with flexible pectoral "
                                  "fins: the dynamic model of Behbahani, Wang & Tan (AIM 2013).")
-    from . import __version__
+    from pecfin import __version__
     ap.add_argument("--version", action="version", version=f"pecfin {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
 
@@ -69,7 +69,7 @@ def _parser():
 
 
 def _simulate(args) -> int:
-    from .simulate import simulate
+    from pecfin.solve.simulate import simulate
     cfg = _resolve_config(args)
     res = simulate(cfg, mode=args.mode, frequency=args.frequency, duration=args.duration,
                    formulation=args.formulation, profile=args.profile)
@@ -79,7 +79,7 @@ def _simulate(args) -> int:
     if args.out:
         os.makedirs(args.out, exist_ok=True)
         res.to_csv(os.path.join(args.out, "timeseries.csv"))
-        from .plotting import plot_run
+        from pecfin.app.plotting import plot_run
         plot_run(res, os.path.join(args.out, "run.png"))
     if args.json:
         print(json.dumps({**out, "notes": m["notes"], "mode": res.mode,
@@ -103,12 +103,12 @@ def main(argv=None) -> int:
         if args.command == "simulate":
             return _simulate(args)
         if args.command == "presets":
-            from .presets import PRESETS
+            from pecfin.model.presets import PRESETS
             for name, (desc, _) in PRESETS.items():
                 print(f"{name:18s} {desc}")
             return 0
         if args.command == "config":
-            from .presets import preset
+            from pecfin.model.presets import preset
             sys.stdout.write(preset(args.name).to_toml())
             return 0
         if getattr(args, "unavailable", False):

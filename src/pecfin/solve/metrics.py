@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import layout as L
+from pecfin.physics import layout as L
 
 
 @dataclass(frozen=True)

@@ -1,6 +1,6 @@
 """Figures and report of ``pecfin reproduce`` (Figs. 6-8 of the paper, results.csv, report.md).
 
-Everything here only formats what :func:`pecfin.experiments.reproduce` computed; matplotlib
+Everything here only formats what :func:`pecfin.studies.experiments.reproduce` computed; matplotlib
 runs with the Agg backend. Units: results.csv is in SI (m/s, s, m); the figures and the
 report's tables show speed in cm/s and radius in cm, as labelled.
 """
@@ -31,21 +31,21 @@ LABEL = {"coupled": "model, coupled formulation (MODEL.md D7)",
 # --- measured data -------------------------------------------------------------------------------
 
 def data_loader():
-    """The reader of --data files and its name: :func:`pecfin.fit.load_data` (the fitting
-    module's, which validates mode against quantity and requires std > 0) when pecfin.fit is
+    """The reader of --data files and its name: :func:`pecfin.studies.fit.load_data` (the fitting
+    module's, which validates mode against quantity and requires std > 0) when pecfin.studies.fit is
     available, else :func:`read_data` here."""
     try:
-        from .fit import load_data as fit_load_data
+        from pecfin.studies.fit import load_data as fit_load_data
     except ImportError:
-        return read_data, "pecfin.report.read_data"
-    return fit_load_data, "pecfin.fit.load_data"
+        return read_data, "pecfin.app.report.read_data"
+    return fit_load_data, "pecfin.studies.fit.load_data"
 
 
 def load_data(path) -> list[dict]:
     """Measured points (CSV ``mode, frequency_hz, quantity, value, std``) as dicts with those
     keys, read by :func:`data_loader`. Raises ConfigError naming the line of a bad entry."""
     reader, name = data_loader()
-    if name == "pecfin.report.read_data":
+    if name == "pecfin.app.report.read_data":
         return reader(path)
     return [{"mode": r.mode, "frequency_hz": float(r.frequency_hz), "quantity": r.quantity,
              "value": float(r.value), "std": None if r.std is None else float(r.std)}
@@ -53,11 +53,11 @@ def load_data(path) -> list[dict]:
 
 
 def read_data(path) -> list[dict]:
-    """The small reader used when pecfin.fit is absent: a CSV file with the header ``mode,
+    """The small reader used when pecfin.studies.fit is absent: a CSV file with the header ``mode,
     frequency_hz, quantity, value, std`` (``quantity``: speed_m_s, turn_period_s or
     turn_radius_m, SI units; ``std`` may be empty). Lines starting with ``#`` are comments.
     Returns one dict per point with those keys (``std`` None when empty)."""
-    from .errors import ConfigError
+    from pecfin.errors import ConfigError
     path = os.fspath(path)
     try:
         with open(path, newline="", encoding="utf-8") as fh:
@@ -147,7 +147,7 @@ def plot_figures(res, out_dir) -> dict:
 
 def write_csv(rows, path, columns=None) -> None:
     """One line per row; None as an empty cell; floats with 10 significant digits."""
-    from .experiments import CSV_COLUMNS
+    from pecfin.studies.experiments import CSV_COLUMNS
     columns = columns or CSV_COLUMNS
     with open(path, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
@@ -204,10 +204,10 @@ def _claims_lines(claims, key):
 # --- report.md ------------------------------------------------------------------------------------
 
 def write_report(res, path, fig_paths) -> None:
-    from . import __version__
-    from .experiments import (CLAIMS, FLAT_RADIUS_CV, PRINTED, REFERENCE_FREQUENCY,
+    from pecfin import __version__
+    from pecfin.studies.experiments import (CLAIMS, FLAT_RADIUS_CV, PRINTED, REFERENCE_FREQUENCY,
                               SCALE_STEP, SENSITIVITY_MIN_CYCLES, SMALL_RADIUS_BODY_LENGTHS)
-    from .model import build_model
+    from pecfin.model.build import build_model
     cfg, forms = res.config, res.formulations
     L = cfg.body.length
     rel = {q: os.path.basename(p) for q, p in fig_paths.items()}
@@ -220,7 +220,7 @@ def write_report(res, path, fig_paths) -> None:
            f"Written {now}; the whole run took {res.wall_s:.0f} s of wall time.", ""]
     if res.command:
         out += ["```", res.command, "```", ""]
-    out += ["Every point is simulated from rest (`pecfin.experiments.run_point`) until the "
+    out += ["Every point is simulated from rest (`pecfin.studies.experiments.run_point`) until the "
             "metrics of its experiment are steady: per-cycle values that change by less than "
             "0.2 % over 3 successive stroke cycles. Forward speed is the cycle-averaged speed "
             "|ΔP|/T_c of the centre of mass C; turning period and radius are stroboscopic, from "
@@ -445,7 +445,7 @@ def _sens(x):
 
 def _sensitivity_section(res, rel_step, min_cycles) -> list[str]:
     s = res.sensitivity
-    from .experiments import OFFSET_PARAMETERS
+    from pecfin.studies.experiments import OFFSET_PARAMETERS
     out = [f"## Sensitivities at {s.frequency:g} Hz ({s.formulation} formulation)", "",
            "Local sensitivities by central differences around this config (added masses set "
            "explicitly to their derived values first). For positive scale parameters the "
@@ -485,7 +485,7 @@ def _sensitivity_section(res, rel_step, min_cycles) -> list[str]:
 def write_all(res, out_dir) -> dict:
     """Write the figures, results.csv (and results_printed.csv, sensitivities.csv when
     computed) and report.md into ``out_dir``; return name -> path."""
-    from .experiments import CSV_COLUMNS
+    from pecfin.studies.experiments import CSV_COLUMNS
     os.makedirs(out_dir, exist_ok=True)
     figs = plot_figures(res, out_dir)
     paths = {FIGURES[q][0].split("_")[0]: p for q, p in figs.items()}

@@ -14,9 +14,9 @@ import math
 
 import numpy as np
 
-from ._jit import jit, jit_inline
-from . import layout as L
-from .errors import ConfigError
+from pecfin._jit import jit, jit_inline
+from pecfin.physics import layout as L
+from pecfin.errors import ConfigError
 
 MODES = {"forward": (True, True), "turn-left": (False, True), "turn-right": (True, False)}
 """mode -> (left fin beats, right fin beats). Beating the right fin turns the robot to port."""

@@ -16,34 +16,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .config import Config, field_info
-from .errors import ConfigError, SimulationError
-from .metrics import summary
-from .model import build_model
-from .presets import PRESETS
-from .simulate import concatenate, simulate
-
-
-def run_point(config: Config, mode: str, frequency: float, formulation: str | None = None,
-              *, min_cycles: int = 15, max_cycles: int = 120, **kw):
-    """Steady metrics of one experiment and the run behind them: ``(metrics, result)``.
-
-    Starts with ``min_cycles`` stroke cycles (at least 60 s) and extends the same run by as
-    much again until the metrics are steady or ``max_cycles`` is reached; the notes of
-    ``metrics`` then say what did not settle. Extra keywords go to :func:`simulate`.
-    """
-    cfg = config.replace({"actuation.mode": mode, "actuation.frequency": frequency,
-                          **({"simulation.formulation": formulation} if formulation else {})})
-    cycle = (1.0 + cfg.actuation.recovery_ratio) / (2.0 * frequency)
-    chunk = max(60.0, min_cycles * cycle)
-    res = simulate(cfg, duration=chunk, **kw)
-    while True:
-        m = summary(res)
-        if not m["notes"] or res.t[-1] >= max_cycles * cycle - 1e-9:
-            return m, res
-        more = simulate(cfg, duration=min(chunk, max_cycles * cycle - res.t[-1]),
-                        state0=res.state[-1], t0=res.t[-1], **kw)
-        res = concatenate(res, more)
+from pecfin.model.config import Config, field_info
+from pecfin.errors import ConfigError, SimulationError
+from pecfin.solve.metrics import summary
+from pecfin.analysis.points import run_point
+from pecfin.model.build import build_model
+from pecfin.model.presets import PRESETS
 
 
 # --- the paper's three experiments over a frequency grid (``pecfin reproduce``) ------------------
@@ -148,13 +126,13 @@ def measure(config: Config, mode: str, frequency: float, formulation: str | None
 
 
 def run_points(configs, **kw) -> list[dict]:
-    """Steady metrics of many configurations at once: :func:`pecfin.batch.run_batch`."""
-    from .batch import run_batch
+    """Steady metrics of many configurations at once: :func:`pecfin.solve.batch.run_batch`."""
+    from pecfin.analysis.points import run_batch
     return run_batch(configs, **kw)
 
 
 def _row(mode, frequency, formulation, m) -> dict:
-    """A :func:`measure` row from the metrics of :func:`pecfin.batch.run_batch`."""
+    """A :func:`measure` row from the metrics of :func:`pecfin.solve.batch.run_batch`."""
     row = {"mode": mode, "frequency_hz": float(frequency), "formulation": formulation,
            "speed_m_s": None, "turn_period_s": None, "turn_radius_m": None,
            "time_to_0_5m_s": None, "status": "steady", "notes": list(m.get("notes", [])),
@@ -216,7 +194,7 @@ def run_grid(config: Config, frequencies=None, formulations=FORMULATIONS,
     rows = []
     points = [(mode, form, f) for mode in modes for form in formulations for f in frequencies]
     forced = [any(abs(f - g) < 1e-9 for g in forces_at) for _, _, f in points]
-    # every point without force diagnostics in one compiled, parallel batch (pecfin.batch);
+    # every point without force diagnostics in one compiled, parallel batch (pecfin.solve.batch);
     # its metrics equal run_point's
     todo = [i for i, fz in enumerate(forced) if not fz]
     batched = dict(zip(todo, run_points(
@@ -480,7 +458,7 @@ def sensitivities(config: Config, frequency: float = REFERENCE_FREQUENCY,
     start = time.perf_counter()
     table_notes = []
 
-    # every run of the table in one batch (pecfin.batch: parallel, equal to run_point)
+    # every run of the table in one batch (pecfin.solve.batch: parallel, equal to run_point)
     perturbed = {name: _perturbed(base_cfg, name, rel_step) for name in parameters}
     jobs = [(base_cfg, mode) for mode in modes]
     for name in parameters:
@@ -641,14 +619,14 @@ def reproduce(config: Config, out_dir=None, frequencies=None, formulations=FORMU
     in steps of 0.25 Hz) for each formulation, check the paper's claims, and - with ``out_dir``
     - write the figures, results.csv and report.md there.
 
-    ``data``: a CSV file (or rows of :func:`pecfin.report.load_data`) of measured points
+    ``data``: a CSV file (or rows of :func:`pecfin.app.report.load_data`) of measured points
     drawn beside the model. ``sensitivity``: True (all of :data:`SENSITIVITY_PARAMETERS` at
     1.5 Hz with the first formulation), False, or a sequence of parameter names. ``printed``:
     True (the printed triple over the same grid), False, or a sequence of frequencies.
     Every point is :func:`run_point` from rest until steady; a failed or unsteady point is
     recorded with an empty value and a note, and the rest goes on.
     """
-    from . import report as rep
+    from pecfin.app import report as rep
 
     start = time.perf_counter()
     frequencies = parse_frequencies(frequencies)
@@ -719,7 +697,7 @@ def reproduce(config: Config, out_dir=None, frequencies=None, formulations=FORMU
     return res
 
 
-# --- command line (hooked by pecfin.cli as ``pecfin reproduce``) ---------------------------------
+# --- command line (hooked by pecfin.app.cli as ``pecfin reproduce``) ---------------------------------
 
 def add_cli_arguments(parser) -> None:
     """Options of ``pecfin reproduce`` (``--preset``/``--config`` are the CLI's)."""

@@ -9,7 +9,7 @@ generalised velocities nu = (u, v, r, thetadot_left, thetadot_right): xi = J nu.
 """
 import numpy as np
 
-from ._jit import jit
+from pecfin._jit import jit
 
 
 @jit

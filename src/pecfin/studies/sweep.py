@@ -16,7 +16,7 @@ taken as they are, only the others run. A point that fails - invalid parameters
 - is recorded with its message and the sweep goes on.
 
     >>> import pecfin
-    >>> from pecfin.sweep import sweep
+    >>> from pecfin.studies.sweep import sweep
     >>> ds = sweep(pecfin.preset("aim2013"), "forward",
     ...            {"fins.bending_stiffness": [3.9e-5, 7.8e-5, 1.6e-4],
     ...             "actuation.frequency": [0.5, 1.0, 1.5, 2.0]}, out="map.nc")
@@ -48,8 +48,8 @@ import uuid
 from pathlib import Path
 from typing import Any, Iterable, Sequence
 
-from .config import Config, field_info, numeric_fields
-from .errors import ConfigError, PecfinError
+from pecfin.model.config import Config, field_info, numeric_fields
+from pecfin.errors import ConfigError, PecfinError
 
 __all__ = ["sweep", "parse_set", "read_points", "summary", "journal_path", "csv_path",
            "add_cli_arguments", "cli_main", "run_task", "SweepInterrupted", "SweepIncomplete",
@@ -159,7 +159,7 @@ def _values(name: str, values: Iterable, option: str, spec: Any) -> list:
 
 def _is_int_field(name: str) -> bool:
     from dataclasses import fields as dc_fields
-    from .config import SECTIONS, _base_type
+    from pecfin.model.config import SECTIONS, _base_type
     section, key = name.split(".")
     for f in dc_fields(SECTIONS[section]):
         if f.name == key:
@@ -363,8 +363,8 @@ def run_task(task: dict, config: Config) -> dict:
     rec = {"i": task["i"], "values": task["values"], "metrics": {}, "notes": "", "error": ""}
     start = time.perf_counter()
     try:
-        from .experiments import run_point
-        from .simulate import simulate
+        from pecfin.analysis.points import run_point
+        from pecfin.solve.simulate import simulate
         cfg = config.replace(task["values"])
         duration = task["duration"]
         if duration is None and task.get("duration_from_config"):
@@ -434,7 +434,7 @@ def _mp_context():
     if "forkserver" in mp.get_all_start_methods():
         ctx = mp.get_context("forkserver")
         with contextlib.suppress(Exception):
-            ctx.set_forkserver_preload(["pecfin.sweep"])  # numba & co. imported once
+            ctx.set_forkserver_preload(["pecfin.studies.sweep"])  # numba & co. imported once
         return ctx
     return mp.get_context("spawn")
 
@@ -603,7 +603,7 @@ class _Journal:
 
     @classmethod
     def create(cls, path: Path, plan: _Plan, command: str) -> "_Journal":
-        from . import __version__
+        from pecfin import __version__
         header = {"pecfin_sweep_journal": JOURNAL_FORMAT, "hash": plan.hash,
                   "pecfin_version": __version__, "created": _now(), "command": command,
                   "points": plan.n, "definition": plan.definition}
@@ -805,7 +805,7 @@ def _dataset(plan: _Plan, records: dict, attrs: dict):
 
 
 def _attrs(plan: _Plan, command: str, resumed: int) -> dict:
-    from . import __version__
+    from pecfin import __version__
     return {"title": "pecfin sweep", "pecfin_version": __version__,
             "base_config": plan.config.to_toml(), "base_config_name": plan.config.name,
             "sweep_mode": plan.mode, "formulation": plan.formulation,
@@ -889,7 +889,7 @@ def sweep(config: Config, mode: str | None = None,
     ``point`` dimension, the fields as coordinates). ``mode`` defaults to the config's
     ``actuation.mode``, ``formulation`` to its ``simulation.formulation``.
     ``duration=None`` simulates each point until its metrics are steady
-    (:func:`pecfin.experiments.run_point`); a number runs for that many seconds.
+    (:func:`pecfin.studies.experiments.run_point`); a number runs for that many seconds.
 
     ``workers``: local processes (default: the number of cores; 1 runs in this process).
     ``scheduler``: a Dask scheduler address (``tcp://host:8786``), ``distributed.Client`` or
@@ -904,7 +904,7 @@ def sweep(config: Config, mode: str | None = None,
     """
     plan = _Plan(config, mode, grid, points, duration, formulation)
     if command is None:
-        command = "pecfin.sweep.sweep() called from: " + shlex.join(sys.argv)
+        command = "pecfin.studies.sweep.sweep() called from: " + shlex.join(sys.argv)
     if workers is not None:
         if isinstance(workers, bool) or not isinstance(workers, numbers.Integral) or workers < 1:
             raise ConfigError("workers", workers, "a whole number >= 1")
@@ -949,7 +949,7 @@ def _run(plan, out, dask, workers, resume, progress, csv, command):
             journal, created = _Journal.create(jpath, plan, command), True
     resumed = len(records)
     if header and header.get("pecfin_version"):
-        from . import __version__
+        from pecfin import __version__
         if header["pecfin_version"] != __version__:
             print(f"pecfin sweep: note: the journal was started by pecfin "
                   f"{header['pecfin_version']}, this is {__version__}; the results mix both",

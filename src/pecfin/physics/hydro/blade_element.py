@@ -14,7 +14,7 @@ the span by Gauss-Legendre quadrature, k points per segment.
 """
 import numpy as np
 
-from .._jit import jit
+from pecfin._jit import jit
 
 C_N_SLOPE = 3.4   # Eq. (17): C_N = 3.4 sin(alpha)
 C_T_MAX = 0.4     # Eq. (18): C_T = 0.4 cos^2(2 alpha)

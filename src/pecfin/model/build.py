@@ -1,4 +1,4 @@
-"""From a :class:`~pecfin.config.Config` to the flat SI parameter array the physics reads.
+"""From a :class:`~pecfin.model.config.Config` to the flat SI parameter array the physics reads.
 
 MuJoCo's split: the Model is static (built once per configuration); the state changes.
 Everything derived here (added masses, per-joint K_S and K_D, segment inertia) is listed in
@@ -12,12 +12,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import layout as L
-from .actuation import MODES, SampledProfile, CallableProfile, cycle_period, servo_angles
-from .config import Config
-from .errors import ConfigError
-from .fin import segment_inertia
-from .hydro.added_mass import body_added_mass, fin_added_mass_per_segment
+from pecfin.physics import layout as L
+from pecfin.physics.actuation import MODES, SampledProfile, CallableProfile, cycle_period, servo_angles
+from pecfin.model.config import Config
+from pecfin.errors import ConfigError
+from pecfin.physics.chain import segment_inertia
+from pecfin.physics.hydro.added_mass import body_added_mass, fin_added_mass_per_segment
 
 
 @dataclass(frozen=True)

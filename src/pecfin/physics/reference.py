@@ -2,25 +2,25 @@
 
 It builds the twist Jacobians of :mod:`pecfin.fin` as dense matrices and assembles the mass
 matrix with matrix products, equation by equation as in :mod:`pecfin.dynamics`, whose
-compiled, loop-based :func:`~pecfin.dynamics.evaluate` is the one pecfin integrates. This
+compiled, loop-based :func:`~pecfin.physics.dynamics.evaluate` is the one pecfin integrates. This
 copy exists for two reasons: it is the baseline of ``benchmarks/run.py`` (run with
 ``NUMBA_DISABLE_JIT=1`` it is plain NumPy), and ``tests/test_reference.py`` holds the two
 implementations to each other on random states, in both formulations.
 """
 import numpy as np
 
-from . import layout as L
-from ._jit import jit
-from .actuation import servo_angles
-from .dynamics import _joint_torques, body_kirchhoff, fin_arrays, kinematics_and_energy, printed_body_equations
-from .fin import chain_geometry, twist_bias, twist_jacobian
-from .hydro.blade_element import segment_forces
-from .hydro.body_forces import body_forces
+from pecfin.physics import layout as L
+from pecfin._jit import jit
+from pecfin.physics.actuation import servo_angles
+from pecfin.physics.dynamics import _joint_torques, body_kirchhoff, fin_arrays, kinematics_and_energy, printed_body_equations
+from pecfin.physics.chain import chain_geometry, twist_bias, twist_jacobian
+from pecfin.physics.hydro.blade_element import segment_forces
+from pecfin.physics.hydro.body_forces import body_forces
 
 
 @jit
 def evaluate_reference(t, y, p, servo):
-    """:func:`pecfin.dynamics.evaluate`, written with dense twist Jacobians (see module doc):
+    """:func:`pecfin.physics.dynamics.evaluate`, written with dense twist Jacobians (see module doc):
     the same state derivative and diagnostics."""
     n, k, KS, KD, nodes, weights = fin_arrays(p)
     fins = p[L.FINS] == 1.0

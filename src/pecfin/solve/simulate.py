@@ -9,118 +9,23 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
-from functools import cached_property
 
 import numpy as np
 
-from . import layout as L
-from .actuation import CallableProfile, SampledProfile
-from .config import Config
-from .dynamics import DIAGNOSTICS, evaluate, jacobian, rhs
-from .integrator import solve as _radau_solve
-from .errors import ConfigError, SimulationError
-from .model import Model, build_model
+from pecfin.physics import layout as L
+from pecfin.physics.actuation import CallableProfile, SampledProfile
+from pecfin.model.config import Config
+from pecfin.physics.dynamics import evaluate, jacobian, rhs
+from pecfin.solve.integrator import solve as _radau_solve
+from pecfin.errors import ConfigError, SimulationError
+from pecfin.model.build import build_model
+from pecfin.solve.result import SimulationResult
 
 #: a fin segment may not turn further than this from the outward lateral direction [rad]:
 #: at 90 deg it lies along the hull, beyond it would be inside.
 FOLD_LIMIT = 0.5 * math.pi
 #: a body speed beyond this [m/s] means the run has blown up (the robot swims at cm/s).
 SPEED_LIMIT = 50.0
-
-
-def _version():
-    from . import __version__
-    return __version__
-
-
-@dataclass
-class SimulationResult:
-    """Time series of one simulation, with the config, version and formulation behind it.
-
-    ``state[i]`` is the state at ``t[i]`` (layout in :mod:`pecfin.layout`); ``cycle_times``
-    are the starts of the stroke cycles within the run.
-    """
-    t: np.ndarray
-    state: np.ndarray
-    model: Model
-    wall_s: float
-    solver: str
-    n_steps: int = 0
-    n_rhs: int = 0
-    version: str = field(default_factory=_version)
-
-    @property
-    def config(self) -> Config:
-        return self.model.config
-
-    @property
-    def formulation(self) -> str:
-        return self.config.simulation.formulation
-
-    @property
-    def mode(self) -> str:
-        return self.config.actuation.mode
-
-    @property
-    def frequency(self) -> float:
-        return self.config.actuation.frequency
-
-    @property
-    def cycle(self) -> float:
-        return self.model.cycle
-
-    # body state -----------------------------------------------------------------------------
-    X = property(lambda self: self.state[:, L.X])
-    Y = property(lambda self: self.state[:, L.Y])
-    psi = property(lambda self: self.state[:, L.PSI])
-    u = property(lambda self: self.state[:, L.U])
-    v = property(lambda self: self.state[:, L.V])
-    r = property(lambda self: self.state[:, L.R])
-
-    def fin_angles(self, side: str) -> np.ndarray:
-        """Segment angles theta_i [rad] of the 'left' or 'right' fin, shape (len(t), n)."""
-        n = self.model.n
-        if not self.model.fins:
-            return np.zeros((self.t.size, 0))
-        off = L.BODY + (0 if side == "left" else n)
-        return self.state[:, off:off + n]
-
-    @cached_property
-    def servo(self) -> np.ndarray:
-        """Servo angles and rates (th0_L, thd0_L, th0_R, thd0_R) at every output time."""
-        return np.array([self.model.servo(t) for t in self.t])
-
-    @cached_property
-    def diagnostics(self) -> dict:
-        """Forces and powers at every output time: see :data:`pecfin.dynamics.DIAGNOSTICS`."""
-        out = np.array([evaluate(t, s, self.model.p, sv)[1]
-                        for t, s, sv in zip(self.t, self.state, self.servo)])
-        return {name: out[:, i] for i, name in enumerate(DIAGNOSTICS)}
-
-    def metrics(self) -> dict:
-        from .metrics import summary
-        return summary(self)
-
-    def to_csv(self, path) -> None:
-        """Time series as CSV: t, body state, fin angles, servo angles, forces."""
-        cols = {"t_s": self.t, "X_m": self.X, "Y_m": self.Y, "psi_rad": self.psi,
-                "u_m_s": self.u, "v_m_s": self.v, "r_rad_s": self.r}
-        for side in ("left", "right"):
-            for i, th in enumerate(self.fin_angles(side).T):
-                cols[f"theta_{side}_{i + 1}_rad"] = th
-        cols["servo_left_rad"], cols["servo_right_rad"] = self.servo[:, 0], self.servo[:, 2]
-        units = {"fin_fx": "N", "fin_fy": "N", "fin_mz": "N_m", "body_fx": "N", "body_fy": "N",
-                 "body_mz": "N_m", "p_servo": "W", "p_diss": "W", "p_water": "W",
-                 "p_servo_positive": "W"}
-        for name, val in self.diagnostics.items():
-            cols[f"{name}_{units[name]}"] = val
-        header = ",".join(cols)
-        data = np.column_stack(list(cols.values()))
-        with open(path, "w", encoding="utf-8") as fh:
-            fh.write(f"# pecfin {self.version}, formulation {self.formulation}, mode {self.mode}, "
-                     f"frequency {self.frequency} Hz, config {self.config.name}\n")
-            np.savetxt(fh, data, delimiter=",", header=header, comments="", fmt="%.10g")
 
 
 def output_times(t0: float, duration: float, rate: float, cycle: float) -> np.ndarray:
@@ -155,7 +60,7 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
     """Simulate the robot described by ``config`` (default: the ``aim2013`` preset).
 
     Keyword arguments override the config's actuation and simulation fields. ``profile``
-    replaces the strokes: a :class:`~pecfin.actuation.SampledProfile` or a callable
+    replaces the strokes: a :class:`~pecfin.physics.actuation.SampledProfile` or a callable
     ``fn(t) -> (theta_left, theta_right)`` in radians. ``energy`` (default) appends the
     energy integrals of :mod:`pecfin.layout` to the state. ``state0`` and ``t0`` continue an
     earlier run (the strokes' phase is absolute time); ``duration`` then counts from ``t0``.
@@ -163,7 +68,7 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
     Raises SimulationError if the run diverges.
     """
     if config is None:
-        from .presets import preset
+        from pecfin.model.presets import preset
         config = preset("aim2013")
     if not isinstance(config, Config):
         raise ConfigError("config", type(config).__name__, "a pecfin Config")
@@ -210,7 +115,7 @@ def stroke_switch_times(model, t0: float, t1: float) -> np.ndarray:
     return s[(s > t0) & (s < t1)]
 
 
-#: the compiled solver's status codes (pecfin.integrator.solve)
+#: the compiled solver's status codes (pecfin.solve.integrator.solve)
 _STATUS = {1: "too many steps (the run is stiffer than its tolerances allow)",
            2: "step size collapsed", 3: "non-finite state or derivative"}
 MAX_STEPS = 50_000_000           # batch kernel's cap; single runs use max_steps_for(duration)
@@ -327,13 +232,3 @@ def _integrate_scipy(model, y0, t_out, sim, n_fin):
     wall = time.perf_counter() - start
     return SimulationResult(t=t_out.copy(), state=out, model=model, wall_s=wall,
                             solver=method.__name__, n_steps=steps, n_rhs=int(solver.nfev))
-
-
-def concatenate(first: SimulationResult, second: SimulationResult) -> SimulationResult:
-    """One result from a run and its continuation (``second`` starts where ``first`` ends)."""
-    start = 1 if second.t[0] <= first.t[-1] else 0
-    return SimulationResult(t=np.concatenate([first.t, second.t[start:]]),
-                            state=np.vstack([first.state, second.state[start:]]),
-                            model=first.model, wall_s=first.wall_s + second.wall_s,
-                            solver=first.solver, n_steps=first.n_steps + second.n_steps,
-                            n_rhs=first.n_rhs + second.n_rhs)

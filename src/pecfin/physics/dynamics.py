@@ -2,7 +2,7 @@
 
 ``coupled`` (default, D7): body plus 2n fin segments as one planar multibody system. Each
 part k has a constant inertia K_k on its own twist xi_k (body: diag(m_x, m_y, I_z) with the
-strips' sway-yaw coupling; segment: :func:`pecfin.fin.segment_inertia`) and obeys Kirchhoff's
+strips' sway-yaw coupling; segment: :func:`pecfin.physics.chain.segment_inertia`) and obeys Kirchhoff's
 equations in its own frame, d(K xi)/dt + ad*(xi) K xi = F. The twists are xi_k = J_k nu, with
 generalised velocities nu = (u, v, r, thetadot_L, thetadot_R), and the principle of virtual
 power gives  M(theta) nudot = sum_k J_k^T (F_k - K_k b_k - ad*_k) + Q_joints,
@@ -19,12 +19,12 @@ Both are pure functions of (t, y, p): compiled by numba, or plain NumPy with NUM
 """
 import numpy as np
 
-from . import layout as L
-from ._jit import jit, jit_inline
-from .actuation import servo_angle
-from .fin import chain_geometry, twist_jacobian
-from .hydro.blade_element import element_forces
-from .hydro.body_forces import body_forces
+from pecfin.physics import layout as L
+from pecfin._jit import jit, jit_inline
+from pecfin.physics.actuation import servo_angle
+from pecfin.physics.chain import chain_geometry, twist_jacobian
+from pecfin.physics.hydro.blade_element import element_forces
+from pecfin.physics.hydro.body_forces import body_forces
 
 #: names of the diagnostic outputs of :func:`evaluate`
 DIAGNOSTICS = ("fin_fx", "fin_fy", "fin_mz", "body_fx", "body_fy", "body_mz",
@@ -135,7 +135,7 @@ def evaluate(t, y, p, servo):
     sum M_1 thetadot_0, joint dissipation sum K_D (dthetadot)^2, power given to the water
     -[sum dF.w + f_body.(u, v) + M_D r], and the servo power counting positive parts only.
     Written as loops over segments and blade elements (fast when compiled); the same
-    equations with dense Jacobians are :func:`pecfin.reference.evaluate_reference`.
+    equations with dense Jacobians are :func:`pecfin.physics.reference.evaluate_reference`.
     """
     return _evaluate(t, y, p, servo[0], servo[1], servo[2], servo[3])
 

@@ -64,8 +64,8 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from .config import Config, field_info, numeric_fields
-from .errors import ConfigError, PecfinError, SimulationError
+from pecfin.model.config import Config, field_info, numeric_fields
+from pecfin.errors import ConfigError, PecfinError, SimulationError
 
 #: Short names of the paper's coefficients.
 ALIASES = {"C_D": "coefficients.drag", "C_L": "coefficients.lift",
@@ -312,7 +312,7 @@ class PecfinModel:
     """``model(config, rows) -> predictions``: the steady metrics of pecfin's simulations.
 
     Rows are grouped by (mode, frequency) so that each experiment is simulated once per
-    evaluation (:func:`pecfin.experiments.run_point`). ``run_kwargs`` go to ``run_point``.
+    evaluation (:func:`pecfin.studies.experiments.run_point`). ``run_kwargs`` go to ``run_point``.
     A metric that does not settle raises :class:`ModelEvaluationError`; a diverging run
     raises :class:`~pecfin.SimulationError`.
     """
@@ -323,7 +323,7 @@ class PecfinModel:
         self.n_simulations = 0
 
     def __call__(self, config: Config, rows: Sequence[DataRow]) -> np.ndarray:
-        from .experiments import run_point
+        from pecfin.analysis.points import run_point
         groups: dict[tuple, list[int]] = {}
         for i, r in enumerate(rows):
             groups.setdefault((r.mode, float(r.frequency_hz)), []).append(i)

@@ -10,7 +10,7 @@ With the fins removed (``fins.present = false``) it is the first six entries onl
 """
 import numpy as np
 
-from ._jit import jit_inline
+from pecfin._jit import jit_inline
 
 # header of p
 N_SEG, N_QUAD, FINS, FORM = 0, 1, 2, 3            # n, k, fins present (0/1), 0 coupled / 1 paper
@@ -42,7 +42,7 @@ EXTRA_ENERGY = 4
 
 
 def newton_structure(n_state: int, n_fin: int):
-    """The state's structure for the integrator's Newton systems (pecfin.integrator.solve):
+    """The state's structure for the integrator's Newton systems (pecfin.solve.integrator.solve):
     theta' = thetadot exactly (Eq. 24's chain written first order); X, Y, psi and the energy
     integrals are quadratures that no other rate depends on (Eqs. 6-8: the forces are in body
     axes), and nothing depends on X, Y or the energies at all. int64

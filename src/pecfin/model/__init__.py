@@ -1,0 +1,7 @@
+"""Model layer: the configuration (units, sources, allowed ranges), the presets, and the
+static model built from them (MuJoCo's mjModel idea: built once, read-only while simulating)."""
+from pecfin.model.config import Config
+from pecfin.model.build import Model, build_model
+from pecfin.model.presets import PRESETS, preset
+
+__all__ = ["Config", "Model", "PRESETS", "build_model", "preset"]
