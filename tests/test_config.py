@@ -78,7 +78,7 @@ def test_changing_n_keeps_the_fin_physics():
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "pecfin.cli", *args], capture_output=True,
+    return subprocess.run([sys.executable, "-m", "pecfin", *args], capture_output=True,
                           text=True, timeout=300)
 
 

@@ -90,7 +90,7 @@ def fake(monkeypatch):
             raise ZeroDivisionError("a bug")
         return _FakeResult(cfg)
 
-    monkeypatch.setattr(importlib.import_module("pecfin.simulate"), "simulate", simulate)
+    monkeypatch.setattr(importlib.import_module("pecfin.solve.simulate"), "simulate", simulate)
     calls.state = state
     return calls
 
@@ -218,7 +218,7 @@ def test_kill9_and_ctrl_c_then_resume(cfg, tmp_path, capsys):
         env = dict(os.environ)
         if log:
             env[sw.RUNLOG_ENV] = str(log)
-        return subprocess.Popen([sys.executable, "-m", "pecfin.cli", *args, "--workers", "2",
+        return subprocess.Popen([sys.executable, "-m", "pecfin", *args, "--workers", "2",
                                  *extra], env=env, start_new_session=True,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 

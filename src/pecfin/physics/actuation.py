@@ -18,7 +18,7 @@ from pecfin._jit import jit, jit_inline
 from pecfin.physics import layout as L
 from pecfin.errors import ConfigError
 
-MODES = {"forward": (True, True), "turn-left": (False, True), "turn-right": (True, False)}
+from pecfin.vocabulary import MODES  # noqa: E402,F401  (re-exported)
 """mode -> (left fin beats, right fin beats). Beating the right fin turns the robot to port."""
 
 

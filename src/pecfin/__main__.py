@@ -1,0 +1,6 @@
+"""``python -m pecfin``: the command line (pecfin.app.cli)."""
+import sys
+
+from pecfin.app.cli import main
+
+sys.exit(main())
