@@ -391,10 +391,11 @@ def test_structure_matches_pecfin_rhs():
     rng = np.random.default_rng(5)
     for form in ("coupled", "paper"):
         m = build_model(pecfin.preset("aim2013").replace({"simulation.formulation": form}))
-        y = np.concatenate([m.initial_state((0.02, 0.003, 0.05)), rng.normal(size=4)])
-        y[L.BODY:] += 0.2 * rng.normal(size=y.size - L.BODY)
+        y = m.initial_state((0.02, 0.003, 0.05))
+        y[m.layout.energy_slice] = rng.normal(size=L.N_ENERGY)
+        y[L.N_BODY:] += 0.2 * rng.normal(size=y.size - L.N_BODY)
         y[L.PSI] = 0.7
-        struct = L.newton_structure(y.size, m.n)
+        struct = m.layout.newton_structure()
         core, pos, vel, vloc, quad, cols = _split_structure(struct, y.size)
         f0 = rhs(0.37, y, m.p)
         J = np.empty((y.size, y.size))

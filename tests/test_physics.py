@@ -6,9 +6,11 @@ import pytest
 
 import pecfin
 from pecfin.physics import layout as L
-from pecfin.physics.dynamics import center_of_mass, evaluate, mass_matrix_and_energy, rhs, _joint_torques
-from pecfin.physics.chain import chain_geometry, twist_jacobian
-from pecfin.physics.hydro.blade_element import segment_forces
+from pecfin.physics.dynamics import evaluate, rhs
+from pecfin.physics.hydro.blade_element import segment_fluid_forces
+from pecfin.physics.joints import joint_torque
+from pecfin.physics.reference import (center_of_mass, chain_geometry, mass_matrix_and_energy,
+                                      twist_jacobian)
 from pecfin.solve.metrics import per_cycle
 
 BASE = pecfin.preset("aim2013")
@@ -20,7 +22,7 @@ def test_eq19_angle_of_attack_rigid_fin_surging_body():
     Vc, l = 0.07, 0.045
     for theta, thd in [(0.3, 2.0), (-0.7, -1.3), (1.1, 0.4), (0.05, 5.0)]:
         th = np.array([theta])
-        e1x, e1y, e2x, e2y, px, py, S, C = chain_geometry(th, 1.0, l, 0.02, 0.033)
+        e1x, e1y, e2x, e2y, px, py, S, C = chain_geometry(th, 1.0, l, 0.02, 0.033, 0.0, 1.0)
         J1, J2, Jw = twist_jacobian(e1x, e1y, e2x, e2y, px, py, S, C, 1.0, 3, 4, True)
         nu = np.array([Vc, 0.0, 0.0, thd])
         a1, a2, w = J1 @ nu, J2 @ nu, Jw @ nu
@@ -37,15 +39,13 @@ def test_blade_element_forces_oppose_motion_and_match_eqs_15_18():
     tangential force; moving along its span at alpha = 0 it feels only C_T = 0.4."""
     rho, c, l = 1000.0, 0.03, 0.015
     nodes, weights = np.polynomial.legendre.leggauss(6)
-    nodes, weights = 0.5 * (nodes + 1), 0.5 * weights
-    f1, f2, m, pw = segment_forces(np.array([0.0]), np.array([0.2]), np.array([0.0]), l, c, rho,
-                                   nodes, weights)
-    assert f2[0] == pytest.approx(-0.5 * 3.4 * rho * c * 0.2 ** 2 * l, rel=1e-12)
-    assert f1[0] == 0.0 and pw[0] < 0
-    f1, f2, m, pw = segment_forces(np.array([-0.2]), np.array([0.0]), np.array([0.0]), l, c, rho,
-                                   nodes, weights)
-    assert f1[0] == pytest.approx(+0.5 * 0.4 * rho * c * 0.2 ** 2 * l, rel=1e-12)
-    assert f2[0] == 0.0
+    quad = np.concatenate([0.5 * (nodes + 1), 0.5 * weights])     # as laid out in p
+    f1, f2, m, pw = segment_fluid_forces(0.0, 0.2, 0.0, l, c, rho, quad, 0, 6, 6)
+    assert f2 == pytest.approx(-0.5 * 3.4 * rho * c * 0.2 ** 2 * l, rel=1e-12)
+    assert f1 == 0.0 and pw < 0
+    f1, f2, m, pw = segment_fluid_forces(-0.2, 0.0, 0.0, l, c, rho, quad, 0, 6, 6)
+    assert f1 == pytest.approx(+0.5 * 0.4 * rho * c * 0.2 ** 2 * l, rel=1e-12)
+    assert f2 == 0.0
 
 
 def test_coast_down_without_fins_matches_closed_form():
@@ -54,7 +54,7 @@ def test_coast_down_without_fins_matches_closed_form():
     u0 = 0.1
     res = pecfin.simulate(cfg, duration=20.0, initial_velocity=(u0, 0.0, 0.0), rtol=1e-10,
                           atol=1e-14)
-    mx = res.model.p[L.MX]
+    mx = res.model.p[L.ROBOT.m_x]
     k = cfg.fluid.density * cfg.coefficients.area * cfg.coefficients.drag / (2 * mx)
     exact = u0 / (1 + k * u0 * res.t)
     np.testing.assert_allclose(res.u, exact, rtol=1e-6)
@@ -98,8 +98,7 @@ def test_vacuum_conserves_momentum_and_centre_of_mass():
         com = np.array([center_of_mass(s, p) for s in res.state])
         # starts at rest: all stay zero, to solver tolerance (rtol 1e-10) of the fins' own
         # momentum scale, m_fin x span x max thetadot
-        n = res.model.n
-        scale = 2 * cfg.fins.mass * cfg.fins.span * np.max(np.abs(res.state[:, L.BODY + 2 * n:L.BODY + 4 * n]))
+        scale = 2 * cfg.fins.mass * cfg.fins.span * np.max(np.abs(res.state[:, res.model.layout.rates()]))
         assert np.max(np.abs(mom[:, :2])) < 1e-8 * scale
         assert np.max(np.abs(mom[:, 2])) < 1e-8 * scale * cfg.body.length
         assert np.max(np.abs(com - com[0])) < 1e-8 * cfg.fins.span
@@ -122,15 +121,20 @@ def _tip_deflection(n, P=1e-3):
     model's own joint torques (Eq. 24) and twist Jacobian, linearised at theta = 0."""
     cfg = BASE.replace({"fins.segments": n})
     p = pecfin.build_model(cfg).p
-    l = p[L.SEGLEN]
-    KS, KD = p[L.HEADER:L.HEADER + n], p[L.HEADER + n:L.HEADER + 2 * n]
+    left = L.part_offsets(p)[0]
+    l = p[left + L.PART.seg_len]
+    KS, KD = L.part_array(p, left, "K_S"), L.part_array(p, left, "K_D")
     K = np.zeros((n, n))
     h = 1e-6
+    zero = np.zeros(n)
     for j in range(n):                          # stiffness matrix = -dQ/dtheta (Q linear in theta)
         th = np.zeros(n)
         th[j] = h
-        K[:, j] = -_joint_torques(th, np.zeros(n), 0.0, 0.0, KS, KD)[1] / h
-    e = chain_geometry(np.zeros(n), 1.0, l, 0.0, 0.033)
+        tau = joint_torque(th, np.concatenate([[0.0], th[:-1]]), zero, zero, KS, KD)[0]
+        q = -tau                                # -tau_i on segment i, +tau_i on segment i-1
+        q[:-1] += tau[1:]
+        K[:, j] = -q / h
+    e = chain_geometry(np.zeros(n), 1.0, l, 0.0, 0.033, 0.0, 1.0)
     J1, J2, Jw = twist_jacobian(*e, 1.0, 0, n, False)
     Jtip = J2[-1] + l * Jw[-1]                  # normal velocity of the tip (e2 direction)
     theta = np.linalg.solve(K, Jtip * P)
@@ -192,19 +196,19 @@ def test_energy_balance_of_the_coupled_formulation():
     for mode in ("forward", "turn-right"):
         res = pecfin.simulate(BASE, mode=mode, frequency=1.5, duration=6.0, rtol=1e-10,
                               atol=1e-13, energy=True)
-        p, n = res.model.p, res.model.n
-        KS = p[L.HEADER:L.HEADER + n]
+        p, lay = res.model.p, res.model.layout
 
         def TV(i):
             s, sv = res.state[i], res.servo[i]
-            T = mass_matrix_and_energy(s[:L.BODY + 4 * n], p)[1]
+            T = mass_matrix_and_energy(s, p)[1]
             V = 0.0
-            for f in range(2):
-                th = s[L.BODY + f * n:L.BODY + (f + 1) * n]
+            for f, a in enumerate(L.part_offsets(p)):
+                th, KS = s[lay.angles(f)], L.part_array(p, a, "K_S")
                 V += 0.5 * np.sum(KS * (th - np.concatenate([[sv[2 * f]], th[:-1]])) ** 2)
             return T + V
 
-        W_servo, E_diss, W_water, W_pos = res.state[-1, -4:]
+        W_servo, E_diss, W_water, W_pos = (res.energy[k][-1] for k in
+                                           ("W_servo", "E_diss", "W_water", "W_servo_positive"))
         assert W_pos >= W_servo > 0 and E_diss > 0 and W_water > 0
         residual = W_servo - E_diss - W_water - (TV(-1) - TV(0))
         assert abs(residual) < 1e-8 * W_servo
@@ -214,13 +218,13 @@ def test_free_hinge_transmits_nothing():
     """K_S = K_D = 0: the root is a free hinge, no torque reaches the fin, no thrust."""
     cfg = BASE.replace({"fins.bending_stiffness": 0.0, "fins.damping": 0.0})
     res = pecfin.simulate(cfg, duration=6.0)
-    assert np.max(np.abs(res.state[:, :L.BODY])) == 0.0
+    assert np.max(np.abs(res.state[:, res.model.layout.body])) == 0.0
 
 
 def test_rhs_is_a_pure_function():
     model = pecfin.build_model(BASE)
     y = model.initial_state((0.02, 0.001, 0.01))
-    y[L.BODY:] += 0.01 * np.arange(y.size - L.BODY)
+    y[L.N_BODY:] += 0.01 * np.arange(y.size - L.N_BODY)
     a = rhs(0.3, y.copy(), model.p)
     b = rhs(0.3, y.copy(), model.p)
     assert np.array_equal(a, b) and np.all(np.isfinite(a))

@@ -1,4 +1,5 @@
-"""The compiled loop implementation and the vectorised reference agree on random states."""
+"""The compiled assembly and the dense reference derivation agree on random states, for the
+paper's robot, its variants and robots assembled from further chains."""
 import numpy as np
 import pytest
 
@@ -7,19 +8,29 @@ from pecfin.physics import layout as L
 from pecfin.physics.dynamics import evaluate
 from pecfin.physics.reference import evaluate_reference
 
+TAIL = {"name": "tail", "mount_x": -0.075, "mount_y": 0.0, "mount_angle": 180.0, "sense": 1,
+        "segments": 4, "span": 0.04, "chord": 0.025, "beats": True}
+SKEW = {"name": "skew", "mount_x": 0.01, "mount_y": 0.02, "mount_angle": 37.0, "sense": -1,
+        "segments": 2, "hold_angle": 10.0}
+
 
 @pytest.mark.parametrize("formulation", ["coupled", "paper"])
 @pytest.mark.parametrize("upd", [{}, {"fins.segments": 1}, {"fins.segments": 5, "fins.quadrature_points": 3},
-                                 {"added_mass.lateral_method": "strip"}, {"fins.present": False}])
-def test_loop_and_vectorised_implementations_agree(formulation, upd):
+                                 {"added_mass.lateral_method": "strip"}, {"fins.present": False},
+                                 {"fins.paper_segment_inertia": "structural"},
+                                 {"appendages": [TAIL]}, {"appendages": [TAIL, SKEW]},
+                                 {"fins.present": False, "appendages": [SKEW]}])
+def test_loop_and_dense_implementations_agree(formulation, upd):
     cfg = pecfin.preset().replace({"simulation.formulation": formulation, **upd})
     model = pecfin.build_model(cfg)
+    lay = model.layout
     rng = np.random.default_rng(1)
     for _ in range(20):
-        y = np.concatenate([model.initial_state(), np.zeros(L.EXTRA_ENERGY)])
-        y[:L.BODY] = rng.normal(scale=[1, 1, 3, 0.05, 0.02, 0.5])
-        y[L.BODY:model.n_state] = rng.normal(scale=0.6, size=model.n_state - L.BODY)
-        servo = rng.normal(scale=[0.5, 2, 0.5, 2])
+        y = model.initial_state()
+        y[lay.body] = rng.normal(scale=[1, 1, 3, 0.05, 0.02, 0.5])
+        y[lay.angles()] = rng.normal(scale=0.6, size=lay.n_coords)
+        y[lay.rates()] = rng.normal(scale=0.6, size=lay.n_coords)
+        servo = rng.normal(scale=np.tile([0.5, 2.0], len(lay.names)))
         a, da = evaluate(0.7, y, model.p, servo)
         b, db = evaluate_reference(0.7, y, model.p, servo)
         np.testing.assert_allclose(a, b, rtol=1e-10, atol=1e-13 * np.max(np.abs(b)))

@@ -125,7 +125,7 @@ def test_divergence_stops_with_time_state_and_cause():
         pecfin.simulate(BASE, duration=5.0, profile=lambda t: (min(3 * t, 2.0), 0.0))
     e = exc.value
     assert 0.0 < e.t < 5.0 and "fold" in e.cause and e.state is not None
-    assert abs(e.state[L.BODY]) >= math.pi / 2 - 1e-6
+    assert np.max(np.abs(e.state[pecfin.build_model(BASE).layout.angles()])) >= math.pi / 2 - 1e-6
     with pytest.raises(SimulationError) as exc:
         pecfin.simulate(BASE, duration=2.0, profile=lambda t: (0.1 if t < 0.5 else float("nan"), 0.0))
     assert "non-finite" in exc.value.cause and 0.4 < exc.value.t < 0.6
@@ -162,7 +162,7 @@ def test_free_hinge_no_thrust_robot_at_rest():
     cfg = BASE.replace({"fins.bending_stiffness": 0.0, "fins.damping": 0.0})
     for mode in ("forward", "turn-left"):
         res = pecfin.simulate(cfg, mode=mode, duration=6.0)
-        assert np.max(np.abs(res.state[:, :L.BODY])) == 0.0
+        assert np.max(np.abs(res.state[:, res.model.layout.body])) == 0.0
         assert np.max(np.abs(res.diagnostics["fin_fx"])) == 0.0
 
 
@@ -184,7 +184,7 @@ def test_an_hour_of_swimming_stays_bounded_and_steady():
     steady = steady_speed(pecfin.simulate(BASE, frequency=1.5, duration=120.0)).value
     assert np.all(np.isfinite(res.state))
     np.testing.assert_allclose(speeds[-100:], steady, rtol=1e-3)
-    assert np.max(np.abs(res.state[:, L.BODY:L.BODY + 6])) < math.radians(60.0)
+    assert np.max(np.abs(res.state[:, res.model.layout.angles()])) < math.radians(60.0)
     assert np.max(np.abs(res.psi)) < 1e-6 and np.max(np.abs(res.Y)) < 1e-6
 
 

@@ -57,7 +57,7 @@ def run_batch(configs, *, duration=None, chunk: int = 256, until_steady: bool = 
         groups: dict[tuple, list[int]] = {}
         for j, m in enumerate(models):
             s = m.config.simulation             # one tolerance set per kernel call
-            groups.setdefault((m.n_state, s.rtol, s.atol, s.fin_rate_scale), []).append(j)
+            groups.setdefault((m.layout, s.rtol, s.atol, s.fin_rate_scale), []).append(j)
         for members in groups.values():
             ms = [models[j] for j in members]
             for j, met in zip(members, _run_group(ms, duration, until_steady, min_cycles,

@@ -49,7 +49,8 @@ def floquet(config, frequency: float = 1.5, formulation: str | None = None,
     k = math.floor(res.t[-1] / tc + 1e-9)
     i = int(np.argmin(np.abs(res.t - k * tc)))
     y_star, t_star = res.state[i], res.t[i]
-    n_base = res.model.n_state
+    lay = res.model.layout
+    n_base = lay.mechanical.stop
     # reduced state: u, v, r and the fins (everything but X, Y, psi and the energy integrals)
     idx = np.arange(L.U, n_base)
 
@@ -60,7 +61,7 @@ def floquet(config, frequency: float = 1.5, formulation: str | None = None,
 
     Phi = np.zeros((idx.size, idx.size))
     for c, j in enumerate(idx):
-        scale = eps * max(abs(y_star[j]), 1e-3 if j < L.BODY else 1e-1)
+        scale = eps * max(abs(y_star[j]), 1e-3 if j < L.N_BODY else 1e-1)
         yp, ym = y_star.copy(), y_star.copy()
         yp[j] += scale
         ym[j] -= scale
@@ -69,14 +70,13 @@ def floquet(config, frequency: float = 1.5, formulation: str | None = None,
     order = np.argsort(-np.abs(mu))
     mu, vec = mu[order], vec[:, order]
     # mirror: v, r and (left - right) fin states change sign
-    n = res.model.n
     anti = np.zeros(mu.size, bool)
     for m in range(mu.size):
         w = vec[:, m]
         full = np.zeros(n_base, complex)
         full[idx] = w
-        fins_l = np.concatenate([full[L.BODY:L.BODY + n], full[L.BODY + 2 * n:L.BODY + 3 * n]])
-        fins_r = np.concatenate([full[L.BODY + n:L.BODY + 2 * n], full[L.BODY + 3 * n:L.BODY + 4 * n]])
+        fins_l = np.concatenate([full[lay.angles("left")], full[lay.rates("left")]])
+        fins_r = np.concatenate([full[lay.angles("right")], full[lay.rates("right")]])
         sym = np.abs(full[L.U]) ** 2 + np.sum(np.abs(fins_l + fins_r) ** 2) / 2
         asym = np.abs(full[L.V]) ** 2 + np.abs(full[L.R]) ** 2 + np.sum(np.abs(fins_l - fins_r) ** 2) / 2
         anti[m] = asym > sym

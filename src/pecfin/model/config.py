@@ -78,8 +78,9 @@ class Fins:
     segments: int = _p(3, "-", "n, paper Sec. III-A", lo=1, hi=64)
     quadrature_points: int = _p(4, "-", "Gauss-Legendre blade elements per segment (MODEL.md 4)",
                                 lo=1, hi=32)
-    span: float = _p(0.045, "m", "S, paper Sec. III-A", lo=0.0, lo_open=True, hi=10.0)
-    chord: float = _p(0.03, "m", "c, paper Sec. III-A", lo=0.0, lo_open=True, hi=10.0)
+    span: float = _p(0.045, "m", "S, paper Sec. III-A (at least a micrometre: shorter segments "
+                     "make K_S = EI/l overflow)", lo=1e-6, hi=10.0)
+    chord: float = _p(0.03, "m", "c, paper Sec. III-A", lo=1e-6, hi=10.0)
     mass: float = _p(6.2e-4, "kg", "one fin: LDPE 920 kg/m^3 x 45 x 30 x 0.5 mm (paper: not "
                      "stated)", lo=0.0, hi=1e4)
     bending_stiffness: float = _p(7.8e-5, "N m^2", "EI = K_S l with the paper's K_S = 5.2e-3 "
@@ -96,6 +97,11 @@ class Fins:
     added_mass_model: str = _p("strip", "-", "'strip': 1/4 rho pi c^2 per unit span on the "
                                "normal velocity (MODEL.md D13); 'eq27': the paper's 1/4 rho pi l^2 c "
                                "per segment", choices=("strip", "eq27"))
+    paper_segment_inertia: str = _p("lumped", "-", "paper formulation only: 'lumped': m_p of "
+                                    "Eq. (27) lumped at mid-segment in the chain's rotation; "
+                                    "'structural': the rod's I_p = m l^2/3 (Eq. 28) in the "
+                                    "rotation, m_p only in the root force (MODEL.md D8)",
+                                    choices=("lumped", "structural"))
 
 
 @dataclass(frozen=True)
@@ -150,6 +156,47 @@ class Simulation:
                             lo=0.0, lo_open=True, hi=1.0e5)
 
 
+@dataclass(frozen=True)
+class Appendage:
+    """A further chain mounted on the body, beyond the two pectoral fins (``[[appendages]]``
+    tables in TOML): its mount, its structure (unset fields take the ``[fins]`` values) and
+    its servo. The equations are those of every chain (docs/model.md, 'The robot as an
+    assembly')."""
+    name: str = _p("appendage", "-", "name of the part in results and CSV columns")
+    mount_x: float = _p(-0.075, "m", "root (joint 1) in body axes, x forward of C",
+                        lo=-10.0, hi=10.0)
+    mount_y: float = _p(0.0, "m", "root in body axes, y to port", lo=-10.0, hi=10.0)
+    mount_angle: float = _p(180.0, "deg", "direction of the span at theta = 0, counter-clockwise "
+                            "from +x: 90 a left fin, -90 a right fin, 180 pointing aft",
+                            lo=-180.0, hi=180.0)
+    sense: int = _p(1, "-", "+1: theta turns the span counter-clockwise, -1: clockwise",
+                    lo=-1, hi=1)
+    segments: int | None = _p(None, "-", "n (default: fins.segments)", lo=1, hi=64, optional=True)
+    span: float | None = _p(None, "m", "span (default: fins.span)", lo=1e-6, hi=10.0,
+                            optional=True)
+    chord: float | None = _p(None, "m", "chord (default: fins.chord)", lo=1e-6, hi=10.0,
+                             optional=True)
+    mass: float | None = _p(None, "kg", "structural mass (default: fins.mass)", lo=0.0, hi=1e4,
+                            optional=True)
+    bending_stiffness: float | None = _p(None, "N m^2", "EI (default: fins.bending_stiffness)",
+                                         lo=0.0, hi=1e6, optional=True)
+    damping: float | None = _p(None, "N m^2 s", "b (default: fins.damping)", lo=0.0, hi=1e6,
+                               optional=True)
+    root_stiffness_scale: float | None = _p(None, "-", "joint-1 stiffness as a multiple of EI/l "
+                                            "(default: fins.root_stiffness_scale)", lo=0.0,
+                                            hi=1e6, optional=True)
+    beats: bool = _p(False, "-", "true: the servo plays the [actuation] strokes; false: it holds "
+                     "hold_angle")
+    hold_angle: float = _p(0.0, "deg", "servo angle held when not beating", lo=-85.0, hi=85.0)
+
+    def resolved(self, fins: "Fins") -> "Appendage":
+        """A copy with every unset structural field taken from ``fins``."""
+        keys = ("segments", "span", "chord", "mass", "bending_stiffness", "damping",
+                "root_stiffness_scale")
+        return dataclasses.replace(self, **{k: getattr(fins, k) for k in keys
+                                            if getattr(self, k) is None})
+
+
 SECTIONS = {"fluid": Fluid, "body": Body, "added_mass": AddedMass, "fins": Fins,
             "coefficients": Coefficients, "actuation": Actuation, "simulation": Simulation}
 
@@ -164,6 +211,8 @@ class Config:
     coefficients: Coefficients = field(default_factory=Coefficients)
     actuation: Actuation = field(default_factory=Actuation)
     simulation: Simulation = field(default_factory=Simulation)
+    #: further chains beyond the two pectoral fins (:class:`Appendage`), in order
+    appendages: tuple = ()
     name: str = "custom"
 
     def __post_init__(self):
@@ -178,13 +227,16 @@ class Config:
         """A copy with dotted fields changed: ``cfg.replace({"fins.segments": 6})``."""
         updates = dict(updates or {}, **kw)
         by_section: dict[str, dict] = {}
+        extra = {}
+        if "appendages" in updates:
+            extra["appendages"] = _appendages(updates["appendages"])
         for dotted, value in updates.items():
-            if dotted == "name":
+            if dotted in ("name", "appendages"):
                 continue
             section, key = _split(dotted)
             by_section.setdefault(section, {})[key] = _coerce(dotted, _field(section, key), value)
         new = {s: dataclasses.replace(getattr(self, s), **kv) for s, kv in by_section.items()}
-        return dataclasses.replace(self, name=updates.get("name", self.name), **new)
+        return dataclasses.replace(self, name=updates.get("name", self.name), **new, **extra)
 
     def to_dict(self) -> dict:
         out = {}
@@ -192,6 +244,9 @@ class Config:
             sec = getattr(self, s)
             out[s] = {f.name: getattr(sec, f.name) for f in fields(sec)
                       if getattr(sec, f.name) is not None}
+        if self.appendages:
+            out["appendages"] = [{f.name: getattr(a, f.name) for f in fields(a)
+                                  if getattr(a, f.name) is not None} for a in self.appendages]
         return out
 
     def to_toml(self, comments: bool = True) -> str:
@@ -205,6 +260,15 @@ class Config:
             sec = getattr(self, s)
             for f in fields(cls):
                 v = getattr(sec, f.name)
+                note = f"[{f.metadata['unit']}] {f.metadata['source']}"
+                if v is None:
+                    lines.append(f"# {f.name} = ...  # {note}")
+                else:
+                    lines.append(f"{tomli_w.dumps({f.name: v}).strip()}  # {note}")
+        for a in self.appendages:
+            lines.append("\n[[appendages]]")
+            for f in fields(Appendage):
+                v = getattr(a, f.name)
                 note = f"[{f.metadata['unit']}] {f.metadata['source']}"
                 if v is None:
                     lines.append(f"# {f.name} = ...  # {note}")
@@ -242,6 +306,9 @@ def from_dict(data: dict, name: str = "custom", base: Config | None = None) -> C
     for s, table in data.items():
         if s == "name":
             name = str(table)
+            continue
+        if s == "appendages":
+            updates["appendages"] = table
             continue
         if s not in SECTIONS:
             raise ConfigError(s, table, f"unknown section; allowed: {', '.join(SECTIONS)}")
@@ -335,6 +402,28 @@ def _coerce(dotted, f, value):
     return value
 
 
+def _appendages(value) -> tuple:
+    """Appendages from a list of tables (TOML) or of :class:`Appendage`, checked strictly."""
+    if isinstance(value, (dict, str)) or not hasattr(value, "__iter__"):
+        raise ConfigError("appendages", value, "a list of [[appendages]] tables")
+    out = []
+    for i, item in enumerate(value):
+        if isinstance(item, Appendage):
+            out.append(item)
+            continue
+        if not isinstance(item, dict):
+            raise ConfigError(f"appendages[{i}]", item, "a table of key = value pairs")
+        known = {f.name: f for f in fields(Appendage)}
+        kv = {}
+        for k, v in item.items():
+            if k not in known:
+                raise ConfigError(f"appendages[{i}].{k}", v,
+                                  f"unknown key; allowed: {', '.join(known)}")
+            kv[k] = _coerce(f"appendages[{i}].{k}", known[k], v)
+        out.append(Appendage(**kv))
+    return tuple(out)
+
+
 def validate(cfg: Config) -> None:
     """Type and range of every field, then the physical limits that involve several fields."""
     for s in SECTIONS:
@@ -343,6 +432,20 @@ def validate(cfg: Config) -> None:
             raise ConfigError(s, sec, f"a {SECTIONS[s].__name__} section")
         for f in fields(sec):
             _coerce(f"{s}.{f.name}", f, getattr(sec, f.name))
+    if not isinstance(cfg.appendages, tuple):
+        raise ConfigError("appendages", cfg.appendages, "a tuple of Appendage")
+    names = ["left", "right"] if cfg.fins.present else []
+    for i, a in enumerate(cfg.appendages):
+        if not isinstance(a, Appendage):
+            raise ConfigError(f"appendages[{i}]", a, "an Appendage")
+        for f in fields(a):
+            _coerce(f"appendages[{i}].{f.name}", f, getattr(a, f.name))
+        if a.sense not in (-1, 1):
+            raise ConfigError(f"appendages[{i}].sense", a.sense, "+1 or -1")
+        if a.name in names:
+            raise ConfigError(f"appendages[{i}].name", a.name,
+                              f"a name not yet used ({', '.join(names)})")
+        names.append(a.name)
     b, fin, act, am = cfg.body, cfg.fins, cfg.actuation, cfg.added_mass
     if fin.present and fin.root_y < 0.5 * b.width * (1 - 1e-9) - 1e-12:
         raise ConfigError("fins.root_y", fin.root_y,

@@ -15,11 +15,9 @@ import math
 import numpy as np
 
 from pecfin._jit import jit, jit_inline
-from pecfin.physics import layout as L
+from pecfin.physics.layout import PART, ROBOT
 from pecfin.errors import ConfigError
 
-from pecfin.vocabulary import MODES  # noqa: E402,F401  (re-exported)
-"""mode -> (left fin beats, right fin beats). Beating the right fin turns the robot to port."""
 
 
 def cycle_period(frequency: float, ratio: float) -> float:
@@ -42,11 +40,12 @@ def stroke(t, freq, ratio, th_a, th_b):
 
 
 @jit
-def _table(t, p, base, fin):
-    """Cubic spline of a sampled profile, held constant outside its time range."""
+def _table(t, p, base, column):
+    """Cubic spline of a sampled profile (``column`` of the table at ``base``), held constant
+    outside its time range."""
     m = int(p[base])
     knots = p[base + 1:base + 1 + m]
-    coef = p[base + 1 + m + fin * 4 * (m - 1):base + 1 + m + (fin + 1) * 4 * (m - 1)]
+    coef = p[base + 1 + m + column * 4 * (m - 1):base + 1 + m + (column + 1) * 4 * (m - 1)]
     tc = min(max(t, knots[0]), knots[m - 1])
     i = min(max(np.searchsorted(knots, tc) - 1, 0), m - 2)
     dt = tc - knots[i]
@@ -58,22 +57,30 @@ def _table(t, p, base, fin):
     return ang, rate
 
 
-@jit_inline
-def servo_angle(t, p, fin):
-    """(theta0, thetadot0) of fin 0 (left) or 1 (right) from the parameter array."""
-    if p[L.PROFILE] == 1.0:
-        return _table(t, p, L.tails(int(p[L.N_SEG]), int(p[L.N_QUAD]))[4], fin)
-    if p[L.BEAT_L if fin == 0 else L.BEAT_R] == 1.0:
-        return stroke(t, p[L.FREQ], p[L.RATIO], p[L.TH_A], p[L.TH_B])
-    return p[L.IDLE], 0.0
+#: servo kinds of a part (layout field ``servo``)
+SERVO_HOLD, SERVO_STROKES, SERVO_TABLE = 0.0, 1.0, 2.0
 
 
 @jit_inline
+def servo_angle(t, p, a):
+    """(theta0, thetadot0) of the servo of the part whose block starts at ``a`` in p."""
+    kind = p[a + PART.servo]
+    if kind == SERVO_TABLE:
+        return _table(t, p, int(p[a + PART.table_at]), int(p[a + PART.table_column]))
+    if kind == SERVO_STROKES:
+        return stroke(t, p[a + PART.frequency], p[a + PART.ratio], p[a + PART.theta_a],
+                      p[a + PART.theta_b])
+    return p[a + PART.theta_hold], 0.0
+
+
+@jit
 def servo_angles(t, p):
-    """(theta0_L, thetadot0_L, theta0_R, thetadot0_R) from the parameter array."""
-    out = np.empty(4)
-    out[0], out[1] = servo_angle(t, p, 0)
-    out[2], out[3] = servo_angle(t, p, 1)
+    """(theta0, thetadot0) of every part's servo, in part order: float64[2 n_parts]."""
+    n_parts = int(p[ROBOT.n_parts])
+    first = int(p[ROBOT.parts])
+    out = np.empty(2 * n_parts)
+    for i in range(n_parts):
+        out[2 * i], out[2 * i + 1] = servo_angle(t, p, int(p[first + i]))
     return out
 
 

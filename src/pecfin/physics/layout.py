@@ -1,55 +1,295 @@
-"""Indices of the flat parameter array ``p`` and of the state vector ``y``.
+"""The one declaration of the parameter array ``p``, the state ``y`` and the diagnostics.
 
-``p`` is a float64 array: a fixed header (below), then per-joint stiffness K_S[n] and damping
-K_D[n], the quadrature nodes[k] and weights[k] on [0, 1], and, for a sampled servo profile,
-its spline table. The state is
-``y = [X, Y, psi, u, v, r, theta_L(n), theta_R(n), thetadot_L(n), thetadot_R(n)]``,
-optionally followed by the energy integrals [W_servo, E_diss, W_water, W_servo+] [J]: servo
-work, joint dissipation, work done on the water, and servo work counting positive power only.
-With the fins removed (``fins.present = false``) it is the first six entries only.
+MuJoCo's idea (its X-macro field lists): every field is written once, with its size and unit,
+and everything else is generated from these tables - the index constants the compiled
+kernels read (:data:`ROBOT`, :data:`PART`), the packing of ``p`` in :func:`pack`, the state's
+slices (:class:`StateLayout`) and the integrator's Newton structure. No offset is computed
+by hand anywhere else.
+
+``p`` (float64) is ``[robot block | one block per part | arrays | sampled-profile table]``.
+A block holds its scalar fields in table order, then one slot per array field giving the
+array's absolute offset in ``p`` (arrays have per-part sizes: n segments, k elements).
+
+The state is ``y = [X, Y, psi, u, v, r, angles of every part, rates of every part,
+energy integrals]``: positions before velocities (the Newton structure relies on it), each
+part's n segment angles theta_i [rad] and rates [rad/s] in part order, and - if the model
+carries them - the energy integrals [J] (docs/model.md, "Energy").
 """
+from __future__ import annotations
+
+from collections import namedtuple
+from dataclasses import dataclass
+from typing import NamedTuple
+
 import numpy as np
 
-from pecfin._jit import jit_inline
 
-# header of p
-N_SEG, N_QUAD, FINS, FORM = 0, 1, 2, 3            # n, k, fins present (0/1), 0 coupled / 1 paper
-RHO = 4                                           # water density [kg/m^3]
-MB, MX, MY, IZ, YR = 5, 6, 7, 8, 9                # m_b, m_x, m_y [kg], I_z [kg m^2], Y_rdot [kg m]
-CHORD, SEGLEN = 10, 11                            # c, l [m]
-KM1, KM2, KC, KI = 12, 13, 14, 15                 # segment inertia on its twist (fin.segment_inertia)
-MP = 16                                           # m_p of Eq. (27) [kg] (paper formulation)
-ROOTX, ROOTY = 17, 18                             # fin root (x_f, y_f) [m]
-SA, CD, CL, CM, LIFT_BOUNDED = 19, 20, 21, 22, 23  # S_A [m^2], C_D, C_L, C_M [kg m^2], 0/1
-FREQ, RATIO, TH_A, TH_B, IDLE = 24, 25, 26, 27, 28  # f [Hz], recovery ratio, angles [rad]
-BEAT_L, BEAT_R = 29, 30                           # which fins beat (0/1)
-PROFILE = 31                                      # 0 strokes (D11), 1 sampled table
-MSEG = 32                                         # structural mass of one segment m_fin/n [kg]
-HEADER = 33
+class Field(NamedTuple):
+    """One entry of a block: name, unit, meaning, and size ("1" or the count it scales with)."""
+    name: str
+    unit: str
+    doc: str
+    size: str = "1"
 
 
-@jit_inline
-def tails(n, k):
-    """Offsets in p of K_S[n], K_D[n], the quadrature nodes[k] and weights[k], and the sampled
-    profile's table (past the end when there is none)."""
-    return HEADER, HEADER + n, HEADER + 2 * n, HEADER + 2 * n + k, HEADER + 2 * n + 2 * k
+#: the robot's block: body, fluid, and where the parts are
+ROBOT_FIELDS = (
+    Field("n_parts", "-", "appendages in the assembly (docs/model.md, 'The robot as an assembly')"),
+    Field("formulation", "-", "0: coupled (docs/model.md D7), 1: paper (D8)"),
+    Field("energy_at", "-", "offset of the energy integrals in the state, -1 if none"),
+    Field("n_dof", "-", "generalised velocities: u, v, r and every part's joint rates"),
+    Field("max_n", "-", "largest segment count of any part (workspace size)"),
+    Field("rho", "kg/m^3", "water density"),
+    Field("m_b", "kg", "body mass without the fins (D0)"),
+    Field("m_x", "kg", "m_b + m_ax, Eq. (12)"),
+    Field("m_y", "kg", "m_b + m_ay, Eq. (13)"),
+    Field("I_z", "kg m^2", "I_b + I_az, Eq. (14)"),
+    Field("Y_rdot", "kg m", "sway-yaw added-mass coupling (docs/model.md §2; 0 in 'paper')"),
+    Field("S_A", "m^2", "reference area of the body forces, Eqs. (29)-(30)"),
+    Field("C_D", "-", "drag coefficient, Eq. (29)"),
+    Field("C_L", "-", "lift coefficient, Eq. (30)"),
+    Field("C_M", "kg m^2", "yaw damping coefficient, Eq. (31)"),
+    Field("lift_bounded", "-", "1: bounded lift law g(beta) = sin(2 beta)/2 (D9), 0: Eq. (30)"),
+    Field("parts", "-", "offset in p of each part's block", "n_parts"),
+)
+
+#: one appendage: a chain of n rigid segments, its mount, hydrodynamics and servo
+PART_FIELDS = (
+    Field("n", "-", "segments of the chain"),
+    Field("k", "-", "Gauss-Legendre blade elements per segment (docs/model.md §4)"),
+    Field("theta_at", "-", "offset of the segment angles in the state"),
+    Field("omega_at", "-", "offset of the segment rates in the state"),
+    Field("col", "-", "index of the first joint rate among the generalised velocities"),
+    Field("mount_x", "m", "root (joint 1) in body axes, x"),
+    Field("mount_y", "m", "root (joint 1) in body axes, y"),
+    Field("mount_cos", "-", "cos of the span's direction at theta = 0, from +x (D3)"),
+    Field("mount_sin", "-", "sin of that direction"),
+    Field("sigma", "-", "+1: theta counter-clockwise (left fin), -1: clockwise (right fin)"),
+    Field("chord", "m", "chord c (vertical)"),
+    Field("seg_len", "m", "segment length l = span/n"),
+    Field("m1", "kg", "segment inertia on its twist: spanwise mass (chain.segment_inertia)"),
+    Field("m2", "kg", "normal mass, structural + added (D13)"),
+    Field("kc", "kg m", "normal-rotation coupling"),
+    Field("ki", "kg m^2", "rotational inertia about the pivot"),
+    Field("m_p", "kg", "m_p of Eq. (27), the root force of the paper formulation (D8)"),
+    Field("m_seg", "kg", "structural mass of one segment"),
+    Field("servo", "-", "0: held at theta_hold, 1: strokes (D11), 2: sampled table"),
+    Field("frequency", "Hz", "power-stroke frequency f (D11)"),
+    Field("ratio", "-", "recovery/power stroke duration ratio"),
+    Field("theta_a", "rad", "power stroke start angle"),
+    Field("theta_b", "rad", "power stroke end angle"),
+    Field("theta_hold", "rad", "angle held when not beating"),
+    Field("table_at", "-", "offset of the sampled profile table (servo = 2)"),
+    Field("table_column", "-", "this part's column of the table"),
+    Field("K_S", "N m/rad", "joint stiffness per joint, Eq. (25), D12", "n"),
+    Field("K_D", "N m s/rad", "joint damping per joint, D12", "n"),
+    Field("nodes", "-", "quadrature nodes on [0, 1]", "k"),
+    Field("weights", "-", "quadrature weights on [0, 1]", "k"),
+)
+
+#: the body's part of the state
+BODY_STATE = (
+    Field("X", "m", "position of C, inertial"), Field("Y", "m", "position of C, inertial"),
+    Field("psi", "rad", "heading"), Field("u", "m/s", "surge velocity, body axes"),
+    Field("v", "m/s", "sway velocity, body axes"), Field("r", "rad/s", "yaw rate"),
+)
+
+#: the energy integrals at the end of the state (when the model carries them)
+ENERGY_STATE = (
+    Field("W_servo", "J", "servo work"), Field("E_diss", "J", "joint dissipation"),
+    Field("W_water", "J", "work done on the water"),
+    Field("W_servo_positive", "J", "servo work counting positive power only"),
+)
+
+#: outputs of :func:`pecfin.physics.dynamics.evaluate` besides the state derivative
+DIAGNOSTIC_FIELDS = (
+    Field("fin_fx", "N", "fins' hydrodynamic force on the robot, body x"),
+    Field("fin_fy", "N", "fins' hydrodynamic force, body y"),
+    Field("fin_mz", "N m", "its moment about C"),
+    Field("body_fx", "N", "body drag + lift, x (Eqs. 32-33)"),
+    Field("body_fy", "N", "body drag + lift, y"),
+    Field("body_mz", "N m", "yaw damping moment (Eq. 31)"),
+    Field("p_servo", "W", "servo power sum M_1 thetadot_0"),
+    Field("p_diss", "W", "joint dissipation sum K_D (dthetadot)^2"),
+    Field("p_water", "W", "power given to the water"),
+    Field("p_servo_positive", "W", "servo power counting positive parts only"),
+)
 
 
-# state
-X, Y, PSI, U, V, R = 0, 1, 2, 3, 4, 5
-BODY = 6
-EXTRA_ENERGY = 4
+class Block:
+    """Index constants of one block, generated from its fields.
+
+    ``at`` is a namedtuple of ints (numba reads a global namedtuple as constants): scalars
+    at their own index, array fields at the slot holding the array's offset in ``p``.
+    """
+
+    def __init__(self, name: str, fields):
+        self.fields = tuple(fields)
+        self.scalars = tuple(f for f in self.fields if f.size == "1")
+        self.arrays = tuple(f for f in self.fields if f.size != "1")
+        names = [f.name for f in self.scalars] + [f.name for f in self.arrays]
+        self.at = namedtuple(name, names)(*range(len(names)))
+        self.size = len(names)
 
 
-def newton_structure(n_state: int, n_fin: int):
-    """The state's structure for the integrator's Newton systems (pecfin.solve.integrator.solve):
-    theta' = thetadot exactly (Eq. 24's chain written first order); X, Y, psi and the energy
-    integrals are quadratures that no other rate depends on (Eqs. 6-8: the forces are in body
-    axes), and nothing depends on X, Y or the energies at all. int64
-    [n_pos, n_quad, n_inert, pos..., vel..., quad..., inert...]."""
-    pos = list(range(BODY, BODY + 2 * n_fin))
-    vel = list(range(BODY + 2 * n_fin, BODY + 4 * n_fin))
-    energy = list(range(BODY + 4 * n_fin, n_state))
-    quad = [X, Y, PSI] + energy
-    inert = [X, Y] + energy
-    return np.array([len(pos), len(quad), len(inert)] + pos + vel + quad + inert, dtype=np.int64)
+_ROBOT = Block("RobotIndex", ROBOT_FIELDS)
+_PART = Block("PartIndex", PART_FIELDS)
+#: index constants of the robot block (absolute: the block starts at 0)
+ROBOT = _ROBOT.at
+#: index constants of a part block, relative to the block's offset
+PART = _PART.at
+#: indices of the body state and of the diagnostics
+STATE = namedtuple("StateIndex", [f.name for f in BODY_STATE])(*range(len(BODY_STATE)))
+DIAG = namedtuple("DiagIndex", [f.name for f in DIAGNOSTIC_FIELDS])(*range(len(DIAGNOSTIC_FIELDS)))
+N_BODY = len(BODY_STATE)
+N_ENERGY = len(ENERGY_STATE)
+N_DIAG = len(DIAGNOSTIC_FIELDS)
+DIAGNOSTICS = tuple(f.name for f in DIAGNOSTIC_FIELDS)
+DIAGNOSTIC_UNITS = {f.name: f.unit for f in DIAGNOSTIC_FIELDS}
+
+# body state indices by name, for the kernels (numba folds them as constants)
+X, Y, PSI, U, V, R = STATE.X, STATE.Y, STATE.psi, STATE.u, STATE.v, STATE.r
+
+
+def _fill(block: Block, values: dict, arrays: dict, head: np.ndarray, tail: list, at: int,
+          where: int) -> int:
+    """Write a block's scalars at ``where`` and append its arrays at ``at``; new ``at``."""
+    missing = {f.name for f in block.fields} - set(values) - set(arrays)
+    if missing:
+        raise KeyError(f"layout: no value for {sorted(missing)}")
+    for f in block.scalars:
+        head[where + getattr(block.at, f.name)] = values[f.name]
+    for f in block.arrays:
+        a = np.asarray(arrays[f.name], dtype=float).ravel()
+        head[where + getattr(block.at, f.name)] = at
+        tail.append(a)
+        at += a.size
+    return at
+
+
+def pack(robot: dict, parts: list[dict], table: np.ndarray | None = None) -> np.ndarray:
+    """The parameter array from the robot's values and one dict per part (scalars and arrays
+    by field name). Offsets (``parts``, the array slots, ``table_at``) are filled here."""
+    n_parts = len(parts)
+    head_size = _ROBOT.size + n_parts * _PART.size
+    head = np.zeros(head_size)
+    tail: list[np.ndarray] = []
+    starts = [_ROBOT.size + i * _PART.size for i in range(n_parts)]
+    at = head_size
+    at = _fill(_ROBOT, dict(robot, n_parts=n_parts), {"parts": starts}, head, tail, at, 0)
+    table_at = at + sum(int(d["n"]) * 2 + int(d["k"]) * 2 for d in parts)
+    for start, d in zip(starts, parts):
+        scal = {k: v for k, v in d.items() if k not in {f.name for f in _PART.arrays}}
+        scal.setdefault("table_at", table_at if table is not None else -1.0)
+        at = _fill(_PART, scal, {f.name: d[f.name] for f in _PART.arrays}, head, tail, at, start)
+    if table is not None:
+        tail.append(np.asarray(table, float))
+    return np.ascontiguousarray(np.concatenate([head] + tail))
+
+
+def part_offsets(p: np.ndarray) -> list[int]:
+    """Offsets of the part blocks in ``p`` (Python side)."""
+    first = int(p[ROBOT.parts])
+    return [int(p[first + i]) for i in range(int(p[ROBOT.n_parts]))]
+
+
+def part_array(p: np.ndarray, a: int, name: str) -> np.ndarray:
+    """One array field of the part block at offset ``a`` (a view)."""
+    size = {"n": int(p[a + PART.n]), "k": int(p[a + PART.k])}[_ARRAY_SIZE[name]]
+    start = int(p[a + getattr(PART, name)])
+    return p[start:start + size]
+
+
+_ARRAY_SIZE = {f.name: f.size for f in PART_FIELDS if f.size != "1"}
+
+
+@dataclass(frozen=True)
+class StateLayout:
+    """Where everything is in the state, generated from the parts' segment counts.
+
+    ``names`` are the parts' names (e.g. 'left', 'right'); ``segments`` their counts.
+    """
+    names: tuple[str, ...]
+    segments: tuple[int, ...]
+    energy: bool = True
+
+    @property
+    def n_coords(self) -> int:
+        """Joint angles of all parts."""
+        return sum(self.segments)
+
+    def _start(self, i: int) -> int:
+        return sum(self.segments[:i])
+
+    def _index(self, part) -> int:
+        if isinstance(part, str):
+            if part not in self.names:
+                raise KeyError(f"no part {part!r}; parts: {', '.join(self.names)}")
+            return self.names.index(part)
+        return int(part)
+
+    def angles(self, part=None) -> slice:
+        """Slice of the segment angles of one part (by name or index), or of all parts."""
+        if part is None:
+            return slice(N_BODY, N_BODY + self.n_coords)
+        i = self._index(part)
+        s = N_BODY + self._start(i)
+        return slice(s, s + self.segments[i])
+
+    def rates(self, part=None) -> slice:
+        """Slice of the segment angle rates of one part, or of all parts."""
+        if part is None:
+            return slice(N_BODY + self.n_coords, N_BODY + 2 * self.n_coords)
+        i = self._index(part)
+        s = N_BODY + self.n_coords + self._start(i)
+        return slice(s, s + self.segments[i])
+
+    @property
+    def body(self) -> slice:
+        return slice(0, N_BODY)
+
+    @property
+    def mechanical(self) -> slice:
+        """Everything but the energy integrals."""
+        return slice(0, N_BODY + 2 * self.n_coords)
+
+    @property
+    def energy_slice(self) -> slice | None:
+        if not self.energy:
+            return None
+        s = N_BODY + 2 * self.n_coords
+        return slice(s, s + N_ENERGY)
+
+    @property
+    def energy_at(self) -> int:
+        return N_BODY + 2 * self.n_coords if self.energy else -1
+
+    @property
+    def n_state(self) -> int:
+        return N_BODY + 2 * self.n_coords + (N_ENERGY if self.energy else 0)
+
+    def column_names(self) -> list[str]:
+        """A name with its unit for every state entry (CSV headers)."""
+        cols = [f"{f.name}_{f.unit.replace('/', '_')}" for f in BODY_STATE]
+        for kind, unit in (("theta", "rad"), ("thetadot", "rad_s")):
+            for name, n in zip(self.names, self.segments):
+                cols += [f"{kind}_{name}_{i + 1}_{unit}" for i in range(n)]
+        if self.energy:
+            cols += [f"{f.name}_{f.unit}" for f in ENERGY_STATE]
+        return cols
+
+    def newton_structure(self) -> np.ndarray:
+        """The state's structure for the integrator's Newton systems (pecfin.solve.radau):
+        theta' = thetadot exactly (Eq. 24's chain written first order); X, Y, psi and the
+        energy integrals are quadratures no other rate depends on (Eqs. 6-8: the forces are
+        in body axes), and nothing depends on X, Y or the energies at all. int64
+        [n_pos, n_quad, n_inert, pos..., vel..., quad..., inert...]."""
+        a, r = self.angles(), self.rates()
+        pos = list(range(a.start, a.stop))
+        vel = list(range(r.start, r.stop))
+        e = self.energy_slice
+        energy = [] if e is None else list(range(e.start, e.stop))
+        quad = [X, Y, PSI] + energy
+        inert = [X, Y] + energy
+        return np.array([len(pos), len(quad), len(inert)] + pos + vel + quad + inert,
+                        dtype=np.int64)

@@ -1,70 +1,183 @@
-"""The straightforward implementation of the same equations: vectorised NumPy.
+"""The slow oracle: the same equations derived independently, with dense matrices.
 
-It builds the twist Jacobians of :mod:`pecfin.fin` as dense matrices and assembles the mass
-matrix with matrix products, equation by equation as in :mod:`pecfin.dynamics`, whose
-compiled, loop-based :func:`~pecfin.physics.dynamics.evaluate` is the one pecfin integrates. This
-copy exists for two reasons: it is the baseline of ``benchmarks/run.py`` (run with
-``NUMBA_DISABLE_JIT=1`` it is plain NumPy), and ``tests/test_reference.py`` holds the two
-implementations to each other on random states, in both formulations.
+:mod:`pecfin.physics.dynamics` integrates a loop-based, compiled assembly of per-segment
+kernels. This module builds each chain's twist Jacobians as dense matrices
+(:func:`chain_geometry`, :func:`twist_jacobian`), assembles the mass matrix and generalised
+forces with matrix products, and integrates the blade elements of all segments at once
+(:func:`segment_forces`). It shares only element-level kernels with the running path (the
+blade element law, the body forces and body equations, a segment's Kirchhoff wrench, the
+joint law), so an error in the assembly cannot hide in both. It exists for two reasons: it
+is the baseline of ``benchmarks/run.py`` (with ``NUMBA_DISABLE_JIT=1`` it is plain NumPy),
+and ``tests/test_reference.py`` holds the two implementations equal on random states, in
+both formulations and for any assembly of parts. :func:`mass_matrix_and_energy` and
+:func:`center_of_mass` give the invariants of the conservation tests.
 """
 import numpy as np
 
-from pecfin.physics import layout as L
 from pecfin._jit import jit
 from pecfin.physics.actuation import servo_angles
-from pecfin.physics.dynamics import _joint_torques, body_kirchhoff, fin_arrays, kinematics_and_energy, printed_body_equations
-from pecfin.physics.chain import chain_geometry, twist_bias, twist_jacobian
-from pecfin.physics.hydro.blade_element import segment_forces
+from pecfin.physics.body import body_kinematics, body_kirchhoff, printed_body_equations
+from pecfin.physics.chain import kirchhoff_wrench
+from pecfin.physics.hydro.blade_element import element_forces
 from pecfin.physics.hydro.body_forces import body_forces
+from pecfin.physics.joints import joint_torque
+from pecfin.physics.layout import N_DIAG, PART, PSI, R, ROBOT, U, V, X, Y
+
+
+@jit
+def chain_geometry(theta, sigma, l, mount_x, mount_y, mount_cos, mount_sin):
+    """Unit vectors, pivot positions and the chain's coupling matrices of one chain.
+
+    Returns e1x, e1y, e2x, e2y, px, py (body axes, from C) and the strictly lower-triangular
+    S[i, j] = l sin(theta_i - theta_j), C[i, j] = l cos(theta_i - theta_j), j < i, so that the
+    pivot velocity from the chain's own motion is  e1.pdot = S thetadot,  e2.pdot = sigma C
+    thetadot.
+    """
+    ang = np.arctan2(mount_sin, mount_cos) + sigma * theta
+    e1x, e1y = np.cos(ang), np.sin(ang)              # span unit vector s (MODEL.md 1)
+    e2x, e2y = -e1y, e1x                             # z x s
+    px = mount_x + l * (np.cumsum(e1x) - e1x)        # pivot A_i = root + l sum_{j<i} s_j
+    py = mount_y + l * (np.cumsum(e1y) - e1y)
+    d = np.expand_dims(theta, 1) - np.expand_dims(theta, 0)
+    low = np.tril(np.ones_like(d), -1)
+    S = l * np.sin(d) * low
+    C = l * np.cos(d) * low
+    return e1x, e1y, e2x, e2y, px, py, S, C
+
+
+@jit
+def twist_jacobian(e1x, e1y, e2x, e2y, px, py, S, C, sigma, col, ndof, body):
+    """Rows J1, J2, Jw (n x ndof) mapping nu to the segments' twists (a1, a2, omega).
+
+    ``col`` is the column of this chain's first angle rate. With ``body`` False the body's
+    columns stay zero: the chain seen from a frame fixed to the body (MODEL.md D8).
+    """
+    n = e1x.shape[0]
+    J1 = np.zeros((n, ndof))
+    J2 = np.zeros((n, ndof))
+    Jw = np.zeros((n, ndof))
+    if body:
+        # pivot velocity (u, v) + r z x p_i, projected on e1 and e2
+        J1[:, 0], J1[:, 1], J1[:, 2] = e1x, e1y, -(e2x * px + e2y * py)
+        J2[:, 0], J2[:, 1], J2[:, 2] = e2x, e2y, e1x * px + e1y * py
+        Jw[:, 2] = 1.0
+    J1[:, col:col + n] = S
+    J2[:, col:col + n] = sigma * C
+    for i in range(n):
+        Jw[i, col + i] = sigma
+    return J1, J2, Jw
+
+
+@jit
+def twist_bias(a1, a2, thetadot, r, S, C, sigma):
+    """Time derivative of the twist at zero generalised acceleration, (b1, b2); b_omega = 0.
+
+    From d/dt(e1 . V_A) with e1dot = sigma thetadot_i e2 and the pivot acceleration
+    r z x pdot - l sum_{j<i} s_j thetadot_j^2 (MODEL.md 5, D7), as matrix products.
+    """
+    P1 = S @ thetadot
+    P2 = sigma * (C @ thetadot)
+    w2 = thetadot * thetadot
+    b1 = sigma * thetadot * a2 - r * P2 - C @ w2
+    b2 = -sigma * thetadot * a1 + r * P1 + sigma * (S @ w2)
+    return b1, b2
+
+
+@jit
+def segment_forces(a1, a2, omega, l, chord, rho, nodes, weights):
+    """Force (f1, f2) and moment m about the pivot of each segment, and the power sum dF.w,
+    all segments at once (Eqs. 20-21, 23). a1, a2, omega: arrays over segments."""
+    s = l * nodes                                               # element positions on [0, l]
+    w1 = np.expand_dims(a1, 1) + 0.0 * s
+    w2 = np.expand_dims(a2, 1) + np.expand_dims(omega, 1) * s
+    dft, dfn = element_forces(w1, w2, rho, chord)
+    wl = l * weights
+    f1 = dft @ wl
+    f2 = dfn @ wl
+    m = dfn @ (wl * s)
+    power = (dft * w1 + dfn * w2) @ wl
+    return f1, f2, m, power
+
+
+@jit
+def _part(p, a):
+    """A part's scalars and arrays (copies) from its block at ``a``."""
+    n, k = int(p[a + PART.n]), int(p[a + PART.k])
+    ks, kd = int(p[a + PART.K_S]), int(p[a + PART.K_D])
+    nd, wt = int(p[a + PART.nodes]), int(p[a + PART.weights])
+    return (n, int(p[a + PART.theta_at]), int(p[a + PART.omega_at]), int(p[a + PART.col]),
+            p[ks:ks + n].copy(), p[kd:kd + n].copy(), p[nd:nd + k].copy(), p[wt:wt + k].copy())
+
+
+@jit
+def _geometry(y, p, a):
+    n, th_at, _, _, _, _, _, _ = _part(p, a)
+    return chain_geometry(y[th_at:th_at + n], p[a + PART.sigma], p[a + PART.seg_len],
+                          p[a + PART.mount_x], p[a + PART.mount_y], p[a + PART.mount_cos],
+                          p[a + PART.mount_sin])
+
+
+@jit
+def _generalised_velocities(y, p):
+    ndof = int(p[ROBOT.n_dof])
+    nu = np.zeros(ndof)
+    nu[0], nu[1], nu[2] = y[U], y[V], y[R]
+    first = int(p[ROBOT.parts])
+    for ip in range(int(p[ROBOT.n_parts])):
+        a = int(p[first + ip])
+        n, _, om_at, col, _, _, _, _ = _part(p, a)
+        nu[col:col + n] = y[om_at:om_at + n]
+    return nu
 
 
 @jit
 def evaluate_reference(t, y, p, servo):
-    """:func:`pecfin.physics.dynamics.evaluate`, written with dense twist Jacobians (see module doc):
-    the same state derivative and diagnostics."""
-    n, k, KS, KD, nodes, weights = fin_arrays(p)
-    fins = p[L.FINS] == 1.0
-    paper = p[L.FORM] == 1.0
-    u, v, r = y[L.U], y[L.V], y[L.R]
-    rho, l, chord = p[L.RHO], p[L.SEGLEN], p[L.CHORD]
-    m1, m2, kc, ki, mp = p[L.KM1], p[L.KM2], p[L.KC], p[L.KI], p[L.MP]
-    mx, my, iz, yr, mb = p[L.MX], p[L.MY], p[L.IZ], p[L.YR], p[L.MB]
-
-    nf = 2 if fins else 0
-    n_base = L.BODY + 4 * n * nf // 2
+    """:func:`pecfin.physics.dynamics.evaluate`, derived with dense twist Jacobians (see the
+    module's doc): the same state derivative and diagnostics."""
+    paper = p[ROBOT.formulation] == 1.0
+    u, v, r = y[U], y[V], y[R]
+    rho = p[ROBOT.rho]
     dy = np.zeros(y.shape[0])
-    diag = np.zeros(10)
+    diag = np.zeros(N_DIAG)
     if not (np.all(np.isfinite(y)) and np.all(np.isfinite(servo))):
         return dy + np.nan, diag + np.nan       # the integrator reports the divergence
-    ndof = 3 + nf * n
-    nu = np.zeros(ndof)
-    nu[0], nu[1], nu[2] = u, v, r
-    if fins:
-        nu[3:] = y[L.BODY + 2 * n:L.BODY + 4 * n]
+    ndof = int(p[ROBOT.n_dof])
+    nu = _generalised_velocities(y, p)
 
     # body: drag, lift, yaw moment (Eqs. 29-34)
-    fx, fy, md = body_forces(u, v, r, rho, p[L.SA], p[L.CD], p[L.CL], p[L.CM],
-                             p[L.LIFT_BOUNDED] == 1.0)
+    fx, fy, md = body_forces(u, v, r, rho, p[ROBOT.S_A], p[ROBOT.C_D], p[ROBOT.C_L],
+                             p[ROBOT.C_M], p[ROBOT.lift_bounded] == 1.0)
     diag[3], diag[4], diag[5] = fx, fy, md
     diag[8] = -(fx * u + fy * v + md * r)
 
     M = np.zeros((ndof, ndof))
     Q = np.zeros(ndof)
     if not paper:
-        body_kirchhoff(M, Q, u, v, r, mx, my, iz, yr, fx, fy, md)
-    F0x, F0y, M0 = 0.0, 0.0, 0.0          # paper formulation: fins' load on the body
+        body_kirchhoff(M, Q, u, v, r, p[ROBOT.m_x], p[ROBOT.m_y], p[ROBOT.I_z],
+                       p[ROBOT.Y_rdot], fx, fy, md)
+    F0x, F0y, M0 = 0.0, 0.0, 0.0          # paper formulation: the chains' load on the body
 
-    for f in range(nf):
-        sigma = 1.0 - 2.0 * f                                   # +1 left, -1 right
-        th = y[L.BODY + f * n:L.BODY + (f + 1) * n]
-        om = y[L.BODY + 2 * n + f * n:L.BODY + 2 * n + (f + 1) * n]
-        th0, thd0 = servo[2 * f], servo[2 * f + 1]
-        e1x, e1y, e2x, e2y, px, py, S, C = chain_geometry(th, sigma, l, p[L.ROOTX], p[L.ROOTY])
-        col = 3 + f * n
+    first = int(p[ROBOT.parts])
+    for ip in range(int(p[ROBOT.n_parts])):
+        a = int(p[first + ip])
+        n, th_at, om_at, col, KS, KD, nodes, weights = _part(p, a)
+        sigma, l, chord = p[a + PART.sigma], p[a + PART.seg_len], p[a + PART.chord]
+        m1, m2, kc, ki, mp = (p[a + PART.m1], p[a + PART.m2], p[a + PART.kc], p[a + PART.ki],
+                              p[a + PART.m_p])
+        th = y[th_at:th_at + n]
+        om = y[om_at:om_at + n]
+        th0, thd0 = servo[2 * ip], servo[2 * ip + 1]
+        e1x, e1y, e2x, e2y, px, py, S, C = _geometry(y, p, a)
         J1, J2, Jw = twist_jacobian(e1x, e1y, e2x, e2y, px, py, S, C, sigma, col, ndof, True)
         a1, a2, w = J1 @ nu, J2 @ nu, Jw @ nu                  # twists relative to still water
         f1, f2, mh, pw = segment_forces(a1, a2, w, l, chord, rho, nodes, weights)
-        tau, qj, diss = _joint_torques(th, om, th0, thd0, KS, KD)
+        prev = np.empty(n)
+        prevd = np.empty(n)
+        prev[0], prevd[0] = th0, thd0
+        prev[1:], prevd[1:] = th[:-1], om[:-1]
+        tau, diss = joint_torque(th, prev, om, prevd, KS, KD)   # Eq. (24)
+        qj = -tau
+        qj[:-1] += tau[1:]
         fxs, fys = f1 * e1x + f2 * e2x, f1 * e1y + f2 * e2y    # segment forces, body axes
         diag[0] += np.sum(fxs)
         diag[1] += np.sum(fys)
@@ -77,28 +190,22 @@ def evaluate_reference(t, y, p, servo):
         if not paper:
             # Kirchhoff per segment: inertial wrench K b + ad*(xi) K xi (D7, D13)
             b1, b2 = twist_bias(a1, a2, om, r, S, C, sigma)
-            mu1s, mu2s = m1 * a1, m2 * a2 + kc * w
-            W1 = m1 * b1 - w * mu2s
-            W2 = m2 * b2 + w * mu1s
-            W3 = kc * b2 + a1 * mu2s - a2 * mu1s
+            W1, W2, W3 = kirchhoff_wrench(m1, m2, kc, a1, a2, w, b1, b2)
             M += J1.T @ (m1 * J1) + J2.T @ (m2 * J2) + kc * (J2.T @ Jw + Jw.T @ J2) \
                 + ki * (Jw.T @ Jw)
             Q += J1.T @ (f1 - W1) + J2.T @ (f2 - W2) + Jw.T @ (mh - W3)
-            Q[col:col + n] += qj                                # Eq. (24)
+            Q[col:col + n] += qj
         else:
-            # chain in the body frame (D8): twists from the fin's own motion only
+            # chain in the body frame (D8): twists from the chain's own motion only
             R1, R2, Rw = twist_jacobian(e1x, e1y, e2x, e2y, px, py, S, C, sigma, 0, n, False)
             ar1, ar2, wr = R1 @ om, R2 @ om, Rw @ om
             b1, b2 = twist_bias(ar1, ar2, om, 0.0, S, C, sigma)
-            mu1s, mu2s = m1 * ar1, m2 * ar2 + kc * wr
-            W1 = m1 * b1 - wr * mu2s
-            W2 = m2 * b2 + wr * mu1s
-            W3 = kc * b2 + ar1 * mu2s - ar2 * mu1s
+            W1, W2, W3 = kirchhoff_wrench(m1, m2, kc, ar1, ar2, wr, b1, b2)
             Mf = R1.T @ (m1 * R1) + R2.T @ (m2 * R2) + kc * (R2.T @ Rw + Rw.T @ R2) \
                 + ki * (Rw.T @ Rw)
             Qf = R1.T @ (f1 - W1) + R2.T @ (f2 - W2) + Rw.T @ (mh - W3) + qj
             thdd = np.linalg.solve(Mf, Qf)
-            dy[L.BODY + 2 * n + f * n:L.BODY + 2 * n + (f + 1) * n] = thdd
+            dy[om_at:om_at + n] = thdd
             # root force F_0 = sum_i (F_h,i - m_p a_i), a_i of the segment's midpoint relative
             # to the body (Eq. 22); n = sigma e2
             gx = l * (sigma * e2x * thdd - e1x * om * om)
@@ -109,17 +216,23 @@ def evaluate_reference(t, y, p, servo):
             fy0 = np.sum(fys - mp * acy)
             F0x += fx0
             F0y += fy0
-            M0 += p[L.ROOTX] * fy0 - sigma * p[L.ROOTY] * fx0       # Eqs. (35)-(36)
-        dy[L.BODY + f * n:L.BODY + (f + 1) * n] = om
+            M0 += p[a + PART.mount_x] * fy0 - p[a + PART.mount_y] * fx0   # Eqs. (35)-(36)
+        dy[th_at:th_at + n] = om
 
     if paper:
-        printed_body_equations(dy, u, v, r, mb, mx, my, iz, fx + F0x, fy + F0y, md + M0)
+        printed_body_equations(dy, u, v, r, p[ROBOT.m_b], p[ROBOT.m_x], p[ROBOT.m_y],
+                               p[ROBOT.I_z], fx + F0x, fy + F0y, md + M0)
     else:
         nudot = np.linalg.solve(M, Q)
-        dy[L.U], dy[L.V], dy[L.R] = nudot[0], nudot[1], nudot[2]
-        if fins:
-            dy[L.BODY + 2 * n:L.BODY + 4 * n] = nudot[3:]
-    kinematics_and_energy(dy, y, diag, n_base)
+        dy[U], dy[V], dy[R] = nudot[0], nudot[1], nudot[2]
+        for ip in range(int(p[ROBOT.n_parts])):
+            a = int(p[first + ip])
+            n, _, om_at, col, _, _, _, _ = _part(p, a)
+            dy[om_at:om_at + n] = nudot[col:col + n]
+    body_kinematics(dy, y)
+    e = int(p[ROBOT.energy_at])
+    if e >= 0:
+        dy[e], dy[e + 1], dy[e + 2], dy[e + 3] = diag[6], diag[7], diag[8], diag[9]
     return dy, diag
 
 
@@ -127,3 +240,49 @@ def evaluate_reference(t, y, p, servo):
 def rhs_reference(t, y, p):
     """dy/dt by the reference implementation."""
     return evaluate_reference(t, y, p, servo_angles(t, p))[0]
+
+
+@jit
+def mass_matrix_and_energy(y, p):
+    """Kinetic energy T (with all added masses) and joint potential-free mass matrix M of the
+    coupled system, and its total linear momentum (inertial axes) and angular momentum about
+    the origin: (M, T, Px, Py, H)."""
+    ndof = int(p[ROBOT.n_dof])
+    M = np.zeros((ndof, ndof))
+    M[0, 0], M[1, 1], M[2, 2] = p[ROBOT.m_x], p[ROBOT.m_y], p[ROBOT.I_z]
+    M[1, 2], M[2, 1] = p[ROBOT.Y_rdot], p[ROBOT.Y_rdot]
+    nu = _generalised_velocities(y, p)
+    first = int(p[ROBOT.parts])
+    for ip in range(int(p[ROBOT.n_parts])):
+        a = int(p[first + ip])
+        col = int(p[a + PART.col])
+        m1, m2, kc, ki = p[a + PART.m1], p[a + PART.m2], p[a + PART.kc], p[a + PART.ki]
+        e1x, e1y, e2x, e2y, px, py, S, C = _geometry(y, p, a)
+        J1, J2, Jw = twist_jacobian(e1x, e1y, e2x, e2y, px, py, S, C, p[a + PART.sigma], col,
+                                    ndof, True)
+        M += J1.T @ (m1 * J1) + J2.T @ (m2 * J2) + kc * (J2.T @ Jw + Jw.T @ J2) + ki * (Jw.T @ Jw)
+    mom = M @ nu                       # (p_x, p_y, h_C) in body axes, then conjugate momenta
+    T = 0.5 * nu @ mom
+    c, s = np.cos(y[PSI]), np.sin(y[PSI])
+    Px = c * mom[0] - s * mom[1]
+    Py = s * mom[0] + c * mom[1]
+    H = mom[2] + y[X] * Py - y[Y] * Px
+    return M, T, Px, Py, H
+
+
+@jit
+def center_of_mass(y, p):
+    """Centre of mass of the whole robot (body at C, each segment's structural mass at its
+    midpoint), inertial axes [m]."""
+    cx, cy, mtot = 0.0, 0.0, p[ROBOT.m_b]
+    first = int(p[ROBOT.parts])
+    for ip in range(int(p[ROBOT.n_parts])):
+        a = int(p[first + ip])
+        ms, l, n = p[a + PART.m_seg], p[a + PART.seg_len], int(p[a + PART.n])
+        e1x, e1y, e2x, e2y, px, py, S, C = _geometry(y, p, a)
+        cx += ms * np.sum(px + 0.5 * l * e1x)
+        cy += ms * np.sum(py + 0.5 * l * e1y)
+        mtot += n * ms
+    cx, cy = cx / mtot, cy / mtot
+    c, s = np.cos(y[PSI]), np.sin(y[PSI])
+    return y[X] + c * cx - s * cy, y[Y] + s * cx + c * cy

@@ -51,15 +51,13 @@ def _pad(rows, fill):
 
 def integrate_cycles(models, durations, states0=None, t0s=None, rtol=None, atol=None,
                      output_rate=None):
-    """Integrate models (all with the same state size) and return their states at every cycle
+    """Integrate models (all with the same state layout) and return their states at every cycle
     start in [t0, t0 + duration] (and on a grid at ``output_rate`` [Hz] if given): a list of
     (times, states, status) per model."""
     B = len(models)
     t0s = np.zeros(B) if t0s is None else np.asarray(t0s, float)
     y0 = np.array([m.initial_state() if states0 is None else states0[i]
                    for i, m in enumerate(models)], dtype=float)
-    if states0 is None:
-        y0 = np.hstack([y0, np.zeros((B, L.EXTRA_ENERGY))])
     times, stops = [], []
     for m, t0, d in zip(models, t0s, durations):
         tc = m.cycle
@@ -81,11 +79,11 @@ def integrate_cycles(models, durations, states0=None, t0s=None, rtol=None, atol=
     sim = models[0].config.simulation
     over = {k: v for k, v in (("rtol", rtol), ("atol", atol)) if v is not None}
     sim = dataclasses.replace(sim, **over) if over else sim
-    n_fin = models[0].n if models[0].fins else 0
-    atol = absolute_tolerances(sim, y0.shape[1], n_fin)
+    layout = models[0].layout
+    atol = absolute_tolerances(sim, layout)
     y_out = np.full((B, T.shape[1], y0.shape[1]), np.nan)
     status = np.zeros(B, dtype=np.int64)
     stats = np.zeros((B, 5), dtype=np.int64)
     _kernel(rhs, np.ascontiguousarray(t0s), np.ascontiguousarray(y0), T, n_out, P, S, n_stops,
-            float(sim.rtol), atol, L.newton_structure(y0.shape[1], n_fin), y_out, status, stats)
+            float(sim.rtol), atol, layout.newton_structure(), y_out, status, stats)
     return [(times[i], y_out[i, :n_out[i]], int(status[i])) for i in range(B)]

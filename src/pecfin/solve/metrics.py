@@ -112,21 +112,21 @@ G = 9.81  # m/s^2
 def mean_powers(result, cycles: int = 3) -> dict | None:
     """Mean servo power, joint dissipation and power to the water [W] over the last whole
     ``cycles`` (from the energy integrals in the state), or None if they are not there."""
-    n_base = result.model.n_state
-    if result.state.shape[1] < n_base + L.EXTRA_ENERGY:
+    e = result.model.layout.energy_slice
+    if e is None:
         return None
     t, s = cycle_states(result)
     if t.size < cycles + 1:
         return None
     dt = t[-1] - t[-1 - cycles]
-    dW = (s[-1, n_base:n_base + 4] - s[-1 - cycles, n_base:n_base + 4]) / dt
+    dW = (s[-1, e] - s[-1 - cycles, e]) / dt
     return {"servo_power_W": float(dW[0]), "dissipation_W": float(dW[1]),
             "water_power_W": float(dW[2]), "servo_power_positive_W": float(dW[3])}
 
 
 def cost_of_transport(power_w: float, speed_m_s: float, mass_kg: float) -> float:
     """Dimensionless cost of transport P / (m g U): P the mean servo power counting positive
-    power only (servos recover nothing), m the robot's dry mass (body and both fins)."""
+    power only (servos recover nothing), m the robot's dry mass (body and every part)."""
     return power_w / (mass_kg * G * speed_m_s)
 
 
@@ -146,8 +146,7 @@ def summary(result) -> dict:
     powers = mean_powers(result)
     if powers is not None:
         out.update(powers)
-        cfg = result.config
-        mass = cfg.body.mass + (2 * cfg.fins.mass if cfg.fins.present else 0.0)
+        mass = result.model.dry_mass
         if result.mode == "forward" and out["speed_m_s"]:
             out["cost_of_transport"] = cost_of_transport(powers["servo_power_positive_W"],
                                                          out["speed_m_s"], mass)

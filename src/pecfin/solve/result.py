@@ -11,9 +11,11 @@ from functools import cached_property
 import numpy as np
 
 from pecfin.physics import layout as L
-from pecfin.physics.dynamics import DIAGNOSTICS, evaluate
+from pecfin.physics.dynamics import evaluate
+from pecfin.physics.layout import DIAGNOSTICS
 from pecfin.model.build import Model
 from pecfin.model.config import Config
+from pecfin.solve.metrics import summary
 
 
 def _version():
@@ -25,8 +27,9 @@ def _version():
 class SimulationResult:
     """Time series of one simulation, with the config, version and formulation behind it.
 
-    ``state[i]`` is the state at ``t[i]`` (layout in :mod:`pecfin.layout`); ``cycle_times``
-    are the starts of the stroke cycles within the run.
+    ``state[i]`` is the state at ``t[i]``, laid out by ``model.layout``
+    (:class:`pecfin.physics.layout.StateLayout`); read it by name: ``X`` ... ``r``,
+    :meth:`fin_angles`, :meth:`fin_rates`, :attr:`energy`.
     """
     t: np.ndarray
     state: np.ndarray
@@ -57,51 +60,70 @@ class SimulationResult:
     def cycle(self) -> float:
         return self.model.cycle
 
-    # body state -----------------------------------------------------------------------------
-    X = property(lambda self: self.state[:, L.X])
-    Y = property(lambda self: self.state[:, L.Y])
-    psi = property(lambda self: self.state[:, L.PSI])
-    u = property(lambda self: self.state[:, L.U])
-    v = property(lambda self: self.state[:, L.V])
-    r = property(lambda self: self.state[:, L.R])
+    # body state, by name (pecfin.physics.layout) ----------------------------------------------
+    X = property(lambda self: self.state[:, L.X], doc="x of C, inertial [m]")
+    Y = property(lambda self: self.state[:, L.Y], doc="y of C, inertial [m]")
+    psi = property(lambda self: self.state[:, L.PSI], doc="heading [rad]")
+    u = property(lambda self: self.state[:, L.U], doc="surge velocity, body axes [m/s]")
+    v = property(lambda self: self.state[:, L.V], doc="sway velocity, body axes [m/s]")
+    r = property(lambda self: self.state[:, L.R], doc="yaw rate [rad/s]")
+
+    @property
+    def parts(self) -> tuple[str, ...]:
+        """Names of the robot's parts: 'left', 'right' (pectoral fins), then appendages."""
+        return self.model.parts
 
     def fin_angles(self, side: str) -> np.ndarray:
-        """Segment angles theta_i [rad] of the 'left' or 'right' fin, shape (len(t), n)."""
-        n = self.model.n
-        if not self.model.fins:
+        """Segment angles theta_i [rad] of a part ('left', 'right' or an appendage's name),
+        shape (len(t), n); no columns for a fin the robot does not have."""
+        if side in ("left", "right") and not self.model.fins:
             return np.zeros((self.t.size, 0))
-        off = L.BODY + (0 if side == "left" else n)
-        return self.state[:, off:off + n]
+        return self.state[:, self.model.layout.angles(side)]
+
+    def fin_rates(self, side: str) -> np.ndarray:
+        """Segment angle rates [rad/s] of a part, shape (len(t), n)."""
+        if side in ("left", "right") and not self.model.fins:
+            return np.zeros((self.t.size, 0))
+        return self.state[:, self.model.layout.rates(side)]
+
+    @property
+    def energy(self) -> dict | None:
+        """The energy integrals [J] over time (``W_servo``, ``E_diss``, ``W_water``,
+        ``W_servo_positive``), or None if the run did not carry them."""
+        sl = self.model.layout.energy_slice
+        if sl is None:
+            return None
+        return {f.name: self.state[:, sl.start + i] for i, f in enumerate(L.ENERGY_STATE)}
 
     @cached_property
     def servo(self) -> np.ndarray:
-        """Servo angles and rates (th0_L, thd0_L, th0_R, thd0_R) at every output time."""
+        """Servo angle and rate (theta0, thetadot0) of every part, in part order, at every
+        output time: columns (th0_left, thd0_left, th0_right, thd0_right, ...)."""
         return np.array([self.model.servo(t) for t in self.t])
 
     @cached_property
     def diagnostics(self) -> dict:
-        """Forces and powers at every output time: see :data:`pecfin.physics.dynamics.DIAGNOSTICS`."""
+        """Forces and powers at every output time: see
+        :data:`pecfin.physics.layout.DIAGNOSTIC_FIELDS`."""
         out = np.array([evaluate(t, s, self.model.p, sv)[1]
                         for t, s, sv in zip(self.t, self.state, self.servo)])
         return {name: out[:, i] for i, name in enumerate(DIAGNOSTICS)}
 
     def metrics(self) -> dict:
-        from pecfin.solve.metrics import summary
+        """The metrics of the run's mode (:func:`pecfin.solve.metrics.summary`)."""
         return summary(self)
 
     def to_csv(self, path) -> None:
         """Time series as CSV: t, body state, fin angles, servo angles, forces."""
         cols = {"t_s": self.t, "X_m": self.X, "Y_m": self.Y, "psi_rad": self.psi,
                 "u_m_s": self.u, "v_m_s": self.v, "r_rad_s": self.r}
-        for side in ("left", "right"):
+        for side in self.parts:
             for i, th in enumerate(self.fin_angles(side).T):
                 cols[f"theta_{side}_{i + 1}_rad"] = th
-        cols["servo_left_rad"], cols["servo_right_rad"] = self.servo[:, 0], self.servo[:, 2]
-        units = {"fin_fx": "N", "fin_fy": "N", "fin_mz": "N_m", "body_fx": "N", "body_fy": "N",
-                 "body_mz": "N_m", "p_servo": "W", "p_diss": "W", "p_water": "W",
-                 "p_servo_positive": "W"}
+        for i, side in enumerate(self.parts):
+            cols[f"servo_{side}_rad"] = self.servo[:, 2 * i]
         for name, val in self.diagnostics.items():
-            cols[f"{name}_{units[name]}"] = val
+            cols[f"{name}_{L.DIAGNOSTIC_UNITS[name].replace(' ', '_')}"] = val
         header = ",".join(cols)
         data = np.column_stack(list(cols.values()))
         with open(path, "w", encoding="utf-8") as fh:

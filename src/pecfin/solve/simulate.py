@@ -13,7 +13,8 @@ import time
 import numpy as np
 
 from pecfin.physics import layout as L
-from pecfin.physics.actuation import CallableProfile, SampledProfile
+from pecfin.physics.actuation import SERVO_STROKES, CallableProfile, SampledProfile
+from pecfin.physics.layout import PART, part_offsets
 from pecfin.model.config import Config
 from pecfin.physics.dynamics import evaluate, jacobian, rhs
 from pecfin.solve.integrator import solve as _radau_solve
@@ -40,13 +41,13 @@ def output_times(t0: float, duration: float, rate: float, cycle: float) -> np.nd
     return t[(t >= t0) & (t <= t1)]
 
 
-def _diverged(t, y, n_fin):
+def _diverged(t, y, layout):
     """A short cause if the state is non-finite, too fast, or a fin folds; else None."""
     if not np.all(np.isfinite(y)):
         return "non-finite state"
     if math.hypot(y[L.U], y[L.V]) > SPEED_LIMIT:
         return f"body speed above {SPEED_LIMIT} m/s"
-    if n_fin and np.max(np.abs(y[L.BODY:L.BODY + 2 * n_fin])) >= FOLD_LIMIT:
+    if layout.n_coords and np.max(np.abs(y[layout.angles()])) >= FOLD_LIMIT:
         return "a fin segment folded into the hull (|theta| >= 90 deg)"
     return None
 
@@ -78,13 +79,11 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
     config = config.replace({k: v for k, v in over.items() if v is not None})
     if isinstance(profile, str):
         profile = SampledProfile.from_csv(profile)
-    model = build_model(config, profile)
+    model = build_model(config, profile, energy=energy)
     sim = config.simulation
     if len(initial_velocity) != 3 or not np.all(np.isfinite(initial_velocity)):
         raise ConfigError("initial_velocity", initial_velocity, "three finite numbers (u, v, r)")
     y0 = model.initial_state(initial_velocity)
-    if energy:
-        y0 = np.concatenate([y0, np.zeros(L.EXTRA_ENERGY)])
     if state0 is not None:
         state0 = np.asarray(state0, dtype=float)
         if state0.shape != y0.shape or not np.all(np.isfinite(state0)):
@@ -98,18 +97,17 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
                 or np.any(np.diff(t_out) <= 0) or t_out[0] != t0:
             raise ConfigError("t_eval", f"{t_out.size} times", f"finite, increasing times "
                               f"starting at t0 = {t0:g} s")
-    n_fin = model.n if model.fins else 0
     if sim.solver == "radau5" and not isinstance(model.profile, CallableProfile):
-        return _integrate_compiled(model, y0, t_out, sim, n_fin)
-    return _integrate_scipy(model, y0, t_out, sim, n_fin)
+        return _integrate_compiled(model, y0, t_out, sim)
+    return _integrate_scipy(model, y0, t_out, sim)
 
 
 def stroke_switch_times(model, t0: float, t1: float) -> np.ndarray:
     """Times in [t0, t1] where a stroke starts or ends: the servo's acceleration jumps there,
     so the integrator steps exactly onto them."""
-    if model.p[L.PROFILE] != 0.0 or (model.p[L.BEAT_L] == 0.0 and model.p[L.BEAT_R] == 0.0):
+    if not any(model.p[a + PART.servo] == SERVO_STROKES for a in part_offsets(model.p)):
         return np.empty(0)
-    tc, tp = model.cycle, 0.5 / model.p[L.FREQ]
+    tc, tp = model.cycle, 0.5 / model.config.actuation.frequency
     k = np.arange(math.floor(t0 / tc), math.ceil(t1 / tc) + 1) * tc
     s = np.sort(np.concatenate([k, k + tp]))
     return s[(s > t0) & (s < t1)]
@@ -121,12 +119,11 @@ _STATUS = {1: "too many steps (the run is stiffer than its tolerances allow)",
 MAX_STEPS = 50_000_000           # batch kernel's cap; single runs use max_steps_for(duration)
 
 
-def absolute_tolerances(sim, n_state: int, n_fin: int) -> np.ndarray:
+def absolute_tolerances(sim, layout) -> np.ndarray:
     """Per-state absolute tolerances: ``atol`` for every state, and max(atol, rtol Omega) for the
     fin joint rates, Omega = ``fin_rate_scale`` [rad/s] (see the config field)."""
-    atol = np.full(n_state, float(sim.atol))
-    w = slice(L.BODY + 2 * n_fin, L.BODY + 4 * n_fin)
-    atol[w] = max(sim.atol, sim.rtol * sim.fin_rate_scale)
+    atol = np.full(layout.n_state, float(sim.atol))
+    atol[layout.rates()] = max(sim.atol, sim.rtol * sim.fin_rate_scale)
     return atol
 
 
@@ -136,22 +133,22 @@ def max_steps_for(duration: float) -> int:
     return int(100_000 + 20_000 * duration)
 
 
-def _first_divergence(t, y, n_fin):
+def _first_divergence(t, y, layout):
     """Index of the first output row that is non-finite, too fast or folded, else None."""
     bad = ~np.all(np.isfinite(y), axis=1)
     with np.errstate(invalid="ignore"):
         bad |= np.hypot(y[:, L.U], y[:, L.V]) > SPEED_LIMIT
-        if n_fin:
-            bad |= np.max(np.abs(y[:, L.BODY:L.BODY + 2 * n_fin]), axis=1) >= FOLD_LIMIT
+        if layout.n_coords:
+            bad |= np.max(np.abs(y[:, layout.angles()]), axis=1) >= FOLD_LIMIT
     i = np.flatnonzero(bad)
     return int(i[0]) if i.size else None
 
 
-def _integrate_compiled(model, y0, t_out, sim, n_fin):
+def _integrate_compiled(model, y0, t_out, sim):
     """The compiled Radau IIA solver on the compiled right-hand side."""
     stops = stroke_switch_times(model, float(t_out[0]), float(t_out[-1]))
-    struct = L.newton_structure(y0.size, n_fin)
-    atol = absolute_tolerances(sim, y0.size, n_fin)
+    struct = model.layout.newton_structure()
+    atol = absolute_tolerances(sim, model.layout)
     # compile (or load from the cache) before timing: a zero-length run, one RHS call
     _radau_solve(rhs, float(t_out[0]), y0, t_out[:1], model.p, sim.rtol, atol, 0.0, 1, stops,
                  struct)
@@ -160,25 +157,26 @@ def _integrate_compiled(model, y0, t_out, sim, n_fin):
         rhs, float(t_out[0]), y0, t_out, model.p, sim.rtol, atol, 0.0,
         max_steps_for(float(t_out[-1] - t_out[0])), stops, struct)
     wall = time.perf_counter() - start
-    i = _first_divergence(t_out, out, n_fin)
+    lay = model.layout
+    i = _first_divergence(t_out, out, lay)
     if i is not None and np.all(np.isfinite(out[i])):
-        raise _fail(t_out[i], out[i], _diverged(t_out[i], out[i], n_fin), n_fin)
+        raise _fail(t_out[i], out[i], _diverged(t_out[i], out[i], lay), lay)
     if status != 0:
-        raise _fail(t_last, y_last, _STATUS.get(int(status), f"solver status {status}"), n_fin)
+        raise _fail(t_last, y_last, _STATUS.get(int(status), f"solver status {status}"), lay)
     return SimulationResult(t=t_out.copy(), state=out, model=model, wall_s=wall, solver="radau5",
                             n_steps=int(stats[0]), n_rhs=int(stats[2]))
 
 
-def _fail(t, y, cause, n_fin):
+def _fail(t, y, cause, layout):
     """The SimulationError for a run stopped at (t, y)."""
     msg = (f"simulation stopped at t = {t:.6g} s: {cause}. State: u = {y[L.U]:.4g} m/s, "
            f"v = {y[L.V]:.4g} m/s, r = {y[L.R]:.4g} rad/s")
-    if n_fin and np.all(np.isfinite(y)):
-        msg += f", fin angles up to {math.degrees(np.max(np.abs(y[L.BODY:L.BODY + 2 * n_fin]))):.1f} deg"
+    if layout.n_coords and np.all(np.isfinite(y)):
+        msg += f", fin angles up to {math.degrees(np.max(np.abs(y[layout.angles()]))):.1f} deg"
     return SimulationError(msg, t=float(t), state=np.array(y, float), cause=cause)
 
 
-def _integrate_scipy(model, y0, t_out, sim, n_fin):
+def _integrate_scipy(model, y0, t_out, sim):
     """Step scipy's Radau/BDF/LSODA, checking every accepted step for divergence. A Python
     callable profile cannot enter compiled code: 'radau5' then means scipy's Radau."""
     from scipy.integrate import BDF, LSODA, Radau
@@ -204,14 +202,14 @@ def _integrate_scipy(model, y0, t_out, sim, n_fin):
         method = {"Radau": Radau, "BDF": BDF, "LSODA": LSODA}.get(sim.solver, Radau)
         solver = method(
             fun, float(t_out[0]), y0, float(t_out[-1]), rtol=sim.rtol,
-            atol=absolute_tolerances(sim, y0.size, n_fin),
+            atol=absolute_tolerances(sim, model.layout),
             **({} if sim.solver == "LSODA" else {"jac": jac}))
         steps = 0
         while j < t_out.size:
             try:
                 message = solver.step()
             except (ValueError, np.linalg.LinAlgError, ZeroDivisionError) as exc:
-                raise _fail(solver.t, solver.y, f"integrator failure ({exc})", n_fin) from None
+                raise _fail(solver.t, solver.y, f"integrator failure ({exc})", model.layout) from None
             steps += 1
             if solver.status == "failed":
                 t, y = solver.t, solver.y
@@ -219,10 +217,10 @@ def _integrate_scipy(model, y0, t_out, sim, n_fin):
                 ahead = [np.all(np.isfinite(fun(t + f * h, y))) for f in (0.0, 1e3, 1e6, 1e9)]
                 cause = "non-finite derivative (forces or servo input)" if not all(ahead) \
                     else f"step size collapsed ({message})"
-                raise _fail(t, y, cause, n_fin)
-            cause = _diverged(solver.t, solver.y, n_fin)
+                raise _fail(t, y, cause, model.layout)
+            cause = _diverged(solver.t, solver.y, model.layout)
             if cause:
-                raise _fail(solver.t, solver.y, cause, n_fin)
+                raise _fail(solver.t, solver.y, cause, model.layout)
             k = j
             while k < t_out.size and t_out[k] <= solver.t:
                 k += 1

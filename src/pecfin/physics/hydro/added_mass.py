@@ -62,15 +62,13 @@ def body_added_mass(cfg) -> dict:
     return dict(m_ax=m_ax, m_ay=m_ay, I_az=I_az, Y_rdot=coupling)
 
 
-def fin_added_mass_per_segment(cfg) -> float:
-    """Added mass of one fin segment [kg].
+def fin_added_mass_per_segment(rho: float, chord: float, l: float, model: str) -> float:
+    """Added mass of one segment of length l [kg].
 
     'strip' (MODEL.md D13): a plate of chord c moving normal to itself carries 1/4 rho pi c^2
     per unit span, so l times that per segment. 'eq27': the paper's 1/4 rho pi l^2 c (Eq. 27),
     whose fin total shrinks as 1/n.
     """
-    rho, fin = cfg.fluid.density, cfg.fins
-    l = fin.span / fin.segments
-    if fin.added_mass_model == "strip":
-        return 0.25 * rho * math.pi * fin.chord ** 2 * l
-    return 0.25 * rho * math.pi * l ** 2 * fin.chord           # Eq. (27)
+    if model == "strip":
+        return 0.25 * rho * math.pi * chord ** 2 * l
+    return 0.25 * rho * math.pi * l ** 2 * chord           # Eq. (27)

@@ -14,7 +14,7 @@ the span by Gauss-Legendre quadrature, k points per segment.
 """
 import numpy as np
 
-from pecfin._jit import jit
+from pecfin._jit import jit, jit_inline
 
 C_N_SLOPE = 3.4   # Eq. (17): C_N = 3.4 sin(alpha)
 C_T_MAX = 0.4     # Eq. (18): C_T = 0.4 cos^2(2 alpha)
@@ -34,19 +34,18 @@ def element_forces(w1, w2, rho, chord):
     return dft, dfn
 
 
-@jit
-def segment_forces(a1, a2, omega, l, chord, rho, nodes, weights):
-    """Force (f1, f2) and moment m about the pivot of each segment, and the power sum dF.w.
-
-    a1, a2, omega: segment twists (arrays over segments); nodes, weights: quadrature on [0, 1].
-    """
-    s = l * nodes                                               # element positions on [0, l]
-    w1 = np.expand_dims(a1, 1) + 0.0 * s
-    w2 = np.expand_dims(a2, 1) + np.expand_dims(omega, 1) * s
-    dft, dfn = element_forces(w1, w2, rho, chord)
-    wl = l * weights                                            # Eqs. (20)-(21)
-    f1 = dft @ wl
-    f2 = dfn @ wl
-    m = dfn @ (wl * s)
-    power = (dft * w1 + dfn * w2) @ wl
-    return f1, f2, m, power
+@jit_inline
+def segment_fluid_forces(a1, a2, w, l, chord, rho, p, nodes_at, weights_at, k):
+    """Force (f1 along e1, f2 along e2) on one segment, its moment about the pivot and the
+    power sum dF.w: Eqs. (20), (21), (23) by k-point Gauss-Legendre quadrature, nodes and
+    weights on [0, 1] read from p. The elements move at (a1, a2 + s w), s in [0, l]."""
+    f1, f2, mh, pw = 0.0, 0.0, 0.0, 0.0
+    for q in range(k):
+        sq, wq = l * p[nodes_at + q], l * p[weights_at + q]
+        w2 = a2 + sq * w
+        dft, dfn = element_forces(a1, w2, rho, chord)
+        f1 += wq * dft
+        f2 += wq * dfn
+        mh += wq * sq * dfn
+        pw += wq * (dft * a1 + dfn * w2)
+    return f1, f2, mh, pw
