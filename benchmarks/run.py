@@ -50,7 +50,6 @@ def time_split(cfg, T, repeat=7):
     import numpy as np
     from numba import njit
 
-    from pecfin.physics import layout as L
     from pecfin.physics.dynamics import rhs
     from pecfin.solve.integrator import solve
     from pecfin.model.build import build_model
@@ -64,10 +63,10 @@ def time_split(cfg, T, repeat=7):
         return a
 
     m = build_model(cfg)
-    y0 = np.concatenate([m.initial_state(), np.zeros(L.EXTRA_ENERGY)])
+    y0 = m.initial_state()
     t_out = output_times(0.0, T, cfg.simulation.output_rate, m.cycle)
-    args = (m.p, cfg.simulation.rtol, absolute_tolerances(cfg.simulation, y0.size, m.n), 0.0,
-            10 ** 7, stroke_switch_times(m, 0.0, T), L.newton_structure(y0.size, m.n))
+    args = (m.p, cfg.simulation.rtol, absolute_tolerances(cfg.simulation, m.layout), 0.0,
+            10 ** 7, stroke_switch_times(m, 0.0, T), m.layout.newton_structure())
     wall = {}
     for f in (rhs, rhs_twice):
         solve(f, 0.0, y0, t_out[:2], *args)
