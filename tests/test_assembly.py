@@ -109,3 +109,19 @@ def test_bad_appendages_name_the_field(bad, field):
     with pytest.raises(pecfin.ConfigError) as exc:
         BASE.replace({"appendages": [dict(TAIL, **bad)]})
     assert exc.value.field == f"appendages[0].{field}"
+
+
+def test_a_commanded_servo_is_read_from_p():
+    """A held servo's angle and rate live in p (layout fields theta_hold, omega_hold): a
+    controller stepping the simulation sets them between steps, and the right-hand side
+    sees exactly what evaluate() sees with the same servo values given."""
+    from pecfin.physics.actuation import servo_angles
+    from pecfin.physics.dynamics import evaluate, rhs
+    m = pecfin.build_model(BASE.replace({"actuation.mode": "turn-left"}))   # left fin held
+    p = m.p.copy()
+    left = L.part_offsets(p)[0]
+    p[left + L.PART.theta_hold], p[left + L.PART.omega_hold] = 0.2, 1.5
+    sv = servo_angles(0.3, p)
+    assert sv[0] == 0.2 and sv[1] == 1.5
+    y = m.initial_state((0.01, 0.0, 0.0))
+    np.testing.assert_array_equal(rhs(0.3, y, p), evaluate(0.3, y, p, sv)[0])

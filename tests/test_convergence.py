@@ -9,7 +9,7 @@ BASE = pecfin.preset("aim2013")
 
 def _end(cfg, **kw):
     res = pecfin.simulate(cfg, mode="turn-left", frequency=2.0, duration=6.0, **kw)
-    return res.state[-1, :6]
+    return res.state[-1, res.model.layout.body]
 
 
 def test_quadrature_converges():
@@ -44,6 +44,6 @@ def test_fin_rate_tolerance_saves_steps_not_accuracy():
     for scale in (3.0, 0.0):
         res = pecfin.simulate(BASE.replace({"simulation.fin_rate_scale": scale}),
                               mode="turn-left", frequency=2.0, duration=6.0)
-        runs[scale] = (abs(res.state[-1, 2] / ref - 1), res.n_steps)
+        runs[scale] = (abs(res.psi[-1] / ref - 1), res.n_steps)
     assert runs[3.0][0] < 1e-4 and runs[0.0][0] < 1e-4, runs
     assert runs[3.0][1] < 0.75 * runs[0.0][1], runs

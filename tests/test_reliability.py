@@ -136,7 +136,7 @@ def test_stiff_fin_approaches_the_rigid_fin():
     def end_state(n, scale):
         cfg = BASE.replace({"fins.segments": n, "fins.bending_stiffness": 7.8e-5 * scale,
                             "fins.damping": 8.55e-6 * scale})
-        return pecfin.simulate(cfg, mode="turn-left", frequency=1.5, duration=4.0).state[-1, :6]
+        return pecfin.simulate(cfg, mode="turn-left", frequency=1.5, duration=4.0).state[-1, L.STATE.X:L.N_BODY]
     rigid = end_state(1, 1e3)
     gaps = [np.max(np.abs(end_state(3, s) - rigid)) for s in (1.0, 10.0, 100.0)]
     assert all(b < a for a, b in zip(gaps, gaps[1:])), gaps

@@ -15,7 +15,7 @@ import numpy as np
 from pecfin.physics import layout as L
 from pecfin.physics.actuation import (SERVO_HOLD, SERVO_STROKES, SERVO_TABLE, CallableProfile,
                                       SampledProfile, cycle_period, servo_angles)
-from pecfin.physics.layout import PART, ROBOT, StateLayout, part_offsets
+from pecfin.physics.layout import PART, PART_CHAIN, ROBOT, StateLayout, part_offsets
 from pecfin.vocabulary import MODES
 from pecfin.model.config import Config
 from pecfin.errors import ConfigError
@@ -120,7 +120,7 @@ def _part_values(name, fins, chain, mount, servo, cfg, nodes, weights) -> dict:
     KS[0] *= chain.root_stiffness_scale
     KD = np.full(n, chain.damping / l)              # D12: K_D = b/l
     x, y, angle, sense = mount
-    return dict(n=n, k=fins.quadrature_points, mount_x=x, mount_y=y,
+    return dict(kind=PART_CHAIN, n=n, k=fins.quadrature_points, mount_x=x, mount_y=y,
                 mount_cos=_exact_trig(math.cos(math.radians(angle))),
                 mount_sin=_exact_trig(math.sin(math.radians(angle))), sigma=float(sense),
                 chord=chain.chord, seg_len=l, m1=m1, m2=m2, kc=c, ki=I,
@@ -154,7 +154,7 @@ def _build(cfg: Config, profile, energy: bool) -> Model:
             kind = SERVO_TABLE
         else:
             kind = SERVO_STROKES if beats else SERVO_HOLD
-        return dict(strokes, servo=kind, theta_hold=math.radians(hold),
+        return dict(strokes, servo=kind, theta_hold=math.radians(hold), omega_hold=0.0,
                     table_column=float(column or 0))
 
     # the parts: two pectoral fins (mounted at (x_f, +-y_f), D1), then the appendages

@@ -1,4 +1,4 @@
-"""Servo angle profiles theta_0(t) of the two fins (paper Sec. III-A; MODEL.md 7, D11).
+"""Servo angle profiles theta_0(t) of the parts (paper Sec. III-A; MODEL.md 7, D11).
 
 Strokes: the power stroke (tip moving aft, from ``power_start`` to ``power_end``) is half a
 cosine lasting 1/(2f); the recovery stroke back is half a cosine lasting ratio/(2f), so one
@@ -57,7 +57,8 @@ def _table(t, p, base, column):
     return ang, rate
 
 
-#: servo kinds of a part (layout field ``servo``)
+#: servo kinds of a part (layout field ``servo``): a commanded angle and rate (held still,
+#: or set step by step), the strokes, a sampled table
 SERVO_HOLD, SERVO_STROKES, SERVO_TABLE = 0.0, 1.0, 2.0
 
 
@@ -70,7 +71,7 @@ def servo_angle(t, p, a):
     if kind == SERVO_STROKES:
         return stroke(t, p[a + PART.frequency], p[a + PART.ratio], p[a + PART.theta_a],
                       p[a + PART.theta_b])
-    return p[a + PART.theta_hold], 0.0
+    return p[a + PART.theta_hold], p[a + PART.omega_hold]
 
 
 @jit

@@ -44,7 +44,7 @@ from pecfin.physics.chain import kirchhoff_wrench, segment_frame, twist_bias, tw
 from pecfin.physics.hydro.blade_element import segment_fluid_forces
 from pecfin.physics.hydro.body_forces import body_forces
 from pecfin.physics.joints import joint_torque
-from pecfin.physics.layout import DIAG, DIAGNOSTICS, N_DIAG, PART, R, ROBOT, U, V  # noqa: F401
+from pecfin.physics.layout import DIAG, DIAGNOSTICS, N_DIAG, PART, PART_CHAIN, R, ROBOT, U, V  # noqa: F401
 
 
 @jit_inline
@@ -253,7 +253,8 @@ def _evaluate(t, y, p, servo):
             th0, thd0 = servo_angle(t, p, a)
         else:
             th0, thd0 = servo[2 * ip], servo[2 * ip + 1]
-        chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, rho, paper, diag)
+        if p[a + PART.kind] == PART_CHAIN:         # the one kind of part so far
+            chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, rho, paper, diag)
         th_at, om_at = int(p[a + PART.theta_at]), int(p[a + PART.omega_at])
         for i in range(int(p[a + PART.n])):
             dy[th_at + i] = y[om_at + i]

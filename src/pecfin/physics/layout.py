@@ -55,6 +55,8 @@ ROBOT_FIELDS = (
 
 #: one appendage: a chain of n rigid segments, its mount, hydrodynamics and servo
 PART_FIELDS = (
+    Field("kind", "-", "what the part is: 0 a planar chain of rigid segments (the only kind "
+          "so far; a new kind adds its own contribution kernel, docs/architecture.md)"),
     Field("n", "-", "segments of the chain"),
     Field("k", "-", "Gauss-Legendre blade elements per segment (docs/model.md §4)"),
     Field("theta_at", "-", "offset of the segment angles in the state"),
@@ -73,12 +75,15 @@ PART_FIELDS = (
     Field("ki", "kg m^2", "rotational inertia about the pivot"),
     Field("m_p", "kg", "m_p of Eq. (27), the root force of the paper formulation (D8)"),
     Field("m_seg", "kg", "structural mass of one segment"),
-    Field("servo", "-", "0: held at theta_hold, 1: strokes (D11), 2: sampled table"),
+    Field("servo", "-", "0: commanded (theta_hold, omega_hold), 1: strokes (D11), 2: sampled "
+          "table"),
     Field("frequency", "Hz", "power-stroke frequency f (D11)"),
     Field("ratio", "-", "recovery/power stroke duration ratio"),
     Field("theta_a", "rad", "power stroke start angle"),
     Field("theta_b", "rad", "power stroke end angle"),
-    Field("theta_hold", "rad", "angle held when not beating"),
+    Field("theta_hold", "rad", "commanded servo angle (held when not beating)"),
+    Field("omega_hold", "rad/s", "commanded servo rate (0 when held; a controller stepping the "
+          "simulation may set both between steps)"),
     Field("table_at", "-", "offset of the sampled profile table (servo = 2)"),
     Field("table_column", "-", "this part's column of the table"),
     Field("K_S", "N m/rad", "joint stiffness per joint, Eq. (25), D12", "n"),
@@ -86,6 +91,9 @@ PART_FIELDS = (
     Field("nodes", "-", "quadrature nodes on [0, 1]", "k"),
     Field("weights", "-", "quadrature weights on [0, 1]", "k"),
 )
+
+#: part kinds (layout field ``kind``)
+PART_CHAIN = 0.0
 
 #: the body's part of the state
 BODY_STATE = (
