@@ -3,6 +3,7 @@ tolerances are refined."""
 import numpy as np
 
 import pecfin
+from pecfin.physics import layout as L
 
 BASE = pecfin.preset("aim2013")
 
@@ -39,7 +40,7 @@ def test_fin_rate_tolerance_saves_steps_not_accuracy():
     """The fin rates' absolute tolerance max(atol, rtol Omega): against a tight reference the
     default run is as accurate as one with atol alone (within the default's 1e-4 budget), with
     a quarter fewer steps or more; the heading after 6 s of turning is the measure."""
-    ref = _end(BASE, rtol=1e-10, atol=1e-13)[2]
+    ref = _end(BASE, rtol=1e-10, atol=1e-13)[L.PSI]
     runs = {}
     for scale in (3.0, 0.0):
         res = pecfin.simulate(BASE.replace({"simulation.fin_rate_scale": scale}),
