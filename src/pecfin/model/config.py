@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 import sys
 from dataclasses import dataclass, field, fields
 from typing import Any
@@ -20,6 +21,7 @@ if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
+import numpy as np
 import tomli_w
 
 from pecfin.errors import ConfigError
@@ -233,8 +235,9 @@ class Config:
         for dotted, value in updates.items():
             if dotted in ("name", "appendages"):
                 continue
-            section, key = _split(dotted)
-            by_section.setdefault(section, {})[key] = _coerce(dotted, _field(section, key), value)
+            section, key = _split(dotted, value)
+            by_section.setdefault(section, {})[key] = _coerce(dotted, _field(section, key, value),
+                                                              value)
         new = {s: dataclasses.replace(getattr(self, s), **kv) for s, kv in by_section.items()}
         return dataclasses.replace(self, name=updates.get("name", self.name), **new, **extra)
 
@@ -344,21 +347,22 @@ def loads_config(text: str, base: Config | None = None) -> Config:
 
 # --- validation -------------------------------------------------------------------------------
 
-def _split(dotted: str):
+def _split(dotted: str, value=None):
+    """(section, key) of a dotted name; ``value`` (what the user gave) goes into the error."""
     if not isinstance(dotted, str) or dotted.count(".") != 1:
-        raise ConfigError(str(dotted), None, "a dotted field name such as fins.segments")
+        raise ConfigError(str(dotted), value, "a dotted field name such as fins.segments")
     section, key = dotted.split(".")
     if section not in SECTIONS:
-        raise ConfigError(dotted, None, f"unknown section; allowed: {', '.join(SECTIONS)}")
+        raise ConfigError(dotted, value, f"unknown section; allowed: {', '.join(SECTIONS)}")
     return section, key
 
 
-def _field(section: str, key: str):
+def _field(section: str, key: str, value=None):
     for f in fields(SECTIONS[section]):
         if f.name == key:
             return f
     names = ", ".join(f.name for f in fields(SECTIONS[section]))
-    raise ConfigError(f"{section}.{key}", None, f"unknown key; allowed in [{section}]: {names}")
+    raise ConfigError(f"{section}.{key}", value, f"unknown key; allowed in [{section}]: {names}")
 
 
 def _base_type(f):
@@ -382,10 +386,10 @@ def _coerce(dotted, f, value):
         if not isinstance(value, str) or (meta["choices"] and value not in meta["choices"]):
             raise ConfigError(dotted, value, f"one of {', '.join(meta['choices'])}")
         return value
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise ConfigError(dotted, value, f"a number ({typ.__name__}) in {meta['unit']}")
-    if typ is int:
-        if isinstance(value, float) and not value.is_integer():
+    if typ is int:                              # NumPy integers and whole floats are accepted
+        if not (isinstance(value, numbers.Integral) or float(value).is_integer()):
             raise ConfigError(dotted, value, "a whole number")
         value = int(value)
     else:

@@ -18,6 +18,9 @@ from pecfin._jit import jit, jit_inline
 from pecfin.physics.layout import PART, ROBOT
 from pecfin.errors import ConfigError
 
+#: a fin turned this far from its neutral lies along the hull (docs/model.md D3) [deg]
+FOLD_ANGLE_DEG = 85.0
+
 
 
 def cycle_period(frequency: float, ratio: float) -> float:
@@ -86,32 +89,40 @@ def servo_angles(t, p):
 
 
 class SampledProfile:
-    """Servo angles sampled in time, interpolated by a cubic spline (scipy).
+    """Servo angles sampled in time (left and right fin), interpolated by a monotone,
+    shape-preserving cubic (scipy's PCHIP): between two samples the angle stays within
+    their range, so a profile never commands an angle it does not contain (a natural cubic
+    spline through 0, 3, 0 deg overshoots to tens of degrees).
 
-    ``t`` [s] increasing, ``left`` and ``right`` [rad]. Outside [t0, t_end] the angle is held.
+    ``t`` [s] increasing, ``left`` and ``right`` [rad]; ``name`` says where the samples came
+    from, in messages. A run must lie within [t0, t_end] (:func:`pecfin.simulate` checks).
     """
 
-    def __init__(self, t, left, right):
-        from scipy.interpolate import CubicSpline
+    def __init__(self, t, left, right, name: str = "profile"):
+        from scipy.interpolate import PchipInterpolator
         t, left, right = (np.asarray(a, dtype=float) for a in (t, left, right))
-        if t.ndim != 1 or t.size < 4 or left.shape != t.shape or right.shape != t.shape:
-            raise ConfigError("profile", f"{t.size} samples", "at least 4 rows of t, left, right")
+        self.name = str(name)
+        if t.ndim != 1 or t.size < 2 or left.shape != t.shape or right.shape != t.shape:
+            raise ConfigError(self.name, f"{t.size} samples", "at least 2 rows of t, left, right")
         if not (np.all(np.isfinite(t)) and np.all(np.isfinite(left)) and np.all(np.isfinite(right))):
-            raise ConfigError("profile", "non-finite sample", "finite numbers only")
+            raise ConfigError(self.name, "non-finite sample", "finite numbers only")
         if np.any(np.diff(t) <= 0):
-            raise ConfigError("profile.time_s", "not increasing", "strictly increasing times")
-        if np.any(np.abs(np.concatenate([left, right])) >= math.radians(85.0) + 1e-12):
-            raise ConfigError("profile angle", float(np.max(np.abs(np.concatenate([left, right])))),
-                              "|angle| < 85 deg: the fin would fold into the hull")
+            raise ConfigError(f"{self.name}: time_s", "not increasing", "strictly increasing times")
+        both = np.concatenate([left, right])
+        if np.any(np.abs(both) >= math.radians(FOLD_ANGLE_DEG) + 1e-12):
+            raise ConfigError(f"{self.name}: angle", f"{math.degrees(np.max(np.abs(both))):.4g} deg",
+                              f"|angle| < {FOLD_ANGLE_DEG:g} deg: the fin would fold into the hull")
         self.t, self.left, self.right = t, left, right
-        self._splines = [CubicSpline(t, left), CubicSpline(t, right)]
+        self._splines = [PchipInterpolator(t, left), PchipInterpolator(t, right)]
 
     @classmethod
     def from_csv(cls, path):
-        """Read columns ``time_s, left_deg, right_deg`` (header row required)."""
+        """Read columns ``time_s, left_deg, right_deg`` (header row required; lines starting
+        with ``#`` are comments)."""
         try:
             with open(path, newline="", encoding="utf-8") as fh:
-                rows = list(csv.DictReader(fh))
+                rows = list(csv.DictReader((line for line in fh if not line.lstrip().startswith("#")),
+                                           skipinitialspace=True))
         except (OSError, UnicodeDecodeError) as exc:
             raise ConfigError("profile", str(path), f"a readable CSV file ({exc})") from None
         need = ("time_s", "left_deg", "right_deg")
@@ -121,10 +132,17 @@ class SampledProfile:
             cols = [[float(r[c]) for r in rows] for c in need]
         except (TypeError, ValueError) as exc:
             raise ConfigError("profile", str(path), f"numbers in every row ({exc})") from None
-        return cls(cols[0], np.radians(cols[1]), np.radians(cols[2]))
+        return cls(cols[0], np.radians(cols[1]), np.radians(cols[2]), name=f"profile {path}")
+
+    def peak_rate(self) -> float:
+        """Largest servo rate the interpolant commands [rad/s] (checked at its extrema: the
+        derivative's maxima lie at knots or at the roots of its derivative, sampled densely)."""
+        tt = np.linspace(self.t[0], self.t[-1], 50 * self.t.size)
+        return float(max(np.max(np.abs(s.derivative()(np.concatenate([tt, self.t]))))
+                         for s in self._splines))
 
     def table(self) -> np.ndarray:
-        """Flat spline table for the parameter array: m, knots, coefficients (L then R)."""
+        """Flat table for the parameter array: m, knots, coefficients (left then right)."""
         parts = [np.array([self.t.size], float), self.t]
         for s in self._splines:
             parts.append(np.asarray(s.c).T.ravel())           # per interval: c3, c2, c1, c0
@@ -136,14 +154,42 @@ class SampledProfile:
 
 class CallableProfile:
     """A Python function ``fn(t) -> (theta_left, theta_right)`` [rad]; rates by central
-    differences. Runs through scipy's integrators only (it cannot be compiled)."""
+    differences. Runs through scipy's integrators only (it cannot be compiled). Every call
+    must return two numbers (else a ConfigError naming the function and the time), the
+    first finite (:meth:`check`)."""
 
     def __init__(self, fn, h=1e-6):
+        if not callable(fn):
+            raise ConfigError("profile", type(fn).__name__,
+                              "a CSV path, a SampledProfile or a callable fn(t) -> (left, right)")
         self.fn, self.h = fn, h
+        self.name = f"profile {getattr(fn, '__qualname__', None) or repr(fn)}"
+
+    def _angles(self, t):
+        try:
+            out = self.fn(t)
+        except Exception as exc:            # the user's code: say whose and when
+            raise ConfigError(self.name, f"t = {t:.6g} s",
+                              f"a function that returns (left, right) ({type(exc).__name__}: {exc})") from None
+        try:
+            left, right = out
+            left, right = float(left), float(right)
+        except (TypeError, ValueError):
+            raise ConfigError(self.name, f"{out!r} at t = {t:.6g} s",
+                              "two numbers (theta_left, theta_right) in radians") from None
+        return left, right
+
+    def check(self, t0: float) -> None:
+        """The first value must be finite (later non-finite values stop the run with a
+        SimulationError at their time, as any divergence does)."""
+        left, right = self._angles(t0)
+        if not (math.isfinite(left) and math.isfinite(right)):
+            raise ConfigError(self.name, f"({left}, {right}) at t = {t0:.6g} s",
+                              "finite angles in radians")
 
     def servo(self, t):
         h = self.h
-        lp, rp = self.fn(t + h)
-        lm, rm = self.fn(t - h)
-        l0, r0 = self.fn(t)
+        lp, rp = self._angles(t + h)
+        lm, rm = self._angles(t - h)
+        l0, r0 = self._angles(t)
         return np.array([l0, (lp - lm) / (2 * h), r0, (rp - rm) / (2 * h)], dtype=float)

@@ -8,6 +8,7 @@ likely cause; it never returns NaN results.
 from __future__ import annotations
 
 import math
+import os
 import time
 
 import numpy as np
@@ -77,7 +78,7 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
             "simulation.duration": duration, "simulation.formulation": formulation,
             "simulation.solver": solver, "simulation.rtol": rtol, "simulation.atol": atol}
     config = config.replace({k: v for k, v in over.items() if v is not None})
-    if isinstance(profile, str):
+    if isinstance(profile, (str, os.PathLike)):
         profile = SampledProfile.from_csv(profile)
     model = build_model(config, profile, energy=energy)
     sim = config.simulation
@@ -97,9 +98,24 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
                 or np.any(np.diff(t_out) <= 0) or t_out[0] != t0:
             raise ConfigError("t_eval", f"{t_out.size} times", f"finite, increasing times "
                               f"starting at t0 = {t0:g} s")
+    _check_profile(model.profile, float(t_out[0]), float(t_out[-1]))
     if sim.solver == "radau5" and not isinstance(model.profile, CallableProfile):
         return _integrate_compiled(model, y0, t_out, sim)
     return _integrate_scipy(model, y0, t_out, sim)
+
+
+def _check_profile(profile, t0: float, t1: float) -> None:
+    """A sampled profile must cover the run (it is not extended silently); a callable's first
+    value must be two finite angles."""
+    if isinstance(profile, SampledProfile):
+        lo, hi = float(profile.t[0]), float(profile.t[-1])
+        tol = 1e-9 * max(abs(t1), 1.0)
+        if t0 < lo - tol or t1 > hi + tol:
+            raise ConfigError(profile.name, f"samples from {lo:g} s to {hi:g} s",
+                              f"samples covering the run, {t0:g} s to {t1:g} s (extend the "
+                              "profile or shorten the duration)")
+    elif isinstance(profile, CallableProfile):
+        profile.check(t0)
 
 
 def stroke_switch_times(model, t0: float, t1: float) -> np.ndarray:
