@@ -20,3 +20,8 @@ QUANTITIES = {"speed_m_s": "m/s", "turn_period_s": "s", "turn_radius_m": "m"}
 def quantities_of(mode: str) -> tuple[str, ...]:
     """The steady quantities that an experiment of this mode measures."""
     return ("speed_m_s",) if mode == "forward" else ("turn_period_s", "turn_radius_m")
+
+
+def modes_of(quantity: str) -> tuple[str, ...]:
+    """The modes whose experiments measure this quantity."""
+    return tuple(m for m in MODE_NAMES if quantity in quantities_of(m))

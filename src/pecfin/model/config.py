@@ -23,6 +23,7 @@ else:  # pragma: no cover
 import tomli_w
 
 from pecfin.errors import ConfigError
+from pecfin.vocabulary import FORMULATIONS, MODE_NAMES
 
 
 def _p(default, unit, source, *, lo=None, hi=None, lo_open=False, hi_open=False,
@@ -116,7 +117,7 @@ class Coefficients:
 @dataclass(frozen=True)
 class Actuation:
     mode: str = _p("forward", "-", "forward: both fins; turn-left: right fin beats; turn-right: "
-                   "left fin beats (MODEL.md 7)", choices=("forward", "turn-left", "turn-right"))
+                   "left fin beats (MODEL.md 7)", choices=MODE_NAMES)
     frequency: float = _p(1.5, "Hz", "power-stroke frequency f (paper Sec. III-A)",
                           lo=0.0, lo_open=True, hi=20.0)
     recovery_ratio: float = _p(5.0, "-", "recovery at f/ratio (paper Sec. III-A)",
@@ -133,7 +134,7 @@ class Actuation:
 class Simulation:
     duration: float = _p(60.0, "s", "simulated time", lo=0.0, lo_open=True, hi=1.0e6)
     formulation: str = _p("coupled", "-", "'coupled' (MODEL.md D7) or 'paper' (D8)",
-                          choices=("coupled", "paper"))
+                          choices=FORMULATIONS)
     solver: str = _p("radau5", "-", "integrator: 'radau5' (compiled Radau IIA, pecfin.solve.integrator) "
                      "or scipy's 'Radau', 'BDF', 'LSODA'", choices=("radau5", "Radau", "BDF", "LSODA"))
     rtol: float = _p(1e-4, "-", "relative tolerance; steady speed, period and radius then agree "
