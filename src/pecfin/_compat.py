@@ -26,7 +26,7 @@ MOVED = {
     "pecfin.batch": "pecfin.solve.batch",
     "pecfin.metrics": "pecfin.solve.metrics",
     "pecfin.stability": "pecfin.analysis.stability",
-    "pecfin.experiments": "pecfin.studies.experiments",
+    "pecfin.experiments": "pecfin.app.reproduce",
     "pecfin.report": "pecfin.app.report",
     "pecfin.plotting": "pecfin.app.plotting",
     "pecfin.cli": "pecfin.app.cli",

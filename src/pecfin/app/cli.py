@@ -11,12 +11,13 @@ import os
 import sys
 
 from pecfin.errors import PecfinError
+from pecfin.vocabulary import FORMULATIONS, MODE_NAMES
 
 #: subcommands implemented in their own modules: name -> (module, help)
 EXTERNAL = {
-    "reproduce": ("pecfin.studies.experiments", "run the paper's experiments (Figs. 6-8) and write a report"),
-    "fit": ("pecfin.studies.fit", "identify parameters (C_D, C_L, C_M, ...) from measured data"),
-    "sweep": ("pecfin.studies.sweep", "design sweeps over config fields, saved as NetCDF"),
+    "reproduce": ("pecfin.app.reproduce", "run the paper's experiments (Figs. 6-8) and write a report"),
+    "fit": ("pecfin.app.fit", "identify parameters (C_D, C_L, C_M, ...) from measured data"),
+    "sweep": ("pecfin.app.sweep", "design sweeps over config fields, saved as NetCDF"),
 }
 
 
@@ -43,10 +44,10 @@ def _parser():
 
     s = sub.add_parser("simulate", help="simulate one run and print its metrics")
     _add_config_args(s)
-    s.add_argument("--mode", choices=("forward", "turn-left", "turn-right"), default=None)
+    s.add_argument("--mode", choices=MODE_NAMES, default=None)
     s.add_argument("--frequency", type=float, default=None, metavar="HZ")
     s.add_argument("--duration", type=float, default=None, metavar="S")
-    s.add_argument("--formulation", choices=("coupled", "paper"), default=None)
+    s.add_argument("--formulation", choices=FORMULATIONS, default=None)
     s.add_argument("--profile", default=None, metavar="CSV",
                    help="sampled servo angles: columns time_s, left_deg, right_deg")
     s.add_argument("--out", default=None, metavar="DIR", help="write timeseries.csv and run.png")
@@ -61,10 +62,7 @@ def _parser():
     for name, (module, help_) in EXTERNAL.items():
         p = sub.add_parser(name, help=help_)
         _add_config_args(p)
-        try:
-            importlib.import_module(module).add_cli_arguments(p)
-        except (ImportError, AttributeError):
-            p.set_defaults(unavailable=True)
+        importlib.import_module(module).add_cli_arguments(p)
     return ap
 
 
@@ -111,9 +109,6 @@ def main(argv=None) -> int:
             from pecfin.model.presets import preset
             sys.stdout.write(preset(args.name).to_toml())
             return 0
-        if getattr(args, "unavailable", False):
-            print(f"pecfin: error: '{args.command}' is not available in this build", file=sys.stderr)
-            return 2
         module = importlib.import_module(EXTERNAL[args.command][0])
         return int(module.cli_main(args, _resolve_config(args)) or 0)
     except PecfinError as exc:

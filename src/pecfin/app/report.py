@@ -1,160 +1,24 @@
-"""Figures and report of ``pecfin reproduce`` (Figs. 6-8 of the paper, results.csv, report.md).
+"""report.md of ``pecfin reproduce``: the claims, the tables of Figs. 6-8, the measured
+data, the printed coefficient triple, the sensitivities and the parameters.
 
-Everything here only formats what :func:`pecfin.studies.experiments.reproduce` computed; matplotlib
-runs with the Agg backend. Units: results.csv is in SI (m/s, s, m); the figures and the
-report's tables show speed in cm/s and radius in cm, as labelled.
+Everything here only formats what :func:`pecfin.studies.reproduce.reproduce` computed. Units:
+the tables show speed in cm/s and radius in cm, as labelled; measured data in SI.
 """
 from __future__ import annotations
 
-import csv
 import datetime
 import math
 import os
 
 import numpy as np
 
-DATA_QUANTITIES = ("speed_m_s", "turn_period_s", "turn_radius_m")
-DATA_COLUMNS = ("mode", "frequency_hz", "quantity", "value", "std")
-
-FIGURES = {"speed_m_s": ("fig6_forward_speed.png", "forward", "forward speed [cm/s]", 100.0,
-                         "Fig. 6: forward speed (both fins beating)"),
-           "turn_period_s": ("fig7_turning_period.png", "turn-left", "turning period [s]", 1.0,
-                             "Fig. 7: steady turning period (one fin beating)"),
-           "turn_radius_m": ("fig8_turning_radius.png", "turn-left", "turning radius [cm]", 100.0,
-                             "Fig. 8: steady turning radius (one fin beating)")}
-STYLE = {"coupled": dict(color="tab:blue", marker="o", ls="-"),
-         "paper": dict(color="tab:orange", marker="s", ls="--")}
-LABEL = {"coupled": "model, coupled formulation (MODEL.md D7)",
-         "paper": "model, paper formulation (MODEL.md D8)"}
-
-
-# --- measured data -------------------------------------------------------------------------------
-
-def data_loader():
-    """The reader of --data files and its name: :func:`pecfin.studies.fit.load_data` (the fitting
-    module's, which validates mode against quantity and requires std > 0) when pecfin.studies.fit is
-    available, else :func:`read_data` here."""
-    try:
-        from pecfin.studies.fit import load_data as fit_load_data
-    except ImportError:
-        return read_data, "pecfin.app.report.read_data"
-    return fit_load_data, "pecfin.studies.fit.load_data"
-
-
-def load_data(path) -> list[dict]:
-    """Measured points (CSV ``mode, frequency_hz, quantity, value, std``) as dicts with those
-    keys, read by :func:`data_loader`. Raises ConfigError naming the line of a bad entry."""
-    reader, name = data_loader()
-    if name == "pecfin.app.report.read_data":
-        return reader(path)
-    return [{"mode": r.mode, "frequency_hz": float(r.frequency_hz), "quantity": r.quantity,
-             "value": float(r.value), "std": None if r.std is None else float(r.std)}
-            for r in reader(path)]
-
-
-def read_data(path) -> list[dict]:
-    """The small reader used when pecfin.studies.fit is absent: a CSV file with the header ``mode,
-    frequency_hz, quantity, value, std`` (``quantity``: speed_m_s, turn_period_s or
-    turn_radius_m, SI units; ``std`` may be empty). Lines starting with ``#`` are comments.
-    Returns one dict per point with those keys (``std`` None when empty)."""
-    from pecfin.errors import ConfigError
-    path = os.fspath(path)
-    try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
-    except FileNotFoundError:
-        raise ConfigError("data", path, "an existing CSV file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError("data", path, f"a readable UTF-8 CSV file ({exc})") from None
-    reader = csv.reader(lines, skipinitialspace=True)
-    header = [h.strip() for h in next(reader, [])]
-    missing = [c for c in DATA_COLUMNS if c not in header and c != "std"]
-    if missing:
-        raise ConfigError("data", path, f"a CSV header with the columns {', '.join(DATA_COLUMNS)} "
-                          f"(missing: {', '.join(missing)})")
-    out = []
-    for i, cells in enumerate(reader, start=2):
-        if not any(c.strip() for c in cells):
-            continue
-        rec = dict(zip(header, (c.strip() for c in cells)))
-        where = f"{path}, data line {i}"
-        q = rec.get("quantity", "")
-        if q not in DATA_QUANTITIES:
-            raise ConfigError("data", f"{where}: quantity {q!r}", f"one of {', '.join(DATA_QUANTITIES)}")
-        try:
-            f = float(rec["frequency_hz"])
-            v = float(rec["value"])
-            s = rec.get("std", "")
-            s = float(s) if s not in ("", None) else None
-        except (KeyError, ValueError):
-            raise ConfigError("data", where, "numbers in frequency_hz, value and std") from None
-        if not (math.isfinite(f) and f > 0 and math.isfinite(v)) or (s is not None and not s >= 0):
-            raise ConfigError("data", where, "frequency_hz > 0, a finite value, std >= 0 or empty")
-        out.append({"mode": rec.get("mode", ""), "frequency_hz": f, "quantity": q, "value": v,
-                    "std": s})
-    return out
-
-
-# --- figures --------------------------------------------------------------------------------------
-
-def _pyplot():
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
-
-
-def plot_figures(res, out_dir) -> dict:
-    """Figs. 6-8: each formulation on the same axes against frequency, measured points (if
-    any) with error bars. Returns quantity -> path."""
-    plt = _pyplot()
-    paths = {}
-    L = res.config.body.length
-    for q, (fname, mode, ylabel, scale, title) in FIGURES.items():
-        fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
-        for form in res.formulations:
-            pts = sorted((r["frequency_hz"], r[q]) for r in res.rows
-                         if r["formulation"] == form and r["mode"] == mode)
-            f = np.array([p[0] for p in pts])
-            y = np.array([np.nan if p[1] is None else p[1] * scale for p in pts])
-            ax.plot(f, y, label=LABEL.get(form, form), **STYLE.get(form, {}))
-        if res.data:
-            meas = [d for d in res.data if d["quantity"] == q]
-            if meas:
-                ax.errorbar([d["frequency_hz"] for d in meas], [d["value"] * scale for d in meas],
-                            yerr=[0.0 if d["std"] is None else d["std"] * scale for d in meas],
-                            fmt="k^", ms=6, capsize=3, ls="none", zorder=5,
-                            label="measured (--data)")
-        if q == "turn_radius_m":
-            ax.set_ylim(0, max(ax.get_ylim()[1], 1.2 * L * scale))
-            ax.axhline(L * scale, color="0.5", ls=":", lw=1)
-            ax.text(ax.get_xlim()[0], L * scale, f" body length L = {L * 100:g} cm", va="bottom",
-                    color="0.4", fontsize=8)
-        if q == "turn_period_s":
-            ax.set_ylim(bottom=0)
-        ax.set(xlabel="power-stroke frequency f [Hz]", ylabel=ylabel,
-               title=f"{title}\nconfig '{res.config.name}'")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        path = os.path.join(out_dir, fname)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        paths[q] = path
-    return paths
-
-
-# --- tables ---------------------------------------------------------------------------------------
-
-def write_csv(rows, path, columns=None) -> None:
-    """One line per row; None as an empty cell; floats with 10 significant digits."""
-    from pecfin.studies.experiments import CSV_COLUMNS
-    columns = columns or CSV_COLUMNS
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        w = csv.writer(fh)
-        w.writerow(columns)
-        for r in rows:
-            w.writerow(["" if r.get(c) is None else f"{r[c]:.10g}" if isinstance(r[c], float)
-                        else r[c] for c in columns])
+from pecfin import __version__
+from pecfin.model.build import build_model
+from pecfin.studies.claims import CLAIMS, FLAT_RADIUS_CV, SMALL_RADIUS_BODY_LENGTHS
+from pecfin.studies.experiments import REFERENCE_FREQUENCY
+from pecfin.studies.reproduce import PRINTED
+from pecfin.studies.sensitivity import OFFSET_PARAMETERS, SCALE_STEP, SENSITIVITY_MIN_CYCLES
+from pecfin.vocabulary import QUANTITIES
 
 
 def _num(x, scale=1.0, digits=4):
@@ -201,13 +65,8 @@ def _claims_lines(claims, key):
             for c in claims if c.key == key] + [""]
 
 
-# --- report.md ------------------------------------------------------------------------------------
-
 def write_report(res, path, fig_paths) -> None:
-    from pecfin import __version__
-    from pecfin.studies.experiments import (CLAIMS, FLAT_RADIUS_CV, PRINTED, REFERENCE_FREQUENCY,
-                              SCALE_STEP, SENSITIVITY_MIN_CYCLES, SMALL_RADIUS_BODY_LENGTHS)
-    from pecfin.model.build import build_model
+    """Write report.md of ``res`` to ``path``; ``fig_paths``: quantity -> figure file."""
     cfg, forms = res.config, res.formulations
     L = cfg.body.length
     rel = {q: os.path.basename(p) for q, p in fig_paths.items()}
@@ -327,7 +186,7 @@ def _data_section(res) -> list[str]:
     header = ["mode", "f [Hz]", "quantity", "measured", "std"] + [f"model ({f})" for f in res.formulations] \
         + [f"model/measured ({f})" for f in res.formulations]
     body = []
-    ratios = {f: {q: [] for q in DATA_QUANTITIES} for f in res.formulations}
+    ratios = {f: {q: [] for q in QUANTITIES} for f in res.formulations}
     for d in sorted(res.data, key=lambda d: (d["quantity"], d["frequency_hz"])):
         mode = "forward" if d["quantity"] == "speed_m_s" else "turn-left"
         vals, rats = [], []
@@ -445,7 +304,6 @@ def _sens(x):
 
 def _sensitivity_section(res, rel_step, min_cycles) -> list[str]:
     s = res.sensitivity
-    from pecfin.studies.experiments import OFFSET_PARAMETERS
     out = [f"## Sensitivities at {s.frequency:g} Hz ({s.formulation} formulation)", "",
            "Local sensitivities by central differences around this config (added masses set "
            "explicitly to their derived values first). For positive scale parameters the "
@@ -482,23 +340,3 @@ def _sensitivity_section(res, rel_step, min_cycles) -> list[str]:
     return out + ["", f"The sensitivity runs took {s.wall_s:.0f} s.", ""]
 
 
-def write_all(res, out_dir) -> dict:
-    """Write the figures, results.csv (and results_printed.csv, sensitivities.csv when
-    computed) and report.md into ``out_dir``; return name -> path."""
-    from pecfin.studies.experiments import CSV_COLUMNS
-    os.makedirs(out_dir, exist_ok=True)
-    figs = plot_figures(res, out_dir)
-    paths = {FIGURES[q][0].split("_")[0]: p for q, p in figs.items()}
-    paths["results"] = os.path.join(out_dir, "results.csv")
-    write_csv(res.rows, paths["results"], CSV_COLUMNS)
-    if res.printed and not res.printed["already_printed"]:
-        paths["results_printed"] = os.path.join(out_dir, "results_printed.csv")
-        write_csv(res.printed["rows"], paths["results_printed"], CSV_COLUMNS)
-    if res.sensitivity is not None:
-        paths["sensitivities"] = os.path.join(out_dir, "sensitivities.csv")
-        cols = ("parameter", "kind", "unit", "value", "value_unit", "step") \
-            + tuple(res.sensitivity.quantities)
-        write_csv(res.sensitivity.rows, paths["sensitivities"], cols)
-    paths["report"] = os.path.join(out_dir, "report.md")
-    write_report(res, paths["report"], figs)
-    return paths

@@ -1,0 +1,120 @@
+"""``pecfin reproduce``: the paper's experiments computed by :mod:`pecfin.studies.reproduce`,
+written as figures (:mod:`pecfin.app.plotting`), results.csv and report.md
+(:mod:`pecfin.app.report`); and its command line."""
+from __future__ import annotations
+
+import csv
+import os
+
+from pecfin.app.plotting import FIGURES, plot_figures
+from pecfin.app.report import write_report
+from pecfin.model.config import Config
+from pecfin.studies import reproduce as study
+from pecfin.studies.experiments import (CSV_COLUMNS, EXPERIMENT_MODES, parse_formulations,
+                                        parse_frequencies)
+from pecfin.studies.experiments import run_point  # noqa: F401  (pecfin.experiments.run_point, 0.1)
+from pecfin.studies.reproduce import ReproduceResult
+from pecfin.studies.sensitivity import SENSITIVITY_PARAMETERS
+from pecfin.vocabulary import FORMULATIONS
+
+
+def reproduce(config: Config, out_dir=None, frequencies=None, formulations=FORMULATIONS,
+              data=None, progress: bool = True, sensitivity=True, printed=True,
+              *, command: str = "") -> ReproduceResult:
+    """Run the paper's three experiments (Figs. 6-8) over ``frequencies`` (default 0.5 to 2.0 Hz
+    in steps of 0.25 Hz) for each formulation, check the paper's claims, and - with ``out_dir``
+    - write the figures, results.csv and report.md there (``res.paths``).
+
+    The other arguments are those of :func:`pecfin.studies.reproduce.reproduce`.
+    """
+    res = study.reproduce(config, frequencies, formulations, data, progress, sensitivity,
+                          printed, command=command)
+    if out_dir is not None:
+        res.paths = write_all(res, out_dir)
+    return res
+
+
+def write_csv(rows, path, columns=None) -> None:
+    """One line per row; None as an empty cell; floats with 10 significant digits."""
+    columns = columns or CSV_COLUMNS
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(columns)
+        for r in rows:
+            w.writerow(["" if r.get(c) is None else f"{r[c]:.10g}" if isinstance(r[c], float)
+                        else r[c] for c in columns])
+
+
+def write_all(res, out_dir) -> dict:
+    """Write the figures, results.csv (and results_printed.csv, sensitivities.csv when
+    computed) and report.md into ``out_dir``; return name -> path."""
+    os.makedirs(out_dir, exist_ok=True)
+    figs = plot_figures(res, out_dir)
+    paths = {FIGURES[q][0].split("_")[0]: p for q, p in figs.items()}
+    paths["results"] = os.path.join(out_dir, "results.csv")
+    write_csv(res.rows, paths["results"], CSV_COLUMNS)
+    if res.printed and not res.printed["already_printed"]:
+        paths["results_printed"] = os.path.join(out_dir, "results_printed.csv")
+        write_csv(res.printed["rows"], paths["results_printed"], CSV_COLUMNS)
+    if res.sensitivity is not None:
+        paths["sensitivities"] = os.path.join(out_dir, "sensitivities.csv")
+        cols = ("parameter", "kind", "unit", "value", "value_unit", "step") \
+            + tuple(res.sensitivity.quantities)
+        write_csv(res.sensitivity.rows, paths["sensitivities"], cols)
+    paths["report"] = os.path.join(out_dir, "report.md")
+    write_report(res, paths["report"], figs)
+    return paths
+
+
+def add_cli_arguments(parser) -> None:
+    """Options of ``pecfin reproduce`` (``--preset``/``--config`` are the CLI's)."""
+    parser.add_argument("--out", default="pecfin-reproduce", metavar="DIR",
+                        help="directory for the figures, results.csv and report.md "
+                             "(default: ./pecfin-reproduce)")
+    parser.add_argument("--data", default=None, metavar="FILE",
+                        help="measured points to draw beside the model: CSV with columns mode, "
+                             "frequency_hz, quantity, value, std (quantity: speed_m_s, "
+                             "turn_period_s or turn_radius_m)")
+    parser.add_argument("--frequencies", default=None, metavar="SPEC",
+                        help="power-stroke frequencies in Hz: START:STOP:STEP or a comma list "
+                             "(default 0.5:2.0:0.25)")
+    parser.add_argument("--formulations", default="coupled,paper", metavar="LIST",
+                        help="comma list of coupled, paper (default both)")
+    parser.add_argument("--no-sensitivity", action="store_true",
+                        help="skip the sensitivity table at 1.5 Hz (saves "
+                             f"{len(EXPERIMENT_MODES) * (1 + 2 * len(SENSITIVITY_PARAMETERS))} runs)")
+    parser.add_argument("--no-printed", action="store_true",
+                        help="skip the runs with the paper's printed C_D, C_L, C_M")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+
+
+def cli_main(args, config: Config) -> int:
+    """``pecfin reproduce``: run, write DIR, print where and the claims' verdicts."""
+    argv = ["pecfin reproduce"]
+    if getattr(args, "config", None):
+        argv.append(f"--config {args.config}")
+    elif getattr(args, "preset", None):
+        argv.append(f"--preset {args.preset}")
+    for opt in ("frequencies", "formulations", "data", "out"):
+        v = getattr(args, opt, None)
+        if v is not None:
+            argv.append(f"--{opt} {v}")
+    for opt in ("no_sensitivity", "no_printed"):
+        if getattr(args, opt, False):
+            argv.append("--" + opt.replace("_", "-"))
+    res = reproduce(config, out_dir=getattr(args, "out", None) or "pecfin-reproduce",
+                    frequencies=parse_frequencies(getattr(args, "frequencies", None)),
+                    formulations=parse_formulations(getattr(args, "formulations", None)),
+                    data=getattr(args, "data", None),
+                    progress=not getattr(args, "no_progress", False),
+                    sensitivity=not getattr(args, "no_sensitivity", False),
+                    printed=not getattr(args, "no_printed", False), command=" ".join(argv))
+    n_bad = sum(r["status"] != "steady" for r in res.rows)
+    print(f"pecfin reproduce: config '{config.name}', {len(res.frequencies)} frequencies x "
+          f"{len(res.formulations)} formulations x {len(EXPERIMENT_MODES)} experiments in "
+          f"{res.wall_s:.1f} s" + (f"; {n_bad} points not steady or failed" if n_bad else ""))
+    for c in res.claims:
+        print(f"  {c.formulation:8s} {c.statement}: {c.verdict.upper()}")
+    print(f"  wrote {res.paths.get('report', '')} (and {len(res.paths) - 1} more files in "
+          f"{os.path.dirname(res.paths.get('report', '')) or '.'})")
+    return 0

@@ -1,0 +1,125 @@
+"""``pecfin sweep``: the command line of :mod:`pecfin.studies.sweep` (options, the command
+line stored in the output, the summary and the exit codes)."""
+from __future__ import annotations
+
+import argparse
+import math
+import shlex
+import sys
+import time
+
+from pecfin.errors import ConfigError
+from pecfin.model.config import Config
+from pecfin.studies.sweep import (SweepIncomplete, SweepInterrupted, parse_set, read_points,
+                                  summary, sweep)
+from pecfin.vocabulary import FORMULATIONS, MODE_NAMES
+
+
+def add_cli_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``pecfin sweep`` (the CLI adds --preset/--config itself)."""
+    parser.description = ("Run a full factorial grid over numeric config fields (--set, "
+                          "repeatable) or a list of configurations (--points) and save every "
+                          "metric as NetCDF. Interrupted sweeps continue with --resume.")
+    parser.add_argument("--mode", choices=MODE_NAMES, default=None,
+                        help="experiment (default: the config's actuation.mode)")
+    parser.add_argument("--set", action="append", default=[], dest="set", metavar="FIELD=SPEC",
+                        help="a swept field: FIELD=START:STOP:COUNT, FIELD=START:STOP:COUNT:log "
+                        "or FIELD=V1,V2,... with dotted names as in the TOML, e.g. "
+                        "fins.bending_stiffness=7.8e-6:7.8e-4:9:log; one grid dimension each")
+    parser.add_argument("--points", default=None, metavar="FILE.csv",
+                        help="instead of --set: one configuration per row, columns = dotted fields")
+    parser.add_argument("--out", required=True, metavar="FILE.nc",
+                        help="the NetCDF file to write (its journal FILE.nc.journal.jsonl is "
+                        "kept until the sweep is complete)")
+    parser.add_argument("--csv", action="store_true",
+                        help="also write a tidy CSV (one row per point) next to --out")
+    parser.add_argument("--workers", default=None, metavar="N",
+                        help="local worker processes (default: the number of cores)")
+    parser.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                        help="run on this Dask distributed scheduler (needs pecfin[dask])")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the interrupted sweep of --out from its journal")
+    parser.add_argument("--duration", default=None, metavar="S",
+                        help="fixed run length in s (default: simulate each point until steady)")
+    parser.add_argument("--formulation", choices=FORMULATIONS, default=None,
+                        help="dynamics formulation (default: the config's)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _cli_number(text, option, kind):
+    if text is None:
+        return None
+    try:
+        x = kind(str(text).strip())
+    except ValueError:
+        x = None
+    ok = x is not None and (x >= 1 if kind is int else (math.isfinite(x) and x > 0))
+    if not ok:
+        raise ConfigError(option, text, "a whole number >= 1" if kind is int else
+                          "a number of seconds > 0")
+    return x
+
+
+def _command_line(args) -> str:
+    """The command line of ``args`` (rebuilt from the parsed options, so that it is the same
+    however the CLI was entered)."""
+    parts = ["pecfin", "sweep"]
+    if getattr(args, "config", None):
+        parts += ["--config", str(args.config)]
+    elif getattr(args, "preset", None):
+        parts += ["--preset", str(args.preset)]
+    if getattr(args, "mode", None):
+        parts += ["--mode", args.mode]
+    for text in getattr(args, "set", None) or []:
+        parts += ["--set", text]
+    for opt in ("points", "workers", "scheduler", "duration", "formulation", "out"):
+        value = getattr(args, opt, None)
+        if value is not None:
+            parts += [f"--{opt}", str(value)]
+    for flag in ("csv", "resume", "no_progress"):
+        if getattr(args, flag, False):
+            parts.append("--" + flag.replace("_", "-"))
+    return shlex.join(parts)
+
+
+def _resume_hint(command: str) -> str:
+    return command if "--resume" in shlex.split(command) else command + " --resume"
+
+
+def cli_main(args, config: Config) -> int:
+    """``pecfin sweep``: run, print the summary, return the exit code (0 when every point
+    ran, whether it succeeded or failed; 1 if points were lost; 130 on Ctrl-C)."""
+    sets = list(getattr(args, "set", None) or [])
+    grid = {}
+    for text in sets:
+        name, values = parse_set(text)
+        if name in grid:
+            raise ConfigError("--set", text, f"{name} is set twice")
+        grid[name] = values
+    pts = None
+    if getattr(args, "points", None):
+        if grid:
+            raise ConfigError("--points", args.points, "either --points or --set, not both")
+        pts = read_points(args.points)
+    workers = _cli_number(getattr(args, "workers", None), "--workers", int)
+    duration = _cli_number(getattr(args, "duration", None), "--duration", float)
+    command = _command_line(args)
+    start = time.perf_counter()
+    try:
+        ds = sweep(config, args.mode, None if pts is not None else grid, pts, out=args.out,
+                   workers=workers, scheduler=args.scheduler, resume=args.resume,
+                   duration=duration, formulation=args.formulation,
+                   progress=not getattr(args, "no_progress", False), csv=args.csv,
+                   command=command)
+    except SweepInterrupted as exc:
+        if exc.journal is not None:
+            print(f"pecfin: sweep interrupted, {exc.done} of {exc.total} points saved in "
+                  f"{exc.journal}; to continue run: {_resume_hint(command)}", file=sys.stderr)
+        else:
+            print(f"pecfin: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except SweepIncomplete as exc:
+        print(f"pecfin: error: {exc}", file=sys.stderr)
+        return 1
+    print(summary(ds, time.perf_counter() - start, args.out, args.csv))
+    return 0

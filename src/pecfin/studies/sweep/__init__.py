@@ -1,0 +1,42 @@
+"""Design sweeps: many configurations, one call, results as an xarray Dataset.
+
+``sweep`` runs every point of a full factorial ``grid`` over numeric config fields (dotted
+names as in the TOML, ``fins.bending_stiffness``, ``actuation.frequency``) or of a list of
+``points``, in parallel on the local cores or on an existing Dask cluster, and returns one
+Dataset: a dimension per swept field (or a single ``point`` dimension), a variable for every
+numeric metric of the mode, and ``notes``, ``error`` and ``wall_s``.
+
+With ``out`` the sweep is checkpointed: every finished point is appended to a JSON-lines
+journal next to the output (``OUT.journal.jsonl``; one line per point, flushed and fsynced;
+its first line holds the sweep definition), and the final NetCDF file is written to a
+temporary file and renamed into place. An interrupted sweep (Ctrl-C, SIGTERM, kill -9, a
+power cut) continues with ``resume=True`` (``--resume``): the points in the journal are
+taken as they are, only the others run. A point that fails - invalid parameters
+(:class:`~pecfin.errors.ConfigError`), a diverged run (:class:`~pecfin.errors.SimulationError`)
+- is recorded with its message and the sweep goes on.
+
+    >>> import pecfin
+    >>> from pecfin.studies.sweep import sweep
+    >>> ds = sweep(pecfin.preset("aim2013"), "forward",
+    ...            {"fins.bending_stiffness": [3.9e-5, 7.8e-5, 1.6e-4],
+    ...             "actuation.frequency": [0.5, 1.0, 1.5, 2.0]}, out="map.nc")
+    >>> ds.speed_m_s.idxmax("fins.bending_stiffness")
+
+The package: :mod:`.plan` (``--set``, ``--points``, the points), :mod:`.journal` (the
+resumable journal, atomic files), :mod:`.executors` (serial, process pool, Dask, signals),
+:mod:`.dataset` (Dataset, CSV, files, summary) and :mod:`.runner` (:func:`sweep`).
+
+Command line: ``pecfin sweep --set fins.bending_stiffness=7.8e-6:7.8e-4:9:log
+--set actuation.frequency=0.5,1,1.5,2 --out map.nc`` (:mod:`pecfin.app.sweep`).
+"""
+from pecfin.studies.sweep.dataset import RESERVED, csv_path, summary
+from pecfin.studies.sweep.dataset import _metric_units  # noqa: F401  (tests read it here)
+from pecfin.studies.sweep.executors import RUNLOG_ENV, default_workers, run_task
+from pecfin.studies.sweep.journal import JOURNAL_SUFFIX, journal_path
+from pecfin.studies.sweep.plan import parse_set, read_points
+from pecfin.studies.sweep.runner import SweepIncomplete, SweepInterrupted, sweep
+from pecfin.vocabulary import MODE_NAMES as MODES
+
+__all__ = ["sweep", "parse_set", "read_points", "summary", "journal_path", "csv_path",
+           "run_task", "default_workers", "SweepInterrupted", "SweepIncomplete", "MODES",
+           "JOURNAL_SUFFIX", "RESERVED", "RUNLOG_ENV"]

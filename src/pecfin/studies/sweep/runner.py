@@ -1,0 +1,206 @@
+"""The sweep: plan the points, journal every finished one, run the rest on the chosen
+executor, and return (and save) the Dataset."""
+from __future__ import annotations
+
+import json
+import numbers
+import shlex
+import signal
+import sys
+from pathlib import Path
+from typing import Sequence
+
+from pecfin.errors import ConfigError, PecfinError
+from pecfin.model.config import Config
+from pecfin.studies.sweep.dataset import (build_dataset, csv_bytes, csv_path, dataset_attrs,
+                                          load_finished, save)
+from pecfin.studies.sweep.executors import Dask, Pool, Serial, Signals, default_workers
+from pecfin.studies.sweep.journal import Journal, atomic_write, journal_path
+from pecfin.studies.sweep.plan import Plan
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """The sweep was stopped by Ctrl-C or SIGTERM. The journal holds every finished point;
+    ``str(exc)`` says how to resume. ``done``/``total`` count points, ``journal`` is its path
+    (None without ``out``), ``signum`` the signal."""
+
+    def __init__(self, message, done=0, total=0, journal=None, signum=signal.SIGINT):
+        super().__init__(message)
+        self.done, self.total, self.journal, self.signum = done, total, journal, signum
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + int(self.signum)
+
+    def __str__(self):
+        return self.args[0]
+
+
+class SweepIncomplete(PecfinError):
+    """Some points could not be run at all (a worker process died, the cluster lost them).
+    They are not in the journal, so ``resume=True`` runs them again."""
+
+    def __init__(self, message, lost=(), journal=None):
+        super().__init__(message)
+        self.lost, self.journal = list(lost), journal
+
+
+def sweep(config: Config, mode: str | None = None,
+          grid: dict[str, Sequence[float]] | None = None,
+          points: list[dict] | None = None, *, out=None, workers: int | None = None,
+          scheduler=None, resume: bool = False, duration: float | None = None,
+          formulation: str | None = None, progress: bool = True, csv: bool = False,
+          command: str | None = None):
+    """Run every point of a sweep and return the results as an :class:`xarray.Dataset`.
+
+    ``grid`` maps dotted numeric fields to values (a full factorial: one dimension per field,
+    in the given order); ``points`` is instead a list of ``{field: value}`` dicts (one
+    ``point`` dimension, the fields as coordinates). ``mode`` defaults to the config's
+    ``actuation.mode``, ``formulation`` to its ``simulation.formulation``.
+    ``duration=None`` simulates each point until its metrics are steady
+    (:func:`pecfin.analysis.points.run_point`); a number runs for that many seconds.
+
+    ``workers``: local processes (default: the number of cores; 1 runs in this process).
+    ``scheduler``: a Dask scheduler address (``tcp://host:8786``), ``distributed.Client`` or
+    cluster, instead of local processes. ``out``: the NetCDF file to write (with its journal
+    ``out + '.journal.jsonl'`` while the sweep runs), ``csv`` also writes ``out`` with suffix
+    ``.csv``; ``resume`` continues the sweep of that journal. ``progress`` shows a tqdm bar on
+    stderr. ``command`` is stored in the attributes (the CLI passes its command line).
+
+    Raises :class:`ConfigError` for an invalid sweep, :class:`SweepInterrupted` (a
+    KeyboardInterrupt) on Ctrl-C/SIGTERM and :class:`SweepIncomplete` if points were lost
+    to dying workers; failing points are recorded in ``error``, never raised.
+    """
+    plan = Plan(config, mode, grid, points, duration, formulation)
+    if command is None:
+        command = "pecfin.studies.sweep.sweep() called from: " + shlex.join(sys.argv)
+    if workers is not None:
+        if isinstance(workers, bool) or not isinstance(workers, numbers.Integral) or workers < 1:
+            raise ConfigError("workers", workers, "a whole number >= 1")
+        workers = int(workers)
+    out = Path(out) if out is not None else None
+    if out is None and (resume or csv):
+        raise ConfigError("resume" if resume else "csv", True, "needs out= (the file to write)")
+    if out is not None:
+        if not out.parent.is_dir():
+            raise ConfigError("--out", str(out), "a file in an existing directory")
+        if out.is_dir():
+            raise ConfigError("--out", str(out), "a file name, not a directory")
+        if csv and csv_path(out) == out:
+            raise ConfigError("--out", str(out), "a name whose suffix is not .csv (the CSV goes "
+                              "next to it)")
+
+    dask = Dask(scheduler) if scheduler is not None else None  # fails before any file is made
+    try:
+        return _run(plan, out, dask, workers, resume, progress, csv, command)
+    finally:
+        if dask is not None:
+            dask.close()
+
+
+def _run(plan, out, dask, workers, resume, progress, csv, command):
+    journal, records, header, created = None, {}, None, False
+    if out is not None:
+        jpath = journal_path(out)
+        if jpath.exists():
+            if not resume:
+                raise ConfigError("--out", str(out), f"{jpath} holds an unfinished sweep: add "
+                                  "--resume (resume=True) to continue it, or delete the journal "
+                                  "to start over")
+            journal, header, records = Journal.open(jpath, plan)
+        elif resume and out.exists():
+            ds = load_finished(out, plan)
+            ds.attrs["points_resumed"] = ds.attrs.get("points", plan.n)  # nothing ran now
+            if csv:
+                atomic_write(csv_path(out), csv_bytes(ds))
+            return ds
+        else:
+            journal, created = Journal.create(jpath, plan, command), True
+    resumed = len(records)
+    if header and header.get("pecfin_version"):
+        from pecfin import __version__
+        if header["pecfin_version"] != __version__:
+            print(f"pecfin sweep: note: the journal was started by pecfin "
+                  f"{header['pecfin_version']}, this is {__version__}; the results mix both",
+                  file=sys.stderr)
+
+    pending = [plan.task(i) for i in range(plan.n) if i not in records]
+    lost: list[tuple[int, str]] = []
+    bar, runner = None, None
+    with Signals() as sig:
+        try:
+            if pending:
+                if dask is not None:
+                    runner = dask
+                else:
+                    n_workers = min(workers or default_workers(), len(pending))
+                    runner = Serial() if n_workers == 1 else Pool(n_workers)
+            bar = _progress(progress, plan.n, resumed)
+            failed = sum(1 for r in records.values() if r["error"])
+            for task, rec in (runner.run(pending, plan.config) if runner else ()):
+                with sig.critical():
+                    if isinstance(rec, BaseException):  # the point never ran to its end
+                        msg = f"{type(rec).__name__}: {rec}"
+                        if journal is not None:  # left out: --resume runs it again
+                            lost.append((task["i"], msg))
+                            continue
+                        rec = {"i": task["i"], "values": task["values"], "metrics": {},
+                               "notes": "", "error": f"lost: {msg}", "wall_s": 0.0}
+                    line = json.dumps(rec, separators=(",", ":")) + "\n"
+                    if journal is not None:
+                        journal.append(line)
+                    records[task["i"]] = json.loads(line)  # as a resumed sweep will read it
+                    failed += bool(rec["error"])
+                    if bar is not None:
+                        bar.update(1)
+                        if failed:
+                            bar.set_postfix(failed=failed, refresh=False)
+            if runner is not None:
+                runner.close()
+        except BaseException as exc:
+            sig.hold()  # no second interruption while cleaning up
+            if runner is not None:
+                runner.abort()
+            if bar is not None:
+                bar.close()
+                bar = None
+            done = len(records)
+            if journal is not None:
+                journal.close()
+                if created and not done:  # nothing to resume from
+                    journal.remove()
+                    journal = None
+            if not isinstance(exc, KeyboardInterrupt):
+                raise
+            if journal is not None:
+                msg = (f"interrupted: {done} of {plan.n} points are saved in {journal.path}; "
+                       "run the same sweep with --resume (resume=True) to continue")
+            elif out is not None:
+                msg = "interrupted before any point finished; nothing to resume"
+            else:
+                msg = f"interrupted after {done} of {plan.n} points (no out= file, nothing saved)"
+            raise SweepInterrupted(msg, done, plan.n, journal.path if journal else None,
+                                   sig.signum or signal.SIGINT) from None
+        finally:
+            if bar is not None:
+                bar.close()
+    if lost:
+        journal.close()
+        raise SweepIncomplete(f"{len(lost)} of {plan.n} points could not be run ({lost[0][1]}); "
+                              f"the {len(records)} finished are saved in {journal.path}: run "
+                              "again with --resume (resume=True) to retry the others",
+                              [i for i, _ in lost], journal.path)
+
+    ds = build_dataset(plan, records, dataset_attrs(plan, command, resumed))
+    if out is not None:
+        save(ds, out, csv)
+        journal.remove()
+    return ds
+
+
+def _progress(enabled: bool, total: int, initial: int):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+    return tqdm(total=total, initial=initial, unit="pt", desc="sweep", file=sys.stderr,
+                dynamic_ncols=True, mininterval=0.5, smoothing=0.05)
