@@ -15,7 +15,7 @@ import pytest
 import pecfin
 from pecfin.studies import experiments as ex
 from pecfin.errors import ConfigError, SimulationError
-from pecfin.app.report import load_data, read_data
+from pecfin.studies.data import load_records as load_data, load_records as read_data  # one reader
 
 
 # --- pure logic ---------------------------------------------------------------------------------
@@ -52,6 +52,7 @@ def _claim(claims, key, form):
 
 
 def test_claims_on_synthetic_rows():
+    from pecfin.studies import claims as ex
     rows = (_rows("coupled", [0.01, 0.015, 0.02, 0.026], [90, 60, 45, 36], [0.06, 0.062, 0.063, 0.061])
             + _rows("paper", [0.03, 0.02, 0.015, 0.01], [30, 40, 50, 60], [0.02, 0.2, 0.4, 0.6]))
     claims = ex.check_claims(rows, body_length=0.15)
@@ -73,6 +74,7 @@ def test_claims_on_synthetic_rows():
 
 
 def test_claims_partial_and_unsteady():
+    from pecfin.studies import claims as ex
     rows = _rows("coupled", [0.01, 0.02, 0.018, 0.03], [90, None, 45, 36], [0.05, 0.05, 0.06, 0.3])
     claims = ex.check_claims(rows, body_length=0.15)
     s = _claim(claims, "speed_rises", "coupled")
@@ -135,8 +137,9 @@ def _fake_run_points(configs, **kw):
 
 
 def test_cli_pipeline_on_fake_runs(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(ex, "run_point", _fake_run_point)
-    monkeypatch.setattr(ex, "run_points", _fake_run_points)
+    from pecfin.app import reproduce as ex
+    monkeypatch.setattr("pecfin.studies.experiments.run_point", _fake_run_point)
+    monkeypatch.setattr("pecfin.analysis.points.run_batch", _fake_run_points)
     data = tmp_path / "data.csv"
     data.write_text("mode,frequency_hz,quantity,value,std\nforward,1.0,speed_m_s,0.012,0.002\n"
                     "turn-left,1.0,turn_radius_m,0.05,0.01\n")
@@ -170,6 +173,7 @@ def test_cli_pipeline_on_fake_runs(tmp_path, monkeypatch, capsys):
 
 
 def test_cli_arguments():
+    from pecfin.app import reproduce as ex
     p = argparse.ArgumentParser()
     ex.add_cli_arguments(p)
     a = p.parse_args(["--out", "d", "--frequencies", "1,2", "--formulations", "paper",
@@ -181,6 +185,7 @@ def test_cli_arguments():
 # --- real simulations (kept short) ---------------------------------------------------------------
 
 def test_reproduce_two_frequencies(tmp_path):
+    from pecfin.app import reproduce as ex
     data = tmp_path / "data.csv"
     data.write_text("mode,frequency_hz,quantity,value,std\nforward,1.5,speed_m_s,0.02,0.003\n")
     res = ex.reproduce(pecfin.preset("aim2013"), out_dir=tmp_path / "out", frequencies=(1.5, 2.0),
@@ -214,6 +219,7 @@ def test_sensitivity_to_drag_is_negative():
     """More body drag, slower robot: d ln U / d ln C_D < 0 (and above -1/2, the value for a
     thrust that does not depend on speed against quadratic drag, since the fins' net thrust
     grows as the robot slows)."""
+    from pecfin.studies import sensitivity as ex
     tab = ex.sensitivities(pecfin.preset("aim2013"), frequency=1.5, formulation="paper",
                            parameters=["coefficients.drag"], quantities=["speed_m_s"])
     row = tab["coefficients.drag"]

@@ -12,6 +12,7 @@ import pytest
 from scipy.stats import binom
 
 import pecfin
+from pecfin.app.plotting import plot_fit
 from pecfin.studies import fit as F
 from pecfin.studies.fit import DataRow, FitError, PecfinModel, fit, load_data, make_row, write_data
 
@@ -355,7 +356,7 @@ def test_outputs_report_toml_png_json(tmp_path):
     back = pecfin.load_config(path)
     for nm, v in res.estimates.items():
         assert back.get(nm) == pytest.approx(v, rel=1e-12)
-    res.plot(tmp_path / "fit.png")
+    plot_fit(res, tmp_path / "fit.png")
     assert (tmp_path / "fit.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     import json
     d = json.loads(json.dumps(res.to_dict()))
@@ -435,6 +436,8 @@ def test_load_data_missing_or_empty(tmp_path):
 # --- command line ----------------------------------------------------------------------------
 
 def test_cli_main(tmp_path, monkeypatch, capsys):
+    from pecfin.app import fit as F   # the command line (the study is pecfin.studies.fit)
+
     class Cheap:
         n_simulations = None
 
@@ -444,7 +447,7 @@ def test_cli_main(tmp_path, monkeypatch, capsys):
         def __call__(self, cfg, rows):
             return standin(cfg, rows)
 
-    monkeypatch.setattr(F, "PecfinModel", Cheap)
+    monkeypatch.setattr("pecfin.studies.fit.estimate.PecfinModel", Cheap)
     rows = synthetic(standin, BASE.replace(TRUTH), PAPER_DESIGN, 0.01, seed=11)
     write_data(tmp_path / "d.csv", rows, comment="SYNTHETIC")
     parser = argparse.ArgumentParser()

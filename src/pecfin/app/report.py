@@ -52,7 +52,7 @@ def _grid_table(rows, formulations, mode, cols) -> list[str]:
             for key, _, scale in cols:
                 if r is None:
                     line.append("")
-                elif r[key] is None and key in ("speed_m_s", "turn_period_s", "turn_radius_m"):
+                elif r[key] is None and key in QUANTITIES:
                     line.append(f"({r['status']})")
                 else:
                     line.append(_num(r[key], scale))
