@@ -82,6 +82,7 @@ class Journal:
 
     @classmethod
     def create(cls, path: Path, plan, command: str) -> "Journal":
+        """A new journal at ``path`` for ``plan`` (a :class:`~.plan.Plan`), locked."""
         from pecfin import __version__
         header = {"pecfin_sweep_journal": JOURNAL_FORMAT, "hash": plan.hash,
                   "pecfin_version": __version__, "created": now(), "command": command,
