@@ -156,7 +156,7 @@ def main(argv=None):
                     "realtime_per_core": N * 30.0 / t_run / (os.cpu_count() or 1), "ok": ok}
 
     # reproduce: the full default grid, both formulations (computation, after warm-up)
-    from pecfin.studies.experiments import reproduce
+    from pecfin.app.reproduce import reproduce
     with tempfile.TemporaryDirectory() as d:
         reproduce(cfg, out_dir=d, sensitivity=False, printed=False, progress=False)
         t = time.perf_counter()

@@ -86,12 +86,12 @@ INLINE = {
     "pecfin config show aim2013": (
         "bash", "pecfin config show aim2013 > shown.toml\ngrep -q bending_stiffness shown.toml",
         "as written, then a look at what it printed"),
-    'pecfin.experiments.reproduce(cfg, out_dir="reproduce")': (
+    'pecfin.reproduce(cfg, out_dir="reproduce")': (
         "python",
-        'import pecfin\nimport pecfin.experiments\ncfg = pecfin.preset("aim2013")\n'
-        'pecfin.experiments.reproduce(cfg, out_dir="reproduce")\n'
+        'import pecfin\ncfg = pecfin.preset("aim2013")\n'
+        'pecfin.reproduce(cfg, out_dir="reproduce")\n'
         'import os; assert os.path.exists("reproduce/report.md")\n',
-        "after `import pecfin.experiments`, as the README says; cfg is the preset"),
+        "cfg is the preset"),
     "simulate(cfg, profile=fn)": (
         "python",
         "import math\nimport pecfin\nfrom pecfin import simulate\n"
@@ -127,7 +127,6 @@ INLINE_NOT_RUN = {
     "pecfin sweep": "the command's name in prose (its blocks run)",
     "python sweep_frequency.py": "the python block below it is saved as sweep_frequency.py and "
                                  "run exactly so",
-    "import pecfin.experiments": "run with the reproduce call after it (INLINE)",
     "fn(t) -> (theta_left, theta_right)": "a signature",
     'solve_ivp(method="BDF", rtol=1e-6)': "describes the baseline; benchmarks/run.py runs it",
 }
