@@ -26,7 +26,7 @@ def test_eq19_angle_of_attack_rigid_fin_surging_body():
         J1, J2, Jw = twist_jacobian(e1x, e1y, e2x, e2y, px, py, S, C, 1.0, 3, 4, True)
         nu = np.array([Vc, 0.0, 0.0, thd])
         a1, a2, w = J1 @ nu, J2 @ nu, Jw @ nu
-        gamma, gammadot = theta + math.pi / 2, thd        # MODEL.md 1: gamma = theta + pi/2
+        gamma, gammadot = theta + math.pi / 2, thd        # docs/model.md §1: gamma = theta + pi/2
         for s in (0.005, 0.02, 0.045):
             w1, w2 = a1[0], a2[0] + s * w[0]
             alpha = math.atan2(abs(w2), abs(w1))

@@ -4,7 +4,7 @@ Straight swimming is a periodic orbit of the body velocities and fin states. Per
 state at a cycle start and integrating one cycle gives the monodromy matrix; its eigenvalues
 are the Floquet multipliers. X, Y and psi are left out: the dynamics do not depend on them
 (translation and rotation invariance), so each would only add a multiplier 1. A multiplier
-of modulus above 1 is an instability growing at ln|mu| / T_c per second. MODEL.md 3 asks
+of modulus above 1 is an instability growing at ln|mu| / T_c per second. docs/model.md §3 asks
 that such an instability be measured and reported, never hidden by an artificial yaw spring.
 """
 from __future__ import annotations

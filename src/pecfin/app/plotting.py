@@ -19,8 +19,8 @@ FIGURES = {"speed_m_s": ("fig6_forward_speed.png", "forward", "forward speed [cm
                              "Fig. 8: steady turning radius (one fin beating)")}
 STYLE = {"coupled": dict(color="tab:blue", marker="o", ls="-"),
          "paper": dict(color="tab:orange", marker="s", ls="--")}
-LABEL = {"coupled": "model, coupled formulation (MODEL.md D7)",
-         "paper": "model, paper formulation (MODEL.md D8)"}
+LABEL = {"coupled": "model, coupled formulation (docs/model.md D7)",
+         "paper": "model, paper formulation (docs/model.md D8)"}
 
 
 def _pyplot(keep_backend=False):

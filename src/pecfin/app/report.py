@@ -84,7 +84,7 @@ def write_report(res, path, fig_paths) -> None:
             "0.2 % over 3 successive stroke cycles. Forward speed is the cycle-averaged speed "
             "|ΔP|/T_c of the centre of mass C; turning period and radius are stroboscopic, from "
             "the heading change Δψ and displacement ΔP of C over one whole steady cycle: "
-            "T = 2π T_c/|Δψ|, R = |ΔP|/(2|sin(Δψ/2)|) (MODEL.md §8). Turning is `turn-left`: the "
+            "T = 2π T_c/|Δψ|, R = |ΔP|/(2|sin(Δψ/2)|) (docs/model.md §8). Turning is `turn-left`: the "
             "right fin beats, the left is held at the idle angle "
             f"({a.idle_angle:g} deg); `turn-right` is its mirror image (checked below).", ""]
 
@@ -218,7 +218,7 @@ def _printed_section(res, printed, ref_f) -> list[str]:
     out += [f"The paper's fitted C_D = {printed['coefficients.drag']:g}, C_L = "
             f"{printed['coefficients.lift']:g}, C_M = {printed['coefficients.yaw_damping']:g} "
             f"kg m² (preset `aim2013-printed`), used with our S_A = {cfg.coefficients.area:g} m² "
-            "(the paper does not give S_A; MODEL.md §6 D10)"
+            "(the paper does not give S_A; docs/model.md §6 D10)"
             + (": the config of this report already uses them, so the tables above are this case."
                if p["already_printed"] else
                f", against this config's C_D = {cfg.coefficients.drag:g}, C_L = "

@@ -102,7 +102,7 @@ def build_model(cfg: Config, profile=None, energy: bool = True) -> Model:
 
 @functools.lru_cache(maxsize=64)
 def _gauss_legendre(k: int):
-    """k-point Gauss-Legendre nodes and weights on [0, 1] (MODEL.md 4), computed once per k."""
+    """k-point Gauss-Legendre nodes and weights on [0, 1] (docs/model.md §4), computed once per k."""
     nodes, weights = np.polynomial.legendre.leggauss(k)
     return 0.5 * (nodes + 1.0), 0.5 * weights
 
@@ -181,7 +181,7 @@ def _build(cfg: Config, profile, energy: bool) -> Model:
                  m_x=body.mass + am["m_ax"],           # Eq. (12)
                  m_y=body.mass + am["m_ay"],           # Eq. (13)
                  I_z=body.inertia + am["I_az"],        # Eq. (14)
-                 Y_rdot=am["Y_rdot"] if coupled else 0.0,   # the paper drops it (MODEL.md 2)
+                 Y_rdot=am["Y_rdot"] if coupled else 0.0,   # the paper drops it (docs/model.md §2)
                  S_A=co.area, C_D=co.drag, C_L=co.lift, C_M=co.yaw_damping,
                  lift_bounded=1.0 if co.lift_law == "bounded" else 0.0)
     p = L.pack(robot, parts, table)

@@ -38,13 +38,13 @@ def _p(default, unit, source, *, lo=None, hi=None, lo_open=False, hi_open=False,
 
 @dataclass(frozen=True)
 class Fluid:
-    density: float = _p(998.0, "kg/m^3", "fresh water at 20 C (paper: not stated, MODEL.md 9)",
+    density: float = _p(998.0, "kg/m^3", "fresh water at 20 C (paper: not stated, docs/model.md §9)",
                         lo=0.0, hi=1e5)
 
 
 @dataclass(frozen=True)
 class Body:
-    mass: float = _p(0.46, "kg", "paper Sec. III-A; body without pectoral fins (MODEL.md D0)",
+    mass: float = _p(0.46, "kg", "paper Sec. III-A; body without pectoral fins (docs/model.md D0)",
                      lo=0.0, lo_open=True, hi=1e4)
     inertia: float = _p(6.2e-4, "kg m^2", "uniform ellipsoid 15 x 6.6 cm: m_b (a^2+b^2)/5 "
                         "(paper: not stated)", lo=0.0, lo_open=True, hi=1e4)
@@ -55,10 +55,10 @@ class Body:
 
 @dataclass(frozen=True)
 class AddedMass:
-    surge_method: str = _p("lamb", "-", "MODEL.md D4: Lamb's k1 of a prolate spheroid; 'eq11' "
+    surge_method: str = _p("lamb", "-", "docs/model.md D4: Lamb's k1 of a prolate spheroid; 'eq11' "
                            "is the printed Eq. (11)", choices=("lamb", "eq11"))
     lateral_method: str = _p("ellipsoid", "-", "m_ay, I_az: 'ellipsoid' (Lamb's k2, k') or "
-                             "'strip' (Eqs. 9-10); strips overestimate at L/H = 1.25 (MODEL.md 2)",
+                             "'strip' (Eqs. 9-10); strips overestimate at L/H = 1.25 (docs/model.md §2)",
                              choices=("ellipsoid", "strip"))
     ellipsoid_length: float = _p(0.15, "m", "l_e = body length", lo=0.0, lo_open=True, hi=10.0)
     ellipsoid_diameter: float = _p(0.089, "m", "d_e = sqrt(width x height), same volume as the "
@@ -79,7 +79,7 @@ class AddedMass:
 class Fins:
     present: bool = _p(True, "-", "False removes both fins (coast-down studies)")
     segments: int = _p(3, "-", "n, paper Sec. III-A", lo=1, hi=64)
-    quadrature_points: int = _p(4, "-", "Gauss-Legendre blade elements per segment (MODEL.md 4)",
+    quadrature_points: int = _p(4, "-", "Gauss-Legendre blade elements per segment (docs/model.md §4)",
                                 lo=1, hi=32)
     span: float = _p(0.045, "m", "S, paper Sec. III-A (at least a micrometre: shorter segments "
                      "make K_S = EI/l overflow)", lo=1e-6, hi=10.0)
@@ -87,23 +87,23 @@ class Fins:
     mass: float = _p(6.2e-4, "kg", "one fin: LDPE 920 kg/m^3 x 45 x 30 x 0.5 mm (paper: not "
                      "stated)", lo=0.0, hi=1e4)
     bending_stiffness: float = _p(7.8e-5, "N m^2", "EI = K_S l with the paper's K_S = 5.2e-3 "
-                                  "N m/rad at n = 3 (Eq. 25, MODEL.md D12); E = 0.25 GPa at "
+                                  "N m/rad at n = 3 (Eq. 25, docs/model.md D12); E = 0.25 GPa at "
                                   "h = 0.5 mm", lo=0.0, hi=1e6)
     damping: float = _p(8.55e-6, "N m^2 s", "b = K_D l with the paper's K_D = 5.7e-4 N m s/rad "
-                        "at n = 3 (MODEL.md D12)", lo=0.0, hi=1e6)
+                        "at n = 3 (docs/model.md D12)", lo=0.0, hi=1e6)
     root_stiffness_scale: float = _p(1.0, "-", "joint-1 (root) stiffness as a multiple of EI/l",
                                      lo=0.0, hi=1e6)
-    root_x: float = _p(0.02, "m", "x_f: fin root ahead of C (paper: not stated, MODEL.md D1)",
+    root_x: float = _p(0.02, "m", "x_f: fin root ahead of C (paper: not stated, docs/model.md D1)",
                        lo=-10.0, hi=10.0)
-    root_y: float = _p(0.033, "m", "y_f: half the body width (paper: not stated, MODEL.md D1)",
+    root_y: float = _p(0.033, "m", "y_f: half the body width (paper: not stated, docs/model.md D1)",
                        lo=0.0, lo_open=True, hi=10.0)
     added_mass_model: str = _p("strip", "-", "'strip': 1/4 rho pi c^2 per unit span on the "
-                               "normal velocity (MODEL.md D13); 'eq27': the paper's 1/4 rho pi l^2 c "
+                               "normal velocity (docs/model.md D13); 'eq27': the paper's 1/4 rho pi l^2 c "
                                "per segment", choices=("strip", "eq27"))
     paper_segment_inertia: str = _p("lumped", "-", "paper formulation only: 'lumped': m_p of "
                                     "Eq. (27) lumped at mid-segment in the chain's rotation; "
                                     "'structural': the rod's I_p = m l^2/3 (Eq. 28) in the "
-                                    "rotation, m_p only in the root force (MODEL.md D8)",
+                                    "rotation, m_p only in the root force (docs/model.md D8)",
                                     choices=("lumped", "structural"))
 
 
@@ -112,26 +112,26 @@ class Coefficients:
     area: float = _p(6.2e-3, "m^2", "S_A: frontal area of the 6.6 x 12 cm ellipse, pi/4 w h",
                      lo=0.0, hi=100.0)
     drag: float = _p(0.45, "-", "C_D: ellipsoid of fineness 1.7 at Re ~ 1e4 (~0.3) plus "
-                     "appendages, sphere ~0.47 as upper bound (MODEL.md D10)", lo=0.0, hi=1e6)
+                     "appendages, sphere ~0.47 as upper bound (docs/model.md D10)", lo=0.0, hi=1e6)
     lift: float = _p(3.6, "1/rad", "C_L: Jones' low-aspect-ratio lift slope pi AR/2 of the side "
                      "profile (AR = 1.0, area 0.0141 m^2), referred to S_A", lo=0.0, hi=1e6)
     yaw_damping: float = _p(1.1e-3, "kg m^2", "C_M: cross-flow drag (C_d = 1.2) of 12 cm high "
                             "strips rotating about C: rho C_d h L^4 / 64", lo=0.0, hi=1e6)
     lift_law: str = _p("bounded", "-", "'bounded': C_L sin(2 beta)/2, equal to C_L beta for small "
-                       "beta (MODEL.md D9); 'linear': Eq. (30) as printed",
+                       "beta (docs/model.md D9); 'linear': Eq. (30) as printed",
                        choices=("bounded", "linear"))
 
 
 @dataclass(frozen=True)
 class Actuation:
     mode: str = _p("forward", "-", "forward: both fins; turn-left: right fin beats; turn-right: "
-                   "left fin beats (MODEL.md 7)", choices=MODE_NAMES)
+                   "left fin beats (docs/model.md §7)", choices=MODE_NAMES)
     frequency: float = _p(1.5, "Hz", "power-stroke frequency f (paper Sec. III-A)",
                           lo=0.0, lo_open=True, hi=20.0)
     recovery_ratio: float = _p(5.0, "-", "recovery at f/ratio (paper Sec. III-A)",
                                lo=0.0, lo_open=True, hi=100.0)
     power_start: float = _p(-45.0, "deg", "servo angle where the power stroke starts (tip "
-                            "forward; paper: not stated, MODEL.md D11)", lo=-85.0, hi=85.0)
+                            "forward; paper: not stated, docs/model.md D11)", lo=-85.0, hi=85.0)
     power_end: float = _p(45.0, "deg", "servo angle where the power stroke ends (tip aft)",
                           lo=-85.0, hi=85.0)
     idle_angle: float = _p(0.0, "deg", "angle of the fin held still while turning: the servo's "
@@ -141,7 +141,7 @@ class Actuation:
 @dataclass(frozen=True)
 class Simulation:
     duration: float = _p(60.0, "s", "simulated time", lo=0.0, lo_open=True, hi=1.0e6)
-    formulation: str = _p("coupled", "-", "'coupled' (MODEL.md D7) or 'paper' (D8)",
+    formulation: str = _p("coupled", "-", "'coupled' (docs/model.md D7) or 'paper' (D8)",
                           choices=FORMULATIONS)
     solver: str = _p("radau5", "-", "integrator: 'radau5' (compiled Radau IIA, pecfin.solve.integrator) "
                      "or scipy's 'Radau', 'BDF', 'LSODA'", choices=("radau5", "Radau", "BDF", "LSODA"))
@@ -152,7 +152,7 @@ class Simulation:
                                "rate is 7.4 rad/s at 1.5 Hz): the joint rates' absolute tolerance "
                                "is max(atol, rtol Omega), since at every stroke end the fin rests "
                                "and atol alone would resolve a transient that does not change "
-                               "the swimming (MODEL.md §5: the fin is stiff; benchmarks/run.py); "
+                               "the swimming (docs/model.md §5: the fin is stiff; benchmarks/run.py); "
                                "0: atol alone",
                                lo=0.0, hi=1.0e3)
     output_rate: float = _p(100.0, "Hz", "samples per second of the stored time series",

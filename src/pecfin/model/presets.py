@@ -9,12 +9,12 @@ PRESETS = {
     "aim2013": (
         "The paper's robot: every value it states (mass, size, fin geometry, n = 3, K_S, K_D, "
         "recovery at f/5); C_D, C_L, C_M and all unstated values estimated from stated physics "
-        "(MODEL.md D10, 9).",
+        "(docs/model.md D10, §9).",
         {},
     ),
     "aim2013-printed": (
         "aim2013 with the paper's fitted C_D = 1.82e3, C_L = 10.5, C_M = 20.6e-3 kg m^2 as "
-        "printed (MODEL.md D10); S_A, which the paper does not give, as in aim2013.",
+        "printed (docs/model.md D10); S_A, which the paper does not give, as in aim2013.",
         {"coefficients.drag": 1.82e3, "coefficients.lift": 10.5,
          "coefficients.yaw_damping": 20.6e-3},
     ),

@@ -1,4 +1,4 @@
-"""Servo angle profiles theta_0(t) of the parts (paper Sec. III-A; MODEL.md 7, D11).
+"""Servo angle profiles theta_0(t) of the parts (paper Sec. III-A; docs/model.md §7, D11).
 
 Strokes: the power stroke (tip moving aft, from ``power_start`` to ``power_end``) is half a
 cosine lasting 1/(2f); the recovery stroke back is half a cosine lasting ratio/(2f), so one

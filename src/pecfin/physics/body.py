@@ -1,5 +1,5 @@
 """The rigid body: Kirchhoff's equations, the printed body equations, kinematics
-(Eqs. 1-8; MODEL.md 3, D5, D8)."""
+(Eqs. 1-8; docs/model.md §3, D5, D8)."""
 import numpy as np
 
 from pecfin._jit import jit_inline
@@ -8,7 +8,7 @@ from pecfin.physics.layout import PSI, R, U, V, X, Y
 
 @jit_inline
 def body_kirchhoff(M, Q, u, v, r, mx, my, iz, yr, fx, fy, md):
-    """The body's part of M and Q: Kirchhoff's equations in body axes (MODEL.md 3, D5) with
+    """The body's part of M and Q: Kirchhoff's equations in body axes (docs/model.md §3, D5) with
     K0 = [[m_x, 0, 0], [0, m_y, Y_rdot], [0, Y_rdot, I_z]] and the forces (f_x, f_y, M_D)."""
     M[0, 0], M[1, 1], M[2, 2], M[1, 2], M[2, 1] = mx, my, iz, yr, yr
     mu0, mu1 = mx * u, my * v + yr * r

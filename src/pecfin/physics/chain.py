@@ -1,4 +1,4 @@
-"""A chain of rigid segments: frames, twists, inertia (Eqs. 22-28; MODEL.md 1, 5, D12, D13).
+"""A chain of rigid segments: frames, twists, inertia (Eqs. 22-28; docs/model.md §1, §5, D12, D13).
 
 A chain is n rigid segments of length l; joint 1 sits at its root, the mount (D2). theta_i is
 the absolute angle of segment i in body axes (D3) from the mount's direction mu (the span's
@@ -60,7 +60,7 @@ def twist_bias(a1, a2, omega_i, r, P1, P2, Sc, Ss, sigma):
     """Time derivative of the twist at zero generalised acceleration, (b1, b2); b_omega = 0.
 
     From d/dt(e1 . V_A) with e1dot = sigma thetadot_i e2 and the pivot acceleration
-    r z x pdot - l sum_{j<i} s_j thetadot_j^2 (MODEL.md 5, D7). Elementwise.
+    r z x pdot - l sum_{j<i} s_j thetadot_j^2 (docs/model.md §5, D7). Elementwise.
     """
     b1 = sigma * omega_i * a2 - r * P2 - Sc
     b2 = -sigma * omega_i * a1 + r * P1 + sigma * Ss

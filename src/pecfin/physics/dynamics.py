@@ -1,4 +1,4 @@
-"""Equations of motion of the assembled robot, in two formulations (MODEL.md 3, 5, D5, D7, D8).
+"""Equations of motion of the assembled robot, in two formulations (docs/model.md §3, §5, D5, D7, D8).
 
 The robot is a body and any number of parts (appendages): today the two pectoral fin
 chains, in general chains mounted anywhere on the body (:mod:`pecfin.physics.layout`). The

@@ -1,4 +1,4 @@
-"""The passive joints of a chain: torsional springs and dampers (Eq. 24; MODEL.md D2, D12)."""
+"""The passive joints of a chain: torsional springs and dampers (Eq. 24; docs/model.md D2, D12)."""
 from pecfin._jit import jit_inline
 
 

@@ -34,7 +34,7 @@ def chain_geometry(theta, sigma, l, mount_x, mount_y, mount_cos, mount_sin):
     thetadot.
     """
     ang = np.arctan2(mount_sin, mount_cos) + sigma * theta
-    e1x, e1y = np.cos(ang), np.sin(ang)              # span unit vector s (MODEL.md 1)
+    e1x, e1y = np.cos(ang), np.sin(ang)              # span unit vector s (docs/model.md §1)
     e2x, e2y = -e1y, e1x                             # z x s
     px = mount_x + l * (np.cumsum(e1x) - e1x)        # pivot A_i = root + l sum_{j<i} s_j
     py = mount_y + l * (np.cumsum(e1y) - e1y)
@@ -50,7 +50,7 @@ def twist_jacobian(e1x, e1y, e2x, e2y, px, py, S, C, sigma, col, ndof, body):
     """Rows J1, J2, Jw (n x ndof) mapping nu to the segments' twists (a1, a2, omega).
 
     ``col`` is the column of this chain's first angle rate. With ``body`` False the body's
-    columns stay zero: the chain seen from a frame fixed to the body (MODEL.md D8).
+    columns stay zero: the chain seen from a frame fixed to the body (docs/model.md D8).
     """
     n = e1x.shape[0]
     J1 = np.zeros((n, ndof))
@@ -73,7 +73,7 @@ def twist_bias(a1, a2, thetadot, r, S, C, sigma):
     """Time derivative of the twist at zero generalised acceleration, (b1, b2); b_omega = 0.
 
     From d/dt(e1 . V_A) with e1dot = sigma thetadot_i e2 and the pivot acceleration
-    r z x pdot - l sum_{j<i} s_j thetadot_j^2 (MODEL.md 5, D7), as matrix products.
+    r z x pdot - l sum_{j<i} s_j thetadot_j^2 (docs/model.md §5, D7), as matrix products.
     """
     P1 = S @ thetadot
     P2 = sigma * (C @ thetadot)

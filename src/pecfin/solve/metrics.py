@@ -1,4 +1,4 @@
-"""What the paper measures (MODEL.md 8): steady forward speed, steady turning period and
+"""What the paper measures (docs/model.md §8): steady forward speed, steady turning period and
 radius, and the time to swim 0.5 m from rest.
 
 Everything is read from whole stroke cycles. Over cycle k the heading changes by dpsi_k and the
@@ -70,7 +70,7 @@ def steady_speed(result, rtol: float = 2e-3, window: int = 3) -> Steady:
 
 
 def steady_turn(result, rtol: float = 2e-3, window: int = 3) -> tuple[Steady, Steady]:
-    """Steady turning period [s] and radius [m] by the stroboscopic estimate (MODEL.md 8)."""
+    """Steady turning period [s] and radius [m] by the stroboscopic estimate (docs/model.md §8)."""
     pc = per_cycle(result)
     dpsi = pc["dpsi"]
     with np.errstate(divide="ignore", invalid="ignore"):

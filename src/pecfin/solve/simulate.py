@@ -1,6 +1,6 @@
 """``simulate``: one function, one result object (as SciPy's ``solve_ivp``).
 
-Integration is stiff-capable (the fin's fastest mode decays in microseconds, MODEL.md 5).
+Integration is stiff-capable (the fin's fastest mode decays in microseconds, docs/model.md §5).
 A run that diverges - a non-finite state, a collapsing step, a fin segment folding into the
 hull - stops with :class:`~pecfin.errors.SimulationError` giving the time, the state and the
 likely cause; it never returns NaN results.

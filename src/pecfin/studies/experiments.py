@@ -1,4 +1,4 @@
-"""The paper's experiments over a frequency grid (Sec. III; MODEL.md 8): one steady point
+"""The paper's experiments over a frequency grid (Sec. III; docs/model.md §8): one steady point
 as a row (:func:`measure`), many at once (:func:`run_points`), and the grid of modes,
 formulations and frequencies (:func:`run_grid`) that ``pecfin reproduce`` draws.
 """

@@ -1,6 +1,6 @@
 """``pecfin reproduce``, the computation: the grid of Figs. 6-8 for each formulation, the
 paper's claims on it, the turn-right mirror check, the printed coefficient triple and why it
-stalls the robot (MODEL.md D10), and the sensitivities. Writing the figures and the report
+stalls the robot (docs/model.md D10), and the sensitivities. Writing the figures and the report
 is the app's (:func:`pecfin.app.reproduce.reproduce`)."""
 from __future__ import annotations
 

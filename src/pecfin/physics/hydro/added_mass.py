@@ -1,4 +1,4 @@
-"""Added mass of the body (Eqs. 9-14, MODEL.md 2 and D4) and of the fins (Eq. 27, D13).
+"""Added mass of the body (Eqs. 9-14, docs/model.md §2 and D4) and of the fins (Eq. 27, D13).
 
 Evaluated once per configuration, in SI units; the results enter the flat parameter array.
 """
@@ -35,7 +35,7 @@ def body_added_mass(cfg) -> dict:
     Surge: Lamb's k1 times the displaced mass (D4) or Eq. (11) as printed, 2 pi rho l_e d_e^2/6.
     Sway and yaw: a spheroid of the same length and volume (Lamb's k2, k'), or slender-body
     strips of a cylinder of radius R between x2 and x1, Eqs. (9)-(10), whose first moment
-    gives the coupling Y_rdot = -pi rho R^2 (x1^2 - x2^2)/2 (MODEL.md 2).
+    gives the coupling Y_rdot = -pi rho R^2 (x1^2 - x2^2)/2 (docs/model.md §2).
     """
     rho, am = cfg.fluid.density, cfg.added_mass
     le, de = am.ellipsoid_length, am.ellipsoid_diameter
@@ -55,7 +55,7 @@ def body_added_mass(cfg) -> dict:
         m_ay = math.pi * rho * R ** 2 * (x1 - x2)                  # Eq. (9)
         I_az = math.pi * rho * R ** 2 * (x1 ** 3 - x2 ** 3) / 3    # Eq. (10)
         if am.sway_yaw_coupling:
-            coupling = -math.pi * rho * R ** 2 * (x1 ** 2 - x2 ** 2) / 2   # MODEL.md 2
+            coupling = -math.pi * rho * R ** 2 * (x1 ** 2 - x2 ** 2) / 2   # docs/model.md §2
     m_ax = m_ax if am.surge is None else am.surge
     m_ay = m_ay if am.sway is None else am.sway
     I_az = I_az if am.yaw is None else am.yaw
@@ -65,7 +65,7 @@ def body_added_mass(cfg) -> dict:
 def fin_added_mass_per_segment(rho: float, chord: float, l: float, model: str) -> float:
     """Added mass of one segment of length l [kg].
 
-    'strip' (MODEL.md D13): a plate of chord c moving normal to itself carries 1/4 rho pi c^2
+    'strip' (docs/model.md D13): a plate of chord c moving normal to itself carries 1/4 rho pi c^2
     per unit span, so l times that per segment. 'eq27': the paper's 1/4 rho pi l^2 c (Eq. 27),
     whose fin total shrinks as 1/n.
     """

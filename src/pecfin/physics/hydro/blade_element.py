@@ -1,4 +1,4 @@
-"""Blade-element forces on a fin segment (Eqs. 15-21; MODEL.md 4, D6).
+"""Blade-element forces on a fin segment (Eqs. 15-21; docs/model.md §4, D6).
 
 Each element at distance sigma from its pivot moves through still water with velocity
 w = (a1, a2 + sigma omega) in the segment frame (e1 along the span, e2 normal). With
@@ -9,7 +9,7 @@ V^2 = w1^2 + w2^2 and the angle of attack alpha = atan2(|w_n|, |w_s|):
   alpha <= pi/4 and 0 beyond, against the spanwise motion (D6). With cos 2 alpha =
   (w1^2 - w2^2)/V^2 this is -0.2 rho c sign(w1) (w1^2 - w2^2)^2 / V^2 ds along e1.
 The chord is vertical, so alpha lies between the flow and the span: applying Dickinson's
-chordwise fits spanwise is the paper's heuristic (MODEL.md 4). Eqs. (20)-(21) integrate along
+chordwise fits spanwise is the paper's heuristic (docs/model.md §4). Eqs. (20)-(21) integrate along
 the span by Gauss-Legendre quadrature, k points per segment.
 """
 import numpy as np

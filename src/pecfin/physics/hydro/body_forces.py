@@ -1,4 +1,4 @@
-"""Quasi-steady drag, lift and yaw-damping moment of the body (Eqs. 29-34; MODEL.md 6, D9).
+"""Quasi-steady drag, lift and yaw-damping moment of the body (Eqs. 29-34; docs/model.md §6, D9).
 
 F_D = 1/2 rho |V|^2 S_A C_D against the velocity V = (u, v); F_L = 1/2 rho |V|^2 S_A C_L g(beta)
 normal to it, beta = atan2(v, u), with g(beta) = beta as printed (Eq. 30) or the bounded

@@ -1,7 +1,7 @@
 """Identify model parameters from measured steady speeds and turns (paper Sec. III-A).
 
 The paper fitted C_D, C_L and C_M to the forward speed at 1.5 Hz and the turning periods at
-1.25 and 1.5 Hz (MODEL.md 8). :func:`fit` does the same for any numeric config fields by
+1.25 and 1.5 Hz (docs/model.md §8). :func:`fit` does the same for any numeric config fields by
 weighted nonlinear least squares (:func:`scipy.optimize.least_squares`, method ``trf``),
 minimising
 
