@@ -152,6 +152,9 @@ def write_report(res, path, fig_paths) -> None:
     out += ([f"- {n}" for n in res.notes] + [""] if res.notes else
             ["None: every point of the grid reached a steady state.", ""])
 
+    if res.inertia:
+        out += _inertia_section(res.inertia)
+
     # printed triple
     if res.printed:
         out += _printed_section(res, PRINTED, REFERENCE_FREQUENCY)
@@ -209,6 +212,28 @@ def _data_section(res) -> list[str]:
         if parts:
             out.append(f"- {form}: " + "; ".join(parts) + ".")
     return out + ["", "Values in SI units (m/s, s, m).", ""]
+
+
+def _inertia_section(rows) -> list[str]:
+    """The paper formulation's two readings of the segment inertia, side by side."""
+    out = ["## The paper formulation's segment inertia: two readings", "",
+           "Eqs. (22)-(28) admit two well-posed readings (docs/model.md §5.4, "
+           "`fins.paper_segment_inertia`): 'lumped' (the default: m_p of Eq. (27) lumped at "
+           "mid-segment in the chain's rotation) and 'structural' (the rod's I_p = m l²/3 of "
+           f"Eq. (28) in the rotation, m_p only in the root force). At {rows[0]['frequency_hz']:g}"
+           " Hz, paper formulation:", ""]
+    body = []
+    for r in rows:
+        for q, name, scale in (("speed_m_s", "U [cm/s]", 100.0), ("turn_period_s", "T [s]", 1.0),
+                               ("turn_radius_m", "R [cm]", 100.0)):
+            a, b = r.get(f"{q} (lumped)"), r.get(f"{q} (structural)")
+            diff = "" if a is None or b is None else f"{100 * (b - a) / a:+.1f} %"
+            body.append([r["added_mass_model"], name, _num(a, scale), _num(b, scale), diff])
+    out += _table(["fin added mass", "quantity", "lumped", "structural", "difference"], body)
+    out += ["With Eq. (27)'s added mass ('eq27', the paper's printed masses) the readings differ "
+            "by a few per cent in speed and period; with the strip added mass, which is larger, "
+            "by more.", ""]
+    return out
 
 
 def _printed_section(res, printed, ref_f) -> list[str]:

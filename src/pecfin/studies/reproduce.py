@@ -77,7 +77,8 @@ class ReproduceResult:
     ``rows``: one dict per point (see :func:`measure`); ``claims``: :class:`Claim` per claim and
     formulation; ``paths``: name -> written file (empty until written);
     ``sensitivity``: :class:`SensitivityTable` or None; ``printed``: dict with ``rows``,
-    ``config`` and ``drag`` (see :func:`drag_check`) or None; ``mirror``: the turn-right check.
+    ``config`` and ``drag`` (see :func:`drag_check`) or None; ``mirror``: the turn-right check;
+    ``inertia``: :func:`paper_inertia_readings` (when the paper formulation is run).
     """
     config: Config
     frequencies: tuple
@@ -88,6 +89,7 @@ class ReproduceResult:
     sensitivity: SensitivityTable | None = None
     printed: dict | None = None
     mirror: dict | None = None
+    inertia: list | None = None
     data: list | None = None
     data_loader: str = ""
     notes: list = field(default_factory=list)
@@ -115,6 +117,28 @@ def _mirror_check(config, frequency, formulation, left_row, bar):
     for q in ("turn_period_s", "turn_radius_m"):
         a, b = left_row[q], right[q]
         out[q] = None if a is None or b is None else abs(b - a) / abs(a)
+    return out
+
+
+def paper_inertia_readings(config: Config, frequency: float, bar) -> list[dict]:
+    """The paper formulation's two readings of the segment inertia (docs/model.md §5.4,
+    ``fins.paper_segment_inertia``) side by side at one frequency: steady speed, turning
+    period and radius, with the config's fin added mass and with Eq. (27)'s (the masses of
+    the paper's printed reading)."""
+    out = []
+    for am in dict.fromkeys((config.fins.added_mass_model, "eq27")):
+        row = {"added_mass_model": am, "frequency_hz": frequency}
+        for reading in ("lumped", "structural"):
+            cfg = config.replace({"fins.added_mass_model": am,
+                                  "fins.paper_segment_inertia": reading})
+            for mode in EXPERIMENT_MODES:
+                bar.set_postfix_str(f"segment inertia: {reading}, {am}, {mode}")
+                m = measure(cfg, mode, frequency, "paper")
+                bar.update(1)
+                for q in ("speed_m_s", "turn_period_s", "turn_radius_m"):
+                    if m[q] is not None:
+                        row[f"{q} ({reading})"] = m[q]
+        out.append(row)
     return out
 
 
@@ -148,7 +172,9 @@ def reproduce(config: Config, frequencies=None, formulations=FORMULATIONS, data=
     n_modes = len(EXPERIMENT_MODES)
     total = (n_modes * len(formulations) * len(frequencies) + 1
              + (0 if already_printed else n_modes * len(formulations) * len(printed_freqs))
-             + (n_modes * (1 + 2 * len(sens_params)) if sens_params else 0))
+             + (n_modes * (1 + 2 * len(sens_params)) if sens_params else 0)
+             + (4 * n_modes * (1 if config.fins.added_mass_model == "eq27" else 2)
+                if "paper" in formulations else 0))
     bar = progress_bar(progress, total, "pecfin reproduce")
     notes = []
     try:
@@ -177,6 +203,8 @@ def reproduce(config: Config, frequencies=None, formulations=FORMULATIONS, data=
             printed_out = {"config": p_cfg, "rows": p_rows, "drag": drag,
                            "already_printed": already_printed,
                            "claims": check_claims(p_rows, config.body.length, formulations)}
+        inertia = (paper_inertia_readings(config, ref, bar) if "paper" in formulations
+                   else None)
         sens = None
         if sens_params:
             sens = sensitivities(config, REFERENCE_FREQUENCY, formulations[0],
@@ -190,7 +218,7 @@ def reproduce(config: Config, frequencies=None, formulations=FORMULATIONS, data=
                          + "; ".join(r["notes"]))
     res = ReproduceResult(config=config, frequencies=frequencies, formulations=formulations,
                           rows=rows, claims=claims, sensitivity=sens, printed=printed_out,
-                          mirror=mirror, data=data, data_loader=loader, notes=notes,
+                          mirror=mirror, inertia=inertia, data=data, data_loader=loader, notes=notes,
                           command=command)
     res.wall_s = time.perf_counter() - start
     return res
