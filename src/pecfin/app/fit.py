@@ -45,6 +45,16 @@ def cli_main(args, config: Config) -> int:
     failed, 2 for bad input."""
     def progress(msg):
         print(msg, file=sys.stderr, flush=True)
+    flags = ((getattr(args, "max_evals", 30), "--max-evals", "a whole number >= 1",
+              lambda v: v >= 1),
+             (getattr(args, "model_noise", None), "--model-noise", "a relative noise in [0, 1)",
+              lambda v: v is None or 0.0 <= v < 1.0),
+             (getattr(args, "diff_step", DIFF_STEP), "--diff-step", "a relative step in (0, 1)",
+              lambda v: 0.0 < v < 1.0))
+    for value, flag, allowed, ok in flags:           # before the first model run
+        if not ok(value):
+            print(f"pecfin fit: error: {flag} = {value!r}: {allowed}", file=sys.stderr)
+            return 2
     try:
         rows = load_data(args.data)
         res = fit(config, rows, args.params, formulation=getattr(args, "formulation", None),

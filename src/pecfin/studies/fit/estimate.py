@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import inspect
 import math
+import numbers
 from dataclasses import dataclass
 from typing import Callable
 
@@ -73,8 +74,19 @@ def fit(config: Config, data, params=("C_D", "C_L", "C_M"), *, formulation: str 
                           "(by the residual variance)")
     if not 0.0 < confidence < 1.0:
         raise ConfigError("confidence", confidence, "a level between 0 and 1, e.g. 0.95")
-    if not (isinstance(diff_step, (int, float)) and 0.0 < diff_step < 1.0):
+    if not (isinstance(diff_step, numbers.Real) and 0.0 < diff_step < 1.0):
         raise ConfigError("diff_step", diff_step, "a relative step between 0 and 1")
+    # every argument is checked before the first model run
+    if isinstance(max_nfev, bool) or not isinstance(max_nfev, numbers.Integral) or max_nfev < 1:
+        raise ConfigError("max_nfev", max_nfev, "a whole number of model evaluations >= 1")
+    if model_noise is not None and not (isinstance(model_noise, numbers.Real)
+                                        and 0.0 <= model_noise < 1.0):
+        raise ConfigError("model_noise", model_noise,
+                          "a relative noise level in [0, 1), or None to measure it")
+    for name, value in (("step_tol", step_tol), ("rse_limit", rse_limit),
+                        ("rank_rtol", rank_rtol)):
+        if not (isinstance(value, numbers.Real) and 0.0 < value < math.inf):
+            raise ConfigError(name, value, "a positive finite number")
     rows = as_rows(data)
     names = parse_params(params)
     if formulation is not None:
