@@ -25,6 +25,7 @@ import numpy as np
 import tomli_w
 
 from pecfin.errors import ConfigError
+from pecfin.inputs import read_user_file
 from pecfin.vocabulary import FORMULATIONS, MODE_NAMES
 
 
@@ -136,6 +137,11 @@ class Actuation:
                           lo=-85.0, hi=85.0)
     idle_angle: float = _p(0.0, "deg", "angle of the fin held still while turning: the servo's "
                            "neutral, normal to the body (paper: not stated)", lo=-85.0, hi=85.0)
+    servo_max_rate: float = _p(10.5, "rad/s", "the servo's top speed: 0.10 s/60 deg, a standard "
+                               "hobby servo at 6 V (paper: not stated); the strokes peak at "
+                               "pi f (power_end - power_start), 9.9 rad/s at 2 Hz for +-45 deg, "
+                               "and every profile is checked against it",
+                               lo=0.0, lo_open=True, hi=1.0e4)
 
 
 @dataclass(frozen=True)
@@ -325,15 +331,11 @@ def from_dict(data: dict, name: str = "custom", base: Config | None = None) -> C
 
 def load_config(path, base: Config | None = None) -> Config:
     """Read a TOML file; keys not given keep the values of ``base`` (default: the defaults)."""
+    text = read_user_file(path, "config")
     try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise ConfigError("config", str(path), "an existing TOML file") from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError("config", str(path), f"valid TOML ({exc})") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError("config", str(path), f"a readable UTF-8 TOML file ({exc})") from None
     return from_dict(data, name=str(path), base=base)
 
 
@@ -462,6 +464,13 @@ def validate(cfg: Config) -> None:
         raise ConfigError("actuation.power_end", act.power_end,
                           f"must exceed actuation.power_start = {act.power_start:g} deg "
                           "(the power stroke moves the tip aft)")
+    stroke = math.radians(act.power_end - act.power_start)
+    peak = math.pi * act.frequency * stroke / min(1.0, act.recovery_ratio)   # D11
+    if peak > act.servo_max_rate:
+        f_max = act.servo_max_rate * min(1.0, act.recovery_ratio) / (math.pi * stroke)
+        raise ConfigError("actuation.frequency", act.frequency,
+                          f"at most {f_max:.4g} Hz: the strokes' peak servo rate {peak:.4g} rad/s "
+                          f"must not exceed actuation.servo_max_rate = {act.servo_max_rate:g} rad/s")
     aspect = max(am.ellipsoid_length, am.ellipsoid_diameter) / min(am.ellipsoid_length,
                                                                   am.ellipsoid_diameter)
     if aspect > 100.0:

@@ -17,6 +17,7 @@ import numpy as np
 from pecfin._jit import jit, jit_inline
 from pecfin.physics.layout import PART, ROBOT
 from pecfin.errors import ConfigError
+from pecfin.inputs import read_user_file
 
 #: a fin turned this far from its neutral lies along the hull (docs/model.md D3) [deg]
 FOLD_ANGLE_DEG = 85.0
@@ -119,12 +120,9 @@ class SampledProfile:
     def from_csv(cls, path):
         """Read columns ``time_s, left_deg, right_deg`` (header row required; lines starting
         with ``#`` are comments)."""
-        try:
-            with open(path, newline="", encoding="utf-8") as fh:
-                rows = list(csv.DictReader((line for line in fh if not line.lstrip().startswith("#")),
-                                           skipinitialspace=True))
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ConfigError("profile", str(path), f"a readable CSV file ({exc})") from None
+        lines = read_user_file(path, "profile").splitlines()
+        rows = list(csv.DictReader((ln for ln in lines if not ln.lstrip().startswith("#")),
+                                   skipinitialspace=True))
         need = ("time_s", "left_deg", "right_deg")
         if not rows or any(c not in rows[0] for c in need):
             raise ConfigError("profile", str(path), f"a CSV with the columns {', '.join(need)}")

@@ -98,16 +98,22 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
                 or np.any(np.diff(t_out) <= 0) or t_out[0] != t0:
             raise ConfigError("t_eval", f"{t_out.size} times", f"finite, increasing times "
                               f"starting at t0 = {t0:g} s")
-    _check_profile(model.profile, float(t_out[0]), float(t_out[-1]))
+    _check_profile(model.profile, float(t_out[0]), float(t_out[-1]),
+                   config.actuation.servo_max_rate)
     if sim.solver == "radau5" and not isinstance(model.profile, CallableProfile):
         return _integrate_compiled(model, y0, t_out, sim)
     return _integrate_scipy(model, y0, t_out, sim)
 
 
-def _check_profile(profile, t0: float, t1: float) -> None:
-    """A sampled profile must cover the run (it is not extended silently); a callable's first
-    value must be two finite angles."""
+def _check_profile(profile, t0: float, t1: float, max_rate: float) -> None:
+    """A sampled profile must cover the run (it is not extended silently) and stay within the
+    servo's top speed; a callable's first value must be two finite angles."""
     if isinstance(profile, SampledProfile):
+        rate = profile.peak_rate()
+        if rate > max_rate * (1 + 1e-9):
+            raise ConfigError(profile.name, f"peak servo rate {rate:.4g} rad/s",
+                              f"rates up to actuation.servo_max_rate = {max_rate:g} rad/s "
+                              "(space the samples further apart or raise the limit)")
         lo, hi = float(profile.t[0]), float(profile.t[-1])
         tol = 1e-9 * max(abs(t1), 1.0)
         if t0 < lo - tol or t1 > hi + tol:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from pecfin.errors import ConfigError
+from pecfin.inputs import read_user_file
 from pecfin.vocabulary import MODE_NAMES, QUANTITIES, modes_of
 
 #: The columns a data file must have.
@@ -86,13 +87,7 @@ def load_data(path) -> list[DataRow]:
     :class:`~pecfin.ConfigError` naming the file, row and column of the first problem.
     """
     path = str(path)
-    try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            lines = fh.read().splitlines()
-    except FileNotFoundError:
-        raise ConfigError("data", path, "an existing CSV file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError("data", path, f"a readable UTF-8 CSV file ({exc})") from None
+    lines = read_user_file(path, "data").splitlines()
     numbered = [(i + 1, ln) for i, ln in enumerate(lines)
                 if ln.strip() and not ln.lstrip().startswith("#")]
     if not numbered:
