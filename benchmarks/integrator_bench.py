@@ -1,4 +1,4 @@
-"""Speed of pecfin.solve.integrator.solve against scipy's solve_ivp (Radau, BDF).
+"""Speed of pecfin.solve.radau.solve against scipy's solve_ivp (Radau, BDF).
 
 Both integrate the same numba-compiled right-hand sides, at the same
 tolerances, with the same dense output times; all ratios are measured in the
@@ -23,7 +23,7 @@ from numba import njit
 from scipy.integrate import solve_ivp
 
 from pecfin.physics.actuation import stroke as servo_stroke
-from pecfin.solve.integrator import solve
+from pecfin.solve.radau import solve
 
 
 @njit

@@ -52,7 +52,7 @@ def time_split(cfg, T, repeat=7):
 
     from pecfin.physics import layout as L
     from pecfin.physics.dynamics import rhs
-    from pecfin.solve.integrator import solve
+    from pecfin.solve.radau import solve
     from pecfin.model.build import build_model
     from pecfin.solve.simulate import absolute_tolerances, output_times, stroke_switch_times
 

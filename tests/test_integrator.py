@@ -1,4 +1,4 @@
-"""Tests of pecfin.solve.integrator (compiled Radau IIA(5)).
+"""Tests of pecfin.solve.radau (compiled Radau IIA(5)).
 
 Reference solutions: closed forms where they exist, otherwise scipy's
 solve_ivp(method="Radau") at rtol 1e-10.  Every bound below was set from the
@@ -12,7 +12,7 @@ from numba import njit
 from scipy.integrate import solve_ivp
 
 from pecfin.physics.actuation import stroke as servo_stroke
-from pecfin.solve.integrator import STATS_FIELDS, solve, solve_batch
+from pecfin.solve.radau import STATS_FIELDS, solve, solve_batch
 
 N_STEPS, N_REJ, N_RHS, N_JAC, N_LU = range(5)
 assert STATS_FIELDS == ("n_steps", "n_rejected", "n_rhs", "n_jac", "n_lu")
@@ -339,7 +339,7 @@ def test_solve_batch_equals_serial():
 # --------------------------------------------------------------------------
 def _structured_matrix(rng, n, struct):
     """A random Jacobian with the structure ``struct`` declares."""
-    from pecfin.solve.integrator import _split_structure
+    from pecfin.solve.radau.linalg import split_structure as _split_structure
     core, pos, vel, vloc, quad, cols = _split_structure(struct, n)
     J = rng.normal(size=(n, n))
     J[pos, :] = 0.0
@@ -357,8 +357,10 @@ def _structured_matrix(rng, n, struct):
 ])
 def test_structured_solve_equals_dense_solve(struct):
     """Block elimination gives the solution of the full (c I - J) x = b, real and complex."""
-    from pecfin.solve.integrator import (_build_matrices, _lu_factor, _split_structure,
-                                   _structured_solve)
+    from pecfin.solve.radau.linalg import (build_matrices as _build_matrices,
+                                           lu_factor as _lu_factor,
+                                           split_structure as _split_structure,
+                                           structured_solve as _structured_solve)
     rng = np.random.default_rng(3)
     n = 8 if struct.size != 9 else 6
     core, pos, vel, vloc, quad, cols = _split_structure(struct, n)
@@ -368,7 +370,7 @@ def test_structured_solve_equals_dense_solve(struct):
     e1, e2 = np.empty((m, m)), np.empty((m, m), complex)
     q1, q2 = np.empty((nq, nq)), np.empty((nq, nq), complex)
     _build_matrices(J, h, e1, e2, q1, q2, core, pos, vloc, quad)
-    from pecfin.solve.integrator import _ALPH, _BETA, _MU_R
+    from pecfin.solve.radau.tableau import ALPHA as _ALPH, BETA as _BETA, GAMMA as _MU_R
     for c, e, q, dt in ((_MU_R / h, e1, q1, float), (complex(_ALPH / h, -_BETA / h), e2, q2, complex)):
         piv, qpiv = np.empty(m, np.int64), np.empty(nq, np.int64)
         assert _lu_factor(e, piv) == 0 and _lu_factor(q, qpiv) == 0
@@ -386,7 +388,7 @@ def test_structure_matches_pecfin_rhs():
     import pecfin
     from pecfin.physics import layout as L
     from pecfin.physics.dynamics import rhs
-    from pecfin.solve.integrator import _split_structure
+    from pecfin.solve.radau.linalg import split_structure as _split_structure
     from pecfin.model.build import build_model
     rng = np.random.default_rng(5)
     for form in ("coupled", "paper"):

@@ -22,7 +22,7 @@ MOVED = {
     "pecfin.hydro.body_forces": "pecfin.physics.hydro.body_forces",
     "pecfin.config": "pecfin.model.config",
     "pecfin.presets": "pecfin.model.presets",
-    "pecfin.integrator": "pecfin.solve.integrator",
+    "pecfin.integrator": "pecfin.solve.radau",
     "pecfin.batch": "pecfin.solve.batch",
     "pecfin.metrics": "pecfin.solve.metrics",
     "pecfin.stability": "pecfin.analysis.stability",

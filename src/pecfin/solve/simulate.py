@@ -16,7 +16,7 @@ from pecfin.physics import layout as L
 from pecfin.physics.actuation import CallableProfile, SampledProfile
 from pecfin.model.config import Config
 from pecfin.physics.dynamics import evaluate, jacobian, rhs
-from pecfin.solve.integrator import solve as _radau_solve
+from pecfin.solve.radau import solve as _radau_solve
 from pecfin.errors import ConfigError, SimulationError
 from pecfin.model.build import build_model
 from pecfin.solve.result import SimulationResult
@@ -115,7 +115,7 @@ def stroke_switch_times(model, t0: float, t1: float) -> np.ndarray:
     return s[(s > t0) & (s < t1)]
 
 
-#: the compiled solver's status codes (pecfin.solve.integrator.solve)
+#: the compiled solver's status codes (pecfin.solve.radau.solve)
 _STATUS = {1: "too many steps (the run is stiffer than its tolerances allow)",
            2: "step size collapsed", 3: "non-finite state or derivative"}
 MAX_STEPS = 50_000_000           # batch kernel's cap; single runs use max_steps_for(duration)

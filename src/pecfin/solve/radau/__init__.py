@@ -1,0 +1,385 @@
+"""Compiled adaptive implicit integrator for the stiff fish/fin ODEs.
+
+The whole integration loop runs inside numba: stepping, Newton iterations,
+the finite-difference Jacobian, the LU factorisations and the dense output.
+The right-hand side is an ``@njit`` function passed as the first argument::
+
+    @njit
+    def rhs(t, y, p):          # y: float64[::1] (n), p: float64[::1]
+        return dydt            # a NEW C-contiguous float64[n] array
+
+    status, y_out, stats, t_last, y_last = solve(rhs, t0, y0, t_out, p, rtol, atol,
+                                                 h0, max_steps[, t_stops, struct])
+    # B problems (rows of P and of y0; t0, t_out, t_stops shared or one per problem),
+    # in parallel threads:
+    status, y_out, stats, t_last, y_last = solve_batch(rhs, t0, y0, t_out, P, rtol, atol,
+                                                       h0, max_steps[, t_stops, struct])
+
+See :func:`solve` and :func:`solve_batch` for the arguments and the return tuples.
+
+Layout
+------
+As SciPy's ``integrate/_ivp`` (one solver, its helpers apart) and diffrax (the
+tableau as data): :mod:`~pecfin.solve.radau.tableau` holds the coefficients and
+the step-control constants, :mod:`~pecfin.solve.radau.linalg` the LU routines,
+the structured Newton-system solve and the norms,
+:mod:`~pecfin.solve.radau.stages` the stages of a step (Newton iteration, error
+estimate, step-size proposal, dense output, start-up),
+:mod:`~pecfin.solve.radau.core` the stepping loop ``radau5``, and this module
+the checked Python entry points and their two compiled kernels.
+
+Method
+------
+Radau IIA of order 5 (3-stage collocation at the Radau points), following
+Hairer's RADAU5 [HW]_ (Sec. IV.8), with the changes listed below.
+
+* **Stability.**  Radau IIA is L-stable and stiffly accurate (R(inf) = 0): the
+  fin's fast, real, heavily damped modes (eigenvalues to about -1e6 while the
+  steps are ~1e-5..1e-2 s, h*lambda up to -1e4) are damped and do not ring;
+  the stiffly accurate last stage avoids order reduction in y.
+* **Order and error estimate.**  Order 5 at the step points (stage order 3).
+  The local error is estimated with Hairer's embedded order-3 formula
+  filtered through (I - h*gamma0*J)^-1 (bounded for stiff components),
+  refined once with an extra rhs call on the first step, after a rejection
+  and after a stop.
+* **Linear algebra.**  The 3n x 3n Newton matrix is block-diagonalised
+  (A^-1 = T Lambda T^-1): one real n x n system (gamma/h I - J) and one
+  complex one ((alpha - i beta)/h I - J).  With a ``struct`` (positions whose
+  rate is exactly a velocity state, and quadratures nothing else depends on:
+  for a fish, the fin angles and X, Y, psi, energies) each is solved by block
+  elimination (:func:`~pecfin.solve.radau.linalg.structured_solve`): only the core (velocities and the
+  rest) is LU-factorised, and the quadratures get their own small system;
+  for pecfin's 22 states that is 9 + 7 instead of 22 unknowns, an LU pair in
+  1.5 us instead of 5 us.  The factorisations are the small compiled
+  partial-pivoting routines below.  The result equals the dense solve.
+* **Newton.**  Simplified Newton with Hairer's convergence-rate control
+  (theta, faccon, predicted divergence -> smaller step); starting values are
+  extrapolated from the previous step's collocation polynomial.  Stopping
+  test: predicted remaining error <= 0.03 of the tolerance (RADAU5:
+  min(0.03, sqrt(rtol)), which costs ~40 % more rhs calls at rtol 1e-6 for the
+  same accuracy).
+* **Jacobian and LU reuse.**  The Jacobian (forward differences, one rhs call
+  per column that is not ``inert``, increments sqrt(eps*max(1e-5, |y_j|))) is
+  computed once and recomputed only when the Newton contraction factor theta
+  of the last step exceeded ``_THET = 0.3`` (RADAU5 default 0.001, which
+  recomputes it almost every step on the nonlinear fin problem; on 8 fin runs
+  from rest 0.1 recomputed it every ~9 steps, 0.3 every ~45, for 15 % fewer
+  rhs calls and the same accuracy), or after a Newton failure with a stale
+  Jacobian.  An error-test rejection with good
+  Newton convergence only refactorises (RADAU5 recomputes J there too).  The
+  LU factors are kept, and the step size left unchanged, while the proposed
+  change h_new/h lies in [``_QUOT1``, ``_QUOT2``] = [0.9, 1.5] (RADAU5:
+  [1, 1.2]; on pecfin's runs [1, 1.2] takes 5 % fewer steps but as many rhs
+  calls, and more LUs).  A linear problem uses a single Jacobian.
+* **Step size.**  Gustafsson's predictive controller [G]_ (RADAU5 default),
+  safety factor depending on the Newton iterations, 1/5 <= h_new/h <= 8;
+  the predictive formula is skipped for the first step after a rejection or
+  a stop (it would shrink the step again after a forced reduction).
+* **Stops** (``t_stops``, optional).  Times where the rhs is not smooth, such
+  as servo stroke changes (the forcing is C1 only).  Steps end exactly on
+  them.  A jump of the forcing's second derivative kicks the fast, stiff
+  modes; their transients must be resolved, and the first accepted step after
+  a stop is small.  The integrator remembers it (times the controller's growth
+  factor, at most 2) and starts the step after the next stop with it, instead
+  of finding it anew by ~7 rejections per stop.  For periodic strokes this
+  halves the work; without ``t_stops`` the steps crossing a stroke change are
+  rejected until they are small enough, which is correct but slower.
+* **Dense output.**  The collocation polynomial of each accepted step (cubic
+  through y_old, the stages and y_new; order 3, exact at the step end).  Every
+  output time inside an accepted step is filled from it: steps are never
+  shortened for outputs, only the last one is clipped to ``t_out[-1]``.
+
+Why Radau IIA(5) and not an ESDIRK or a Rosenbrock-W method: at rtol 1e-6 and
+tighter (the convergence checks go to 1e-9) the order-5 method takes the
+fewest steps; with the fin's stiffness linear in the velocities, simplified
+Newton converges in 1-3 iterations with a Jacobian reused over ~100 steps,
+so a step costs ~3-9 rhs calls and 2-6 triangular solves, and LUs are needed
+only when h changes.  A Rosenbrock method needs an LU at every step and an
+exact (or W-method-tolerant) Jacobian; an ESDIRK needs 5 sequential implicit
+stage solves per step at order 4 (one real LU, cheaper, but ~1.5-2x the steps
+at rtol <= 1e-6).  Measured numbers: ``benchmarks/integrator_bench.py``.
+
+Tolerances
+----------
+``rtol`` (scalar) and ``atol`` (scalar or float64[n]); the step is accepted
+when the RMS over the components of err_i / (atol_i + rtol*|y_i|) is <= 1.
+They are used as given (RADAU5 first maps rtol to 0.1*rtol**(2/3), which makes
+the run ~2x cheaper but the global error ~10-20x rtol on the fin problems):
+here the global error is about rtol or below (tests), and it converges as
+rtol decreases.
+
+Status codes
+------------
+0 success; 1 ``max_steps`` attempted steps (accepted + rejected) reached;
+2 step size below 1e-14*max(|t|, |t_out[-1]-t0|) (or below the rounding level
+of t); 3 non-finite value in the state or its derivative at an accepted
+point or at t0, or the step collapsed because the rhs kept returning
+non-finite values.  On failure the outputs not reached stay NaN and
+``t_last``/``y_last`` are the last accepted time and state.
+
+Compilation and caching
+-----------------------
+The rhs is passed to the core as a first-class function (a function pointer
+of the fixed signature ``RHS_SIGNATURE``), so the core, the one kernel behind
+``solve`` and the ``solve_batch`` kernel are compiled once for all rhs and
+cached with ``cache=True`` (numba's cache directory; pecfin sets
+NUMBA_CACHE_DIR before numba is imported, :mod:`pecfin._jit`).  ``solve``'s
+kernel is compiled at import (cold cache: ~10-20 s once; warm: < 1 s), the
+batch kernel on its first use (cold: ~10 s).  A new rhs costs only its own
+compilation (~0.2 s).  ``solve`` and ``solve_batch`` are Python functions that
+check and convert their arguments; the rhs must return a C-contiguous float64
+array (``np.empty``, arithmetic on such arrays: fine; a slice such as
+``y[::2]``: not).  Many problems go through ``solve_batch`` (as
+:mod:`pecfin.solve.batch` does); from ``@njit`` code call
+:func:`~pecfin.solve.radau.core.radau5` itself.  The core and its helpers use
+fast-math flags that keep NaN and inf semantics (contraction, reciprocals,
+reassociation), since failures are detected by them.
+
+References
+----------
+.. [HW] E. Hairer, G. Wanner, *Solving Ordinary Differential Equations II.
+   Stiff and Differential-Algebraic Problems*, 2nd ed., Springer 1996,
+   Sec. IV.8, and their Fortran code RADAU5.
+.. [G] K. Gustafsson, "Control-theoretic techniques for stepsize selection
+   in implicit Runge-Kutta methods", ACM TOMS 20 (1994) 496-517.
+"""
+
+import numpy as np
+from numba import njit, prange, types
+
+from pecfin.solve.radau.core import RHS_SIGNATURE, RHS_TYPE, radau5
+
+__all__ = ["solve", "solve_batch", "STATUS_MESSAGES", "STATS_FIELDS", "RHS_SIGNATURE"]
+
+STATUS_MESSAGES = {
+    0: "success",
+    1: "maximum number of steps reached",
+    2: "step size became too small",
+    3: "non-finite value in the state or its derivative",
+}
+STATS_FIELDS = ("n_steps", "n_rejected", "n_rhs", "n_jac", "n_lu")
+
+
+# --- argument checks ---------------------------------------------------------------------------
+def _check_structure(struct, n):
+    """The structure array of :func:`solve`, checked: int64, indices in range, positions,
+    velocities and quadratures disjoint."""
+    if struct is None:
+        return np.empty(0, dtype=np.int64)
+    s = np.ascontiguousarray(struct, dtype=np.int64).reshape(-1)
+    if s.size == 0:
+        return s
+    if s.size < 3 or np.any(s[:3] < 0) or s.size != 3 + 2 * s[0] + s[1] + s[2]:
+        raise ValueError("struct must be [n_pos, n_quad, n_inert, pos..., vel..., quad..., "
+                         "inert...]")
+    idx = s[3:]
+    if np.any(idx < 0) or np.any(idx >= n):
+        raise ValueError(f"struct indices must lie in [0, {n})")
+    parts = s[3:3 + 2 * s[0] + s[1]]
+    if np.unique(parts).size != parts.size:
+        raise ValueError("struct: positions, velocities and quadratures must be distinct states")
+    return s
+
+
+def _check_times(t0, t_out):
+    if t_out.shape[0] < 1:
+        raise ValueError("t_out must hold at least one time")
+    if not (t_out[0] >= t0):
+        raise ValueError("t_out[0] must be >= t0")
+    if np.any(np.diff(t_out) < 0.0) or np.any(np.isnan(t_out)):
+        raise ValueError("t_out must be non-decreasing")
+
+
+def _times(t_out):
+    return np.ascontiguousarray(t_out, dtype=np.float64).reshape(-1)
+
+
+def _stops(t_stops):
+    return np.empty(0) if t_stops is None else np.sort(
+        np.asarray(t_stops, dtype=np.float64).reshape(-1))
+
+
+def _tolerances(rtol, atol, n):
+    """rtol as a float and atol as a writable float64[n], checked."""
+    if not (rtol > 0.0):
+        raise ValueError("rtol must be > 0")
+    atolv = np.array(np.broadcast_to(np.asarray(atol, dtype=np.float64), (n,)))
+    if not np.all(atolv >= 0.0):
+        raise ValueError("atol must be >= 0")
+    return float(rtol), atolv
+
+
+def _per_problem(x, nb):
+    """``x`` as one 1-D array per problem: ``x`` is either one array-like for all ``nb``
+    problems or a sequence of ``nb`` 1-D array-likes."""
+    if len(x) > 0 and np.ndim(x[0]) == 1:
+        if len(x) != nb:
+            raise ValueError(f"expected one array per problem ({nb}), got {len(x)}")
+        return list(x)
+    return [x] * nb
+
+
+def _padded(rows):
+    """Rows of different lengths as one C-contiguous [len(rows), max(1, longest)] array
+    (zero-padded) and the length of each."""
+    counts = np.array([r.shape[0] for r in rows], dtype=np.int64)
+    out = np.zeros((len(rows), max(1, counts.max(initial=0))))
+    for i, r in enumerate(rows):
+        out[i, :r.shape[0]] = r
+    return out, counts
+
+
+# --- single problem ----------------------------------------------------------------------------
+_F64 = types.float64
+_I64 = types.int64
+_A1 = types.float64[::1]
+_A2 = types.float64[:, ::1]
+_IA1 = types.int64[::1]
+
+
+@njit((RHS_TYPE, _F64, _A1, _A1, _A1, _F64, _A1, _F64, _I64, _A1, _IA1), cache=True)
+def _solve_kernel(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct):
+    y_out = np.full((t_out.shape[0], y0.shape[0]), np.nan)
+    stats = np.zeros(5, dtype=np.int64)
+    status, t_last, y_last = radau5(rhs, t0, y0.copy(), t_out, p, rtol, atol, h0, max_steps,
+                                    t_stops, struct, y_out, stats)
+    return status, y_out, stats, t_last, y_last.copy()
+
+
+def solve(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None, struct=None):
+    """Integrate y' = rhs(t, y, p) from (t0, y0) and sample it at ``t_out``.
+
+    A Python function around one compiled kernel (compiled once, then loaded from numba's
+    cache) that serves every rhs without recompilation.
+
+    Parameters
+    ----------
+    rhs : ``@njit`` function ``rhs(t, y, p) -> float64[n]`` returning a new
+        C-contiguous array; it is called through a function pointer of the
+        signature ``RHS_SIGNATURE`` = float64[::1](float64, float64[::1],
+        float64[::1]) (numba compiles that specialisation on first use).
+    t0 : float, initial time.
+    y0 : float64[::1] [n], initial state (not modified).
+    t_out : float64[m >= 1], non-decreasing output times with
+        ``t_out[0] >= t0``; the integration ends exactly at ``t_out[-1]``.
+    p : float64[::1], parameters passed through to ``rhs``.
+    rtol : float > 0, relative tolerance.
+    atol : float, or float64[n] (per component), >= 0.  The step is
+        accepted when the RMS over components of err_i / (atol_i +
+        rtol*|y_i|) is below 1 (err from the embedded order-3 estimator).
+    h0 : float, first trial step; ``<= 0`` chooses it automatically.
+    max_steps : int, maximum number of attempted steps (accepted + rejected).
+    t_stops : float64[k], optional.  Times inside (t0, t_out[-1]) where
+        the rhs is not smooth (e.g. stroke changes: the forcing's second
+        derivative jumps).  Steps end exactly on them and restart with the
+        step size that worked after the previous stop, which avoids most
+        of the rejections at such points.  Omit it for none.
+    struct : int64[3 + 2 n_pos + n_quad + n_inert], optional.  The structure
+        ``[n_pos, n_quad, n_inert, pos..., vel..., quad..., inert...]`` that makes
+        the Newton systems small (see :func:`~pecfin.solve.radau.linalg.structured_solve`):
+        ``y[pos[k]]' = y[vel[k]]`` exactly; no derivative outside ``quad`` depends on the
+        ``quad`` states; nothing depends on the ``inert`` states (their Jacobian
+        columns are zero and are not differenced).  Omit it for a dense system.
+        A wrong structure gives a wrong Newton matrix: slow convergence or
+        rejected steps, not a wrong solution beyond the tolerances.
+
+    Returns
+    -------
+    (status, y_out, stats, t_last, y_last) with
+
+    status : int
+        0 success, 1 ``max_steps`` reached, 2 step size too small
+        (< 1e-14*max(|t|, |t_out[-1]-t0|)), 3 non-finite value in the state
+        or in the derivative (also when the step collapsed on non-finite
+        rhs values).
+    y_out : float64[m, n]
+        Solution at ``t_out`` from the dense output (``y0`` exactly where
+        ``t_out == t0``, the step-end value exactly at ``t_out[-1]``); rows
+        not reached because of a failure are NaN.
+    stats : int64[5]
+        (n_steps accepted, n_rejected (error test + Newton failures), n_rhs
+        calls (Jacobian columns included), n_jac evaluations, n_lu
+        factorisations (each = one real + one complex LU)); see STATS_FIELDS.
+    t_last : float
+        ``t_out[-1]`` on success, else the time of the failure (the last
+        accepted point).
+    y_last : float64[n]
+        The state at ``t_last`` (a copy).
+    """
+    y0 = np.ascontiguousarray(y0, dtype=np.float64).reshape(-1)
+    t_out = _times(t_out)
+    rtol, atolv = _tolerances(rtol, atol, y0.shape[0])
+    _check_times(float(t0), t_out)
+    return _solve_kernel(rhs, float(t0), y0, t_out, np.ascontiguousarray(p, dtype=np.float64),
+                         rtol, atolv, float(h0), int(max_steps), _stops(t_stops),
+                         _check_structure(struct, y0.shape[0]))
+
+
+# --- many problems -----------------------------------------------------------------------------
+def _batch_kernel_py(rhs, t0, y0, t_out, n_out, p, rtol, atol, h0, max_steps, t_stops,
+                     n_stops, struct):
+    nb = y0.shape[0]
+    n = y0.shape[1]
+    status = np.zeros(nb, dtype=np.int64)
+    y_out = np.full((nb, t_out.shape[1], n), np.nan)
+    stats = np.zeros((nb, 5), dtype=np.int64)
+    t_last = np.empty(nb)
+    y_last = np.empty((nb, n))
+    for b in prange(nb):
+        st, tl, yl = radau5(rhs, t0[b], y0[b], t_out[b, :n_out[b]], p[b], rtol, atol, h0,
+                            max_steps, t_stops[b, :n_stops[b]], struct, y_out[b, :n_out[b]],
+                            stats[b])
+        status[b] = st
+        t_last[b] = tl
+        for i in range(n):
+            y_last[b, i] = yl[i]
+    return status, y_out, stats, t_last, y_last
+
+
+_BATCH_SIGNATURE = (RHS_TYPE, _A1, _A2, _A2, _IA1, _A2, _F64, _A1, _F64, _I64, _A2, _IA1, _IA1)
+# compiled (or loaded from the cache) on the first solve_batch call, not at import
+_batch_kernel = njit(parallel=True, cache=True)(_batch_kernel_py)
+
+
+def solve_batch(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None, struct=None):
+    """Run :func:`solve` on many independent problems in parallel (``numba.prange``).
+
+    A Python function around a compiled, cached ``parallel=True`` kernel.  Problem b has the
+    parameters ``p[b]``, the initial state ``y0[b]`` (or ``y0`` for all, if 1-D), the start
+    time ``t0[b]`` (or ``t0`` for all, if a float), the output times ``t_out[b]`` and the
+    stops ``t_stops[b]`` (or one 1-D ``t_out``/``t_stops`` for all); ``rtol``, ``atol``
+    (scalar or [n]), ``h0``, ``max_steps`` and ``struct`` are shared.  ``p`` is [B, k] or B
+    rows of different lengths, ``t_out`` and ``t_stops`` may be sequences of arrays of
+    different lengths: they are zero-padded to the longest row (each problem integrates
+    over its own times; the rhs sees its ``p`` row padded).  Threads: numba's
+    (``numba.set_num_threads``).
+
+    Returns ``(status int64[B], y_out float64[B, m, n], stats int64[B, 5],
+    t_last float64[B], y_last float64[B, n])``, m the longest output grid; row b is exactly
+    what ``solve(rhs, t0[b], y0[b], t_out[b], p[b], rtol, atol, h0, max_steps, t_stops[b],
+    struct)`` returns, its outputs in ``y_out[b, :len(t_out[b])]`` (the rows past them NaN).
+    """
+    if len(p) == 0 or np.ndim(p[0]) != 1:
+        raise ValueError("p must be [B, k] or a sequence of B 1-D arrays")
+    nb = len(p)
+    y0 = np.asarray(y0, dtype=np.float64)
+    if y0.ndim == 1:
+        y0 = np.array(np.broadcast_to(y0, (nb, y0.shape[0])))   # a writable copy per problem
+    y0 = np.ascontiguousarray(y0)
+    if y0.ndim != 2 or y0.shape[0] != nb:
+        raise ValueError("y0 must be [n] or [B, n] with B = len(p)")
+    t0 = np.array(np.broadcast_to(np.asarray(t0, dtype=np.float64), (nb,)))
+    times = [_times(t) for t in _per_problem(t_out, nb)]
+    for t0b, tb in zip(t0, times):
+        _check_times(t0b, tb)
+    stops = [_stops(s) for s in _per_problem([] if t_stops is None else t_stops, nb)]
+    rtol, atolv = _tolerances(rtol, atol, y0.shape[1])
+    s = _check_structure(struct, y0.shape[1])
+    P, _ = _padded([np.asarray(r, dtype=np.float64).reshape(-1) for r in p])
+    T, n_out = _padded(times)
+    S, n_stops = _padded(stops)
+    if not _batch_kernel.signatures:
+        _batch_kernel.compile(_BATCH_SIGNATURE)
+        _batch_kernel.disable_compile()
+    return _batch_kernel(rhs, t0, y0, T, n_out, P, rtol, atolv, float(h0), int(max_steps), S,
+                         n_stops, s)
