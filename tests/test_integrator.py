@@ -334,6 +334,52 @@ def test_solve_batch_equals_serial():
     assert not np.array_equal(y_out[0], y_out[1])
 
 
+def test_solve_batch_per_problem_times_stops_and_rows_equal_single_solves():
+    """Problems with their own start time, output grid and stops (of different lengths) and
+    p rows of different lengths: each row is bitwise its single solve, NaN past its grid."""
+    struct = np.array([2, 0, 0, 0, 2, 1, 3], dtype=np.int64)
+    t0s = [0.0, 0.35, 1.0]
+    grids = [np.linspace(0.0, 2.0, 21), np.linspace(0.35, 1.5, 7), np.array([1.0, 1.2, 3.0])]
+    stops = [CHAIN_STOPS[CHAIN_STOPS < 2.0], np.empty(0), CHAIN_STOPS]
+    ps = [CHAIN_P, CHAIN_P * np.array([1, 1, 2, 1, 1, 1, 1, 0.5, 1.5]),
+          np.append(CHAIN_P * np.array([2, 1, 1, 1, 3, 1, 1, 1, 0.7]), [7.0, 8.0])]
+    y0s = np.array([CHAIN_Y0, CHAIN_Y0 * 0.5, CHAIN_Y0])
+    st, y_out, stats, t_last, y_last = solve_batch(chain_rhs, np.array(t0s), y0s, grids, ps,
+                                                   1e-6, 1e-8, 0.0, 100_000, stops, struct)
+    assert y_out.shape == (3, 21, 4)
+    for b in range(3):
+        one = solve(chain_rhs, t0s[b], y0s[b], grids[b], ps[b], 1e-6, 1e-8, 0.0, 100_000,
+                    stops[b], struct)
+        m = grids[b].size
+        assert st[b] == one[0] == 0
+        np.testing.assert_array_equal(y_out[b, :m], one[1])
+        assert np.all(np.isnan(y_out[b, m:]))
+        np.testing.assert_array_equal(stats[b], one[2])
+        assert t_last[b] == one[3] == grids[b][-1]
+        np.testing.assert_array_equal(y_last[b], one[4])
+    with pytest.raises(ValueError):         # one grid per problem, or one for all
+        solve_batch(chain_rhs, 0.0, y0s, grids[:2], ps, 1e-6, 1e-8, 0.0, 100)
+    with pytest.raises(ValueError):         # each grid starts at its problem's t0
+        solve_batch(chain_rhs, 0.5, y0s, grids, ps, 1e-6, 1e-8, 0.0, 100)
+
+
+def test_tableau_is_radau_iia5():
+    """T and T^-1 block-diagonalise A^-1 with the eigenvalues gamma, alpha -/+ i beta; the
+    nodes are A's row sums and the method is stiffly accurate (b = A's last row, c3 = 1)."""
+    from pecfin.solve.radau import tableau as tb
+    lam = np.array([[tb.GAMMA, 0.0, 0.0], [0.0, tb.ALPHA, tb.BETA], [0.0, -tb.BETA, tb.ALPHA]])
+    np.testing.assert_allclose(tb.TI @ np.linalg.inv(tb.A) @ tb.T, lam, atol=1e-14 * 4)
+    np.testing.assert_allclose(tb.TI @ tb.T, np.eye(3), atol=1e-15 * 4)
+    np.testing.assert_allclose(tb.A.sum(axis=1), tb.C, rtol=1e-15, atol=1e-16)
+    assert tb.C[2] == 1.0
+    # order 5 at the nodes: b integrates t^k exactly for k <= 4, and (stage order 3)
+    # A integrates t^k up to each node for k <= 2
+    for k in range(5):
+        assert abs(tb.A[2] @ tb.C ** k - 1.0 / (k + 1)) < 1e-15
+    for k in range(3):
+        np.testing.assert_allclose(tb.A @ tb.C ** k, tb.C ** (k + 1) / (k + 1), rtol=1e-14)
+
+
 # --------------------------------------------------------------------------
 # structured Newton systems
 # --------------------------------------------------------------------------
