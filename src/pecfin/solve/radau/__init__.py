@@ -61,14 +61,14 @@ Hairer's RADAU5 [HW]_ (Sec. IV.8), with the changes listed below.
 * **Jacobian and LU reuse.**  The Jacobian (forward differences, one rhs call
   per column that is not ``inert``, increments sqrt(eps*max(1e-5, |y_j|))) is
   computed once and recomputed only when the Newton contraction factor theta
-  of the last step exceeded ``_THET = 0.3`` (RADAU5 default 0.001, which
+  of the last step exceeded ``THET = 0.3`` (RADAU5 default 0.001, which
   recomputes it almost every step on the nonlinear fin problem; on 8 fin runs
   from rest 0.1 recomputed it every ~9 steps, 0.3 every ~45, for 15 % fewer
   rhs calls and the same accuracy), or after a Newton failure with a stale
   Jacobian.  An error-test rejection with good
   Newton convergence only refactorises (RADAU5 recomputes J there too).  The
   LU factors are kept, and the step size left unchanged, while the proposed
-  change h_new/h lies in [``_QUOT1``, ``_QUOT2``] = [0.9, 1.5] (RADAU5:
+  change h_new/h lies in [``QUOT1``, ``QUOT2``] = [0.9, 1.5] (RADAU5:
   [1, 1.2]; on pecfin's runs [1, 1.2] takes 5 % fewer steps but as many rhs
   calls, and more LUs).  A linear problem uses a single Jacobian.
 * **Step size.**  Gustafsson's predictive controller [G]_ (RADAU5 default),

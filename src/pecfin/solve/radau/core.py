@@ -13,11 +13,13 @@ import numpy as np
 from numba import njit, types
 
 from pecfin._jit import FASTMATH
-from pecfin.solve.radau.linalg import all_finite, factorize, split_structure
+from pecfin.solve.radau.linalg import all_finite, factorize, split_structure, structured_solve
 from pecfin.solve.radau.stages import (collocation, dense_output, error_estimate, fd_jacobian,
-                                       initial_step, newton, next_boundary, predictive_quotient,
+                                       initial_step, newton_norm, newton_rate, newton_residuals,
+                                       newton_update, next_boundary, predictive_quotient,
                                        starting_values, step_quotient, too_small)
-from pecfin.solve.radau.tableau import ALPHA, BETA, EPS, GAMMA, HMIN_REL, QUOT1, QUOT2, THET
+from pecfin.solve.radau.tableau import (ALPHA, BETA, EPS, GAMMA, HMIN_REL, NIT, QUOT1, QUOT2,
+                                        THET)
 
 RHS_SIGNATURE = types.float64[::1](types.float64, types.float64[::1], types.float64[::1])
 RHS_TYPE = types.FunctionType(RHS_SIGNATURE)
@@ -80,23 +82,39 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
         h = tb - t
         land = True
 
-    # work arrays: the Jacobian, per shift the factors and work vectors of its Newton system
-    # (linalg's system tuples), the stages z and w = T^-1 z, the polynomial's coefficients
+    # work arrays: the Jacobian; per shift (real 1, complex 2) the core's and the quadratures'
+    # factors, pivots and solution vectors; the stages z and w = T^-1 z, the stage states ys,
+    # the residuals r1, rc; the collocation polynomial's coefficients cont
     core, pos, vel, vloc, quad, cols = split_structure(struct, n)
-    structure = (core, pos, vel, vloc, quad)
     m = core.shape[0]
     nq = quad.shape[0]
     jac = np.zeros((n, n))
-    real = (np.empty((m, m)), np.empty(m, dtype=np.int64), np.empty((nq, nq)),
-            np.empty(nq, dtype=np.int64), np.empty(m), np.empty(nq))
-    cplx = (np.empty((m, m), dtype=np.complex128), np.empty(m, dtype=np.int64),
-            np.empty((nq, nq), dtype=np.complex128), np.empty(nq, dtype=np.int64),
-            np.empty(m, dtype=np.complex128), np.empty(nq, dtype=np.complex128))
-    z = (np.zeros(n), np.zeros(n), np.zeros(n))
-    w = (np.zeros(n), np.zeros(n), np.zeros(n))
-    cont = (np.zeros(n), np.zeros(n), np.zeros(n))
-    work = (np.empty(n), np.empty(n), np.empty(n), np.empty(n),
-            np.empty(n, dtype=np.complex128))   # stage states, real and complex residuals
+    e1 = np.empty((m, m))
+    e2 = np.empty((m, m), dtype=np.complex128)
+    eq1 = np.empty((nq, nq))
+    eq2 = np.empty((nq, nq), dtype=np.complex128)
+    piv1 = np.empty(m, dtype=np.int64)
+    piv2 = np.empty(m, dtype=np.int64)
+    qpiv1 = np.empty(nq, dtype=np.int64)
+    qpiv2 = np.empty(nq, dtype=np.int64)
+    xr1 = np.empty(m)
+    xr2 = np.empty(m, dtype=np.complex128)
+    xq1 = np.empty(nq)
+    xq2 = np.empty(nq, dtype=np.complex128)
+    z1 = np.zeros(n)
+    z2 = np.zeros(n)
+    z3 = np.zeros(n)
+    w1 = np.zeros(n)
+    w2 = np.zeros(n)
+    w3 = np.zeros(n)
+    ys1 = np.empty(n)
+    ys2 = np.empty(n)
+    ys3 = np.empty(n)
+    r1 = np.empty(n)
+    rc = np.empty(n, dtype=np.complex128)
+    cont1 = np.zeros(n)
+    cont2 = np.zeros(n)
+    cont3 = np.zeros(n)
     iscal = np.empty(n)
     errv = np.empty(n)
     f2 = np.empty(n)
@@ -127,7 +145,8 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
             if not all_finite(jac.ravel()):
                 return 3, t, y
         if need_lu:
-            regular = factorize(jac, h, real, cplx, structure)
+            regular = factorize(jac, h, e1, piv1, eq1, qpiv1, e2, piv2, eq2, qpiv2, core, pos,
+                                vloc, quad)
             stats[4] += 1
             need_lu = False
             if not regular:
@@ -148,14 +167,39 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
             return (3 if nonfinite else 2), t, y
         t_new = tb if land else t + h
 
-        starting_values(first, h, hold, cont, z, w)
+        starting_values(first, h, hold, cont1, cont2, cont3, z1, z2, z3, w1, w2, w3)
         fac1 = GAMMA / h
         mc = complex(ALPHA / h, -BETA / h)
-        outcome, newt, theta, faccon, hfail = newton(rhs, t, h, y, p, fac1, mc, fnewt, faccon,
-                                                     z, w, work, real, cplx, jac, structure,
-                                                     iscal, stats)
-        if outcome != 0:
-            nonfinite = nonfinite or outcome == 2
+        # simplified Newton iteration: two solves (real and complex shift) an iteration
+        faccon = max(faccon, EPS) ** 0.8
+        theta = THET
+        newt = 0
+        dynold = 1.0
+        thqold = 1.0
+        hfail = 0.5  # step factor on Newton failure
+        newton_ok = False
+        while newt < NIT:
+            if not newton_residuals(rhs, t, h, y, p, stats, z1, z2, z3, w1, w2, w3, ys1, ys2,
+                                    ys3, r1, rc, fac1, mc):
+                nonfinite = True
+                break
+            structured_solve(fac1, e1, piv1, eq1, qpiv1, jac, r1, xr1, xq1, core, pos, vel, quad)
+            structured_solve(mc, e2, piv2, eq2, qpiv2, jac, rc, xr2, xq2, core, pos, vel, quad)
+            newt += 1
+            dyno = newton_norm(r1, rc, iscal)
+            if not np.isfinite(dyno):
+                nonfinite = True
+                break
+            give_up, theta, thqold, faccon, hfail = newton_rate(newt, dyno, dynold, thqold,
+                                                                theta, faccon, hfail, fnewt)
+            if give_up:
+                break
+            dynold = max(dyno, EPS)
+            newton_update(r1, rc, w1, w2, w3, z1, z2, z3)
+            if faccon * dyno <= fnewt:
+                newton_ok = True
+                break
+        if not newton_ok:
             stats[1] += 1
             h *= hfail
             reject = True
@@ -166,8 +210,9 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
                 need_jac = True
             continue
 
-        err = error_estimate(rhs, t, h, y, p, f0, z, first or reject or landed, f2, errv,
-                             work[0], fac1, real, jac, structure, iscal, stats)
+        err = error_estimate(rhs, t, h, y, p, f0, iscal, first or reject or landed, stats,
+                             z1, z2, z3, f2, errv, ys1,
+                             fac1, e1, piv1, eq1, qpiv1, xr1, xq1, jac, core, pos, vel, quad)
         quot = step_quotient(err, newt)
 
         if err < 1.0:
@@ -183,7 +228,6 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
             erracc = max(1e-2, err)
             if landed:
                 h_stop_hint = h * min(2.0, max(1.0, hnew / h))
-            z3 = z[2]
             for i in range(n):
                 ynew[i] = y[i] + z3[i]
             if not all_finite(ynew):
@@ -192,8 +236,8 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
             t = t_new
             for i in range(n):
                 y[i] = ynew[i]
-            collocation(z, cont)
-            kout = dense_output(t, hold, y, cont, t_out, kout, y_out)
+            collocation(z1, z2, z3, cont1, cont2, cont3)
+            kout = dense_output(t, hold, y, cont1, cont2, cont3, t_out, kout, y_out)
             for i in range(n):
                 iscal[i] = 1.0 / (atol_t[i] + rtol * abs(y[i]))
             caljac = False

@@ -6,11 +6,12 @@ or c = (alpha - i beta)/h (complex), of the block-diagonalised Radau IIA Newton 
 state's structure (:func:`split_structure`) shrinks them: positions are eliminated and the
 quadratures get their own small system (:func:`structured_solve`). The LU factorisation is
 a small compiled partial-pivoting routine (LAPACK getrf convention), for real and complex
-matrices alike. A *system* below is the tuple ``(e, piv, qm, qpiv, xr, xq)`` of one shift's
-factors and work vectors, a *structure* the tuple ``(core, pos, vel, vloc, quad)``.
+matrices alike.
 
 Functions marked inline are inlined into their caller at numba's IR level: their arrays are
-passed without reference counting, and the caller's fast-math flags apply.
+passed without reference counting (which is why they take arrays one by one, not in tuples:
+unpacking a tuple costs a reference count each time), and the caller's fast-math flags
+apply.
 """
 import numpy as np
 from numba import njit
@@ -204,19 +205,8 @@ def structured_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad):
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def solve_system(c, system, jac, b, structure):
-    """:func:`structured_solve` with one shift's ``system`` and the ``structure`` tuples."""
-    e, piv, qm, qpiv, xr, xq = system
-    core, pos, vel, vloc, quad = structure
-    structured_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad)
-
-
-@njit(cache=True, fastmath=FASTMATH, inline="always")
-def factorize(jac, h, real, cplx, structure):
+def factorize(jac, h, e1, piv1, eq1, qpiv1, e2, piv2, eq2, qpiv2, core, pos, vloc, quad):
     """Build and LU-factorise both shifted matrices for step h; False if one is singular."""
-    e1, piv1, eq1, qpiv1, _, _ = real
-    e2, piv2, eq2, qpiv2, _, _ = cplx
-    core, pos, vel, vloc, quad = structure
     build_matrices(jac, h, e1, e2, eq1, eq2, core, pos, vloc, quad)
     info1 = lu_factor(e1, piv1) + lu_factor(eq1, qpiv1)
     info2 = lu_factor(e2, piv2) + lu_factor(eq2, qpiv2)

@@ -5,14 +5,15 @@ start-up pieces (initial step, finite-difference Jacobian, step boundaries).
 
 The stage helpers are ``inline="always"``: numba inlines them into the core at its IR level,
 so the core compiles to the same code as when it was written out in one piece (the results
-are bitwise those of that version, the speed the same). They follow [HW] Sec. IV.8 and
+are bitwise those of that version, the speed the same). They take their arrays one by one,
+as the core holds them (a tuple of arrays would cost reference counting at each unpacking). They follow [HW] Sec. IV.8 and
 RADAU5's RADCOR; the module docstring of :mod:`pecfin.solve.radau` lists where they differ.
 """
 import numpy as np
 from numba import njit
 
 from pecfin._jit import FASTMATH
-from pecfin.solve.radau.linalg import all_finite, rms, rms_scaled, solve_system
+from pecfin.solve.radau.linalg import all_finite, rms, rms_scaled, structured_solve
 from pecfin.solve.radau.tableau import (
     C1, C1M1, C2, C2M1, DD1, DD2, DD3, EPS, FACL, FACR, HMIN_REL, INV_C1, INV_C1M1, INV_C1MC2,
     INV_C2, INV_C2M1, NIT, SAFE, T11, T12, T13, T21, T22, T23, T31, T32, THET, TI11, TI12,
@@ -101,11 +102,9 @@ def _poly(s, a1, a2, a3):
 
 
 @njit(**_INLINE)
-def collocation(z, cont):
+def collocation(z1, z2, z3, cont1, cont2, cont3):
     """Coefficients ``cont`` of the accepted step's collocation polynomial from its stages z
     (divided differences through 0, z1, z2, z3 at the nodes 0, c1, c2, 1 from the end)."""
-    z1, z2, z3 = z
-    cont1, cont2, cont3 = cont
     for i in range(z1.shape[0]):
         z1i = z1[i]
         z2i = z2[i]
@@ -121,10 +120,9 @@ def collocation(z, cont):
 
 
 @njit(**_INLINE)
-def dense_output(t, hold, y, cont, t_out, kout, y_out):
+def dense_output(t, hold, y, cont1, cont2, cont3, t_out, kout, y_out):
     """Fill the outputs in (t - hold, t] from the last step's polynomial; returns the index
     of the next output."""
-    cont1, cont2, cont3 = cont
     n = y.shape[0]
     while kout < t_out.shape[0] and t_out[kout] <= t:
         s = (t_out[kout] - t) / hold
@@ -139,11 +137,9 @@ def dense_output(t, hold, y, cont, t_out, kout, y_out):
 
 
 @njit(**_INLINE)
-def starting_values(first, h, hold, cont, z, w):
+def starting_values(first, h, hold, cont1, cont2, cont3, z1, z2, z3, w1, w2, w3):
     """Newton's starting stages z (and w = T^-1 z): zero on the first step, else the previous
     step's collocation polynomial extrapolated to the new nodes."""
-    z1, z2, z3 = z
-    w1, w2, w3 = w
     n = z1.shape[0]
     if first:
         for i in range(n):
@@ -154,7 +150,6 @@ def starting_values(first, h, hold, cont, z, w):
             w2[i] = 0.0
             w3[i] = 0.0
         return
-    cont1, cont2, cont3 = cont
     c3q = h / hold
     c1q = C1 * c3q
     c2q = C2 * c3q
@@ -175,95 +170,91 @@ def starting_values(first, h, hold, cont, z, w):
 
 # --- Newton iteration, error estimate, step size ---------------------------------------------
 @njit(**_INLINE)
-def newton(rhs, t, h, y, p, fac1, mc, fnewt, faccon, z, w, work, real, cplx, jac, structure,
-           iscal, stats):
-    """Simplified Newton iteration for the stages of the step (t, t + h), in the transformed
-    variables w = T^-1 z: two solves per iteration (real and complex shift), Hairer's
-    convergence-rate control, stopping when the predicted remaining error is below ``fnewt``.
-
-    ``faccon`` is the last step's. Returns (outcome, iterations, theta, faccon, hfail):
-    outcome 0 converged, 1 diverging or too slow (retry with h * hfail), 2 a non-finite rhs
-    value.
-    """
-    z1, z2, z3 = z
-    w1, w2, w3 = w
-    ys1, ys2, ys3, r1, rc = work
+def newton_residuals(rhs, t, h, y, p, stats, z1, z2, z3, w1, w2, w3, ys1, ys2, ys3, r1, rc,
+                     fac1, mc):
+    """The right-hand sides of one simplified Newton iteration in the transformed variables
+    w = T^-1 z: r1 (real shift) and rc (complex shift) from the rhs at the three stages.
+    False if an rhs value is not finite."""
     n = y.shape[0]
-    faccon = max(faccon, EPS) ** 0.8
-    theta = THET
-    newt = 0
-    dynold = 1.0
-    thqold = 1.0
-    hfail = 0.5  # step factor on Newton failure
-    while newt < NIT:
-        for i in range(n):
-            ys1[i] = y[i] + z1[i]
-            ys2[i] = y[i] + z2[i]
-            ys3[i] = y[i] + z3[i]
-        a1 = rhs(t + C1 * h, ys1, p)
-        a2 = rhs(t + C2 * h, ys2, p)
-        a3 = rhs(t + h, ys3, p)
-        stats[2] += 3
-        if not (all_finite(a1) and all_finite(a2) and all_finite(a3)):
-            return 2, newt, theta, faccon, hfail
-        for i in range(n):
-            g1 = TI11 * a1[i] + TI12 * a2[i] + TI13 * a3[i]
-            g2 = TI21 * a1[i] + TI22 * a2[i] + TI23 * a3[i]
-            g3 = TI31 * a1[i] + TI32 * a2[i] + TI33 * a3[i]
-            r1[i] = g1 - fac1 * w1[i]
-            rc[i] = complex(g2, g3) - mc * complex(w2[i], w3[i])
-        solve_system(fac1, real, jac, r1, structure)
-        solve_system(mc, cplx, jac, rc, structure)
-        newt += 1
-        dyno = 0.0
-        for i in range(n):
-            s = iscal[i]
-            q1 = r1[i] * s
-            q2 = rc[i].real * s
-            q3 = rc[i].imag * s
-            dyno += q1 * q1 + q2 * q2 + q3 * q3
-        dyno = np.sqrt(dyno / (3 * n))
-        if not np.isfinite(dyno):
-            return 2, newt, theta, faccon, hfail
-        if newt > 1 and newt < NIT:
-            thq = dyno / dynold
-            if newt == 2:
-                theta = thq
-            else:
-                theta = np.sqrt(thq * thqold)
-            thqold = thq
-            if theta < 0.99:
-                faccon = theta / (1.0 - theta)
-                dyth = faccon * dyno * theta ** (NIT - 1 - newt) / fnewt
-                if dyth >= 1.0:
-                    qnewt = max(1e-4, min(20.0, dyth))
-                    hfail = 0.8 * qnewt ** (-1.0 / (4.0 + NIT - 1 - newt))
-                    return 1, newt, theta, faccon, hfail
-            else:
-                return 1, newt, theta, faccon, hfail
-        dynold = max(dyno, EPS)
-        for i in range(n):
-            f1i = w1[i] + r1[i]
-            f2i = w2[i] + rc[i].real
-            f3i = w3[i] + rc[i].imag
-            w1[i] = f1i
-            w2[i] = f2i
-            w3[i] = f3i
-            z1[i] = T11 * f1i + T12 * f2i + T13 * f3i
-            z2[i] = T21 * f1i + T22 * f2i + T23 * f3i
-            z3[i] = T31 * f1i + T32 * f2i
-        if faccon * dyno <= fnewt:
-            return 0, newt, theta, faccon, hfail
-    return 1, newt, theta, faccon, hfail
+    for i in range(n):
+        ys1[i] = y[i] + z1[i]
+        ys2[i] = y[i] + z2[i]
+        ys3[i] = y[i] + z3[i]
+    a1 = rhs(t + C1 * h, ys1, p)
+    a2 = rhs(t + C2 * h, ys2, p)
+    a3 = rhs(t + h, ys3, p)
+    stats[2] += 3
+    if not (all_finite(a1) and all_finite(a2) and all_finite(a3)):
+        return False
+    for i in range(n):
+        g1 = TI11 * a1[i] + TI12 * a2[i] + TI13 * a3[i]
+        g2 = TI21 * a1[i] + TI22 * a2[i] + TI23 * a3[i]
+        g3 = TI31 * a1[i] + TI32 * a2[i] + TI33 * a3[i]
+        r1[i] = g1 - fac1 * w1[i]
+        rc[i] = complex(g2, g3) - mc * complex(w2[i], w3[i])
+    return True
 
 
 @njit(**_INLINE)
-def error_estimate(rhs, t, h, y, p, f0, z, refine, f2, errv, ys, fac1, real, jac, structure,
-                   iscal, stats):
+def newton_norm(r1, rc, iscal):
+    """Scaled RMS of the Newton increment (r1, rc solved) over its 3 n components."""
+    n = r1.shape[0]
+    dyno = 0.0
+    for i in range(n):
+        s = iscal[i]
+        q1 = r1[i] * s
+        q2 = rc[i].real * s
+        q3 = rc[i].imag * s
+        dyno += q1 * q1 + q2 * q2 + q3 * q3
+    return np.sqrt(dyno / (3 * n))
+
+
+@njit(**_INLINE)
+def newton_rate(newt, dyno, dynold, thqold, theta, faccon, hfail, fnewt):
+    """Hairer's convergence control after iteration ``newt`` (increment norms dyno, dynold):
+    the rate theta, faccon = theta / (1 - theta), and whether the iteration diverges or will
+    not reach ``fnewt`` within NIT iterations (then retry with h * hfail).
+    Returns (give_up, theta, thqold, faccon, hfail)."""
+    if newt > 1 and newt < NIT:
+        thq = dyno / dynold
+        if newt == 2:
+            theta = thq
+        else:
+            theta = np.sqrt(thq * thqold)
+        thqold = thq
+        if theta < 0.99:
+            faccon = theta / (1.0 - theta)
+            dyth = faccon * dyno * theta ** (NIT - 1 - newt) / fnewt
+            if dyth >= 1.0:
+                qnewt = max(1e-4, min(20.0, dyth))
+                hfail = 0.8 * qnewt ** (-1.0 / (4.0 + NIT - 1 - newt))
+                return True, theta, thqold, faccon, hfail
+        else:
+            return True, theta, thqold, faccon, hfail
+    return False, theta, thqold, faccon, hfail
+
+
+@njit(**_INLINE)
+def newton_update(r1, rc, w1, w2, w3, z1, z2, z3):
+    """w += the increment (r1, rc), z = T w."""
+    for i in range(r1.shape[0]):
+        f1i = w1[i] + r1[i]
+        f2i = w2[i] + rc[i].real
+        f3i = w3[i] + rc[i].imag
+        w1[i] = f1i
+        w2[i] = f2i
+        w3[i] = f3i
+        z1[i] = T11 * f1i + T12 * f2i + T13 * f3i
+        z2[i] = T21 * f1i + T22 * f2i + T23 * f3i
+        z3[i] = T31 * f1i + T32 * f2i
+
+
+@njit(**_INLINE)
+def error_estimate(rhs, t, h, y, p, f0, iscal, refine, stats, z1, z2, z3, f2, errv, ys,
+                   fac1, e1, piv1, eq1, qpiv1, xr1, xq1, jac, core, pos, vel, quad):
     """Hairer's embedded order-3 error, filtered through (gamma/h I - J)^-1, as a scaled RMS
     (1e10 if not finite). With ``refine`` (first step, after a rejection or a stop) an error
     >= 1 is refined once with an extra rhs call at y + err."""
-    z1, z2, z3 = z
     n = y.shape[0]
     hee1 = DD1 / h
     hee2 = DD2 / h
@@ -271,7 +262,7 @@ def error_estimate(rhs, t, h, y, p, f0, z, refine, f2, errv, ys, fac1, real, jac
     for i in range(n):
         f2[i] = hee1 * z1[i] + hee2 * z2[i] + hee3 * z3[i]
         errv[i] = f2[i] + f0[i]
-    solve_system(fac1, real, jac, errv, structure)
+    structured_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel, quad)
     err = max(rms_scaled(errv, iscal), 1e-10)
     if err >= 1.0 and refine:
         for i in range(n):
@@ -280,7 +271,8 @@ def error_estimate(rhs, t, h, y, p, f0, z, refine, f2, errv, ys, fac1, real, jac
         stats[2] += 1
         for i in range(n):
             errv[i] = fe[i] + f2[i]
-        solve_system(fac1, real, jac, errv, structure)
+        structured_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel,
+                         quad)
         err = max(rms_scaled(errv, iscal), 1e-10)
     if not np.isfinite(err):
         err = 1e10
