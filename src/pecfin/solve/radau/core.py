@@ -1,25 +1,35 @@
 """The compiled Radau IIA(5) core: one adaptive integration from t0 to t_out[-1].
 
-:func:`radau5` is the stepping loop of [HW] Sec. IV.8 (RADAU5's RADCOR) around the stages in
-:mod:`pecfin.solve.radau.stages`. It stays one function because what remains is the step
-control itself - when to refresh the Jacobian and the LU factors, when to keep h, how a step
-lands on a stop, what a rejection does - a state machine over a dozen flags and step sizes
-that is one decision read best in one place; every numerical stage is a small inlined
-helper. The rhs comes in as a first-class function (a C function pointer) of the fixed
-signature :data:`RHS_SIGNATURE`, so this core is compiled once, cached to disk and shared by
-every rhs.
+:func:`radau5` is the stepping loop of [HW] Sec. IV.8 (RADAU5's RADCOR): Jacobian and LU
+refresh, starting values, the simplified Newton iteration, the error estimate, acceptance
+with the collocation polynomial and the dense output, the step-size decision. It is one
+algorithm and one function, read best whole, and it is 250 lines because its array stages
+cannot leave it without a cost: numba's IR inliner binds every array argument of an inlined
+helper to a new variable, a reference-count increment and decrement per argument and call
+that its refcount pruning does not remove across loops. Written as inline helpers, the
+starting values, Newton residuals, norm and update, error estimate, polynomial and dense
+output cost ~0.5 us a step: 4 % on the 60 s swim, 40 % on a 4-state chain (bitwise the
+same results). So those stages stay in the loop, each under a comment; what takes only
+scalars is a helper (the Newton rate control, the step-size proposal, the collapse test in
+:mod:`~pecfin.solve.radau.control`, the collocation polynomial below), and so are the
+linear algebra (:mod:`~pecfin.solve.radau.linalg`) and the tableau
+(:mod:`~pecfin.solve.radau.tableau`).
+
+The rhs comes in as a first-class function (a C function pointer) of the fixed signature
+:data:`RHS_SIGNATURE`, so this core is compiled once, cached to disk and shared by every rhs.
 """
 import numpy as np
 from numba import njit, types
 
 from pecfin._jit import FASTMATH
-from pecfin.solve.radau.linalg import all_finite, factorize, split_structure, structured_solve
-from pecfin.solve.radau.stages import (collocation, dense_output, error_estimate, fd_jacobian,
-                                       initial_step, newton_norm, newton_rate, newton_residuals,
-                                       newton_update, next_boundary, predictive_quotient,
-                                       starting_values, step_quotient, too_small)
-from pecfin.solve.radau.tableau import (ALPHA, BETA, EPS, GAMMA, HMIN_REL, NIT, QUOT1, QUOT2,
-                                        THET)
+from pecfin.solve.radau.control import (initial_step, newton_rate, next_boundary,
+                                        predictive_quotient, step_quotient, too_small)
+from pecfin.solve.radau.linalg import (all_finite, build_matrices, fd_jacobian, lu_factor,
+                                       rms_scaled, split_structure, structured_solve)
+from pecfin.solve.radau.tableau import (
+    ALPHA, BETA, C1, C1M1, C2, C2M1, DD1, DD2, DD3, EPS, GAMMA, HMIN_REL, INV_C1, INV_C1M1,
+    INV_C1MC2, INV_C2, INV_C2M1, NIT, QUOT1, QUOT2, T11, T12, T13, T21, T22, T23, T31, T32,
+    THET, TI11, TI12, TI13, TI21, TI22, TI23, TI31, TI32, TI33)
 
 RHS_SIGNATURE = types.float64[::1](types.float64, types.float64[::1], types.float64[::1])
 RHS_TYPE = types.FunctionType(RHS_SIGNATURE)
@@ -27,6 +37,13 @@ CORE_SIGNATURE = types.Tuple((types.int64, types.float64, types.float64[::1]))(
     RHS_TYPE, types.float64, types.float64[::1], types.float64[::1], types.float64[::1],
     types.float64, types.float64[::1], types.float64, types.int64, types.float64[::1],
     types.int64[::1], types.float64[:, ::1], types.int64[::1])
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def collocation_increment(s, a1, a2, a3):
+    """The collocation polynomial's increment at s (in units of the step, from its end) in
+    Newton form on the nodes 0, c2 - 1, c1 - 1."""
+    return s * (a1 + (s - C2M1) * (a2 + (s - C1M1) * a3))
 
 
 @njit(CORE_SIGNATURE, cache=True, fastmath=FASTMATH)
@@ -145,11 +162,12 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
             if not all_finite(jac.ravel()):
                 return 3, t, y
         if need_lu:
-            regular = factorize(jac, h, e1, piv1, eq1, qpiv1, e2, piv2, eq2, qpiv2, core, pos,
-                                vloc, quad)
+            build_matrices(jac, h, e1, e2, eq1, eq2, core, pos, vloc, quad)
+            info1 = lu_factor(e1, piv1) + lu_factor(eq1, qpiv1)
+            info2 = lu_factor(e2, piv2) + lu_factor(eq2, qpiv2)
             stats[4] += 1
             need_lu = False
-            if not regular:
+            if info1 != 0 or info2 != 0:
                 # singular iteration matrix: halve the step
                 h *= 0.5
                 land = False
@@ -167,7 +185,32 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
             return (3 if nonfinite else 2), t, y
         t_new = tb if land else t + h
 
-        starting_values(first, h, hold, cont1, cont2, cont3, z1, z2, z3, w1, w2, w3)
+        # starting values: zero on the first step, else the last polynomial extrapolated
+        if first:
+            for i in range(n):
+                z1[i] = 0.0
+                z2[i] = 0.0
+                z3[i] = 0.0
+                w1[i] = 0.0
+                w2[i] = 0.0
+                w3[i] = 0.0
+        else:
+            c3q = h / hold
+            c1q = C1 * c3q
+            c2q = C2 * c3q
+            for i in range(n):
+                ak1 = cont1[i]
+                ak2 = cont2[i]
+                ak3 = cont3[i]
+                a = collocation_increment(c1q, ak1, ak2, ak3)
+                b = collocation_increment(c2q, ak1, ak2, ak3)
+                c = collocation_increment(c3q, ak1, ak2, ak3)
+                z1[i] = a
+                z2[i] = b
+                z3[i] = c
+                w1[i] = TI11 * a + TI12 * b + TI13 * c
+                w2[i] = TI21 * a + TI22 * b + TI23 * c
+                w3[i] = TI31 * a + TI32 * b + TI33 * c
         fac1 = GAMMA / h
         mc = complex(ALPHA / h, -BETA / h)
         # simplified Newton iteration: two solves (real and complex shift) an iteration
@@ -179,14 +222,34 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
         hfail = 0.5  # step factor on Newton failure
         newton_ok = False
         while newt < NIT:
-            if not newton_residuals(rhs, t, h, y, p, stats, z1, z2, z3, w1, w2, w3, ys1, ys2,
-                                    ys3, r1, rc, fac1, mc):
+            for i in range(n):
+                ys1[i] = y[i] + z1[i]
+                ys2[i] = y[i] + z2[i]
+                ys3[i] = y[i] + z3[i]
+            a1 = rhs(t + C1 * h, ys1, p)
+            a2 = rhs(t + C2 * h, ys2, p)
+            a3 = rhs(t + h, ys3, p)
+            stats[2] += 3
+            if not (all_finite(a1) and all_finite(a2) and all_finite(a3)):
                 nonfinite = True
                 break
+            for i in range(n):      # the residuals in w = T^-1 z, real and complex shift
+                g1 = TI11 * a1[i] + TI12 * a2[i] + TI13 * a3[i]
+                g2 = TI21 * a1[i] + TI22 * a2[i] + TI23 * a3[i]
+                g3 = TI31 * a1[i] + TI32 * a2[i] + TI33 * a3[i]
+                r1[i] = g1 - fac1 * w1[i]
+                rc[i] = complex(g2, g3) - mc * complex(w2[i], w3[i])
             structured_solve(fac1, e1, piv1, eq1, qpiv1, jac, r1, xr1, xq1, core, pos, vel, quad)
             structured_solve(mc, e2, piv2, eq2, qpiv2, jac, rc, xr2, xq2, core, pos, vel, quad)
             newt += 1
-            dyno = newton_norm(r1, rc, iscal)
+            dyno = 0.0
+            for i in range(n):
+                s = iscal[i]
+                q1 = r1[i] * s
+                q2 = rc[i].real * s
+                q3 = rc[i].imag * s
+                dyno += q1 * q1 + q2 * q2 + q3 * q3
+            dyno = np.sqrt(dyno / (3 * n))
             if not np.isfinite(dyno):
                 nonfinite = True
                 break
@@ -195,7 +258,16 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
             if give_up:
                 break
             dynold = max(dyno, EPS)
-            newton_update(r1, rc, w1, w2, w3, z1, z2, z3)
+            for i in range(n):      # w += increment, z = T w
+                f1i = w1[i] + r1[i]
+                f2i = w2[i] + rc[i].real
+                f3i = w3[i] + rc[i].imag
+                w1[i] = f1i
+                w2[i] = f2i
+                w3[i] = f3i
+                z1[i] = T11 * f1i + T12 * f2i + T13 * f3i
+                z2[i] = T21 * f1i + T22 * f2i + T23 * f3i
+                z3[i] = T31 * f1i + T32 * f2i
             if faccon * dyno <= fnewt:
                 newton_ok = True
                 break
@@ -210,9 +282,29 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
                 need_jac = True
             continue
 
-        err = error_estimate(rhs, t, h, y, p, f0, iscal, first or reject or landed, stats,
-                             z1, z2, z3, f2, errv, ys1,
-                             fac1, e1, piv1, eq1, qpiv1, xr1, xq1, jac, core, pos, vel, quad)
+        # error estimate: the embedded order-3 error filtered through (gamma/h I - J)^-1,
+        # refined once with an rhs call at y + err on the first step, after a rejection or
+        # a stop
+        hee1 = DD1 / h
+        hee2 = DD2 / h
+        hee3 = DD3 / h
+        for i in range(n):
+            f2[i] = hee1 * z1[i] + hee2 * z2[i] + hee3 * z3[i]
+            errv[i] = f2[i] + f0[i]
+        structured_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel, quad)
+        err = max(rms_scaled(errv, iscal), 1e-10)
+        if err >= 1.0 and (first or reject or landed):
+            for i in range(n):
+                ys1[i] = y[i] + errv[i]
+            fe = rhs(t, ys1, p)
+            stats[2] += 1
+            for i in range(n):
+                errv[i] = fe[i] + f2[i]
+            structured_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel,
+                             quad)
+            err = max(rms_scaled(errv, iscal), 1e-10)
+        if not np.isfinite(err):
+            err = 1e10
         quot = step_quotient(err, newt)
 
         if err < 1.0:
@@ -236,8 +328,30 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
             t = t_new
             for i in range(n):
                 y[i] = ynew[i]
-            collocation(z1, z2, z3, cont1, cont2, cont3)
-            kout = dense_output(t, hold, y, cont1, cont2, cont3, t_out, kout, y_out)
+                # the collocation polynomial: divided differences through 0, z1, z2, z3 at
+                # the nodes 0, c1, c2, 1 (from the step's end)
+                z1i = z1[i]
+                z2i = z2[i]
+                z3i = z3[i]
+                c1 = (z2i - z3i) * INV_C2M1
+                ak = (z1i - z2i) * INV_C1MC2
+                acont3 = z1i * INV_C1
+                acont3 = (ak - acont3) * INV_C2
+                c2 = (ak - c1) * INV_C1M1
+                cont1[i] = c1
+                cont2[i] = c2
+                cont3[i] = c2 - acont3
+            # dense output for the outputs in (t - hold, t]
+            while kout < nout and t_out[kout] <= t:
+                s = (t_out[kout] - t) / hold
+                if s >= 0.0:
+                    for i in range(n):
+                        y_out[kout, i] = y[i]
+                else:
+                    for i in range(n):
+                        y_out[kout, i] = y[i] + collocation_increment(s, cont1[i], cont2[i],
+                                                                      cont3[i])
+                kout += 1
             for i in range(n):
                 iscal[i] = 1.0 / (atol_t[i] + rtol * abs(y[i]))
             caljac = False

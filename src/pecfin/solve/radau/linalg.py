@@ -1,5 +1,5 @@
-"""The linear algebra of the Newton iterations: small LU routines, the structured solve of
-(c I - J) x = b, and the error norms.
+"""The linear algebra of the Newton iterations: the finite-difference Jacobian, small LU
+routines, the structured solve of (c I - J) x = b, and the error norms.
 
 Every system the core solves is one of the two shifted matrices c I - J, c = gamma/h (real)
 or c = (alpha - i beta)/h (complex), of the block-diagonalised Radau IIA Newton matrix. The
@@ -8,16 +8,14 @@ quadratures get their own small system (:func:`structured_solve`). The LU factor
 a small compiled partial-pivoting routine (LAPACK getrf convention), for real and complex
 matrices alike.
 
-Functions marked inline are inlined into their caller at numba's IR level: their arrays are
-passed without reference counting (which is why they take arrays one by one, not in tuples:
-unpacking a tuple costs a reference count each time), and the caller's fast-math flags
-apply.
+Functions marked inline are inlined into their caller at numba's IR level, under the
+caller's fast-math flags.
 """
 import numpy as np
 from numba import njit
 
 from pecfin._jit import FASTMATH
-from pecfin.solve.radau.tableau import ALPHA, BETA, GAMMA
+from pecfin.solve.radau.tableau import ALPHA, BETA, EPS, GAMMA
 
 
 # --- small dense LU with partial pivoting (real or complex) ----------------------------------
@@ -140,6 +138,27 @@ def split_structure(struct, n):
     return core, pos, vel, vloc, quad, cols
 
 
+@njit(cache=True)
+def fd_jacobian(rhs, t, y, f0, p, jac, cols):
+    """Forward differences over the columns in ``cols`` (the others stay as they are: zero);
+    returns the number of rhs calls."""
+    n = y.shape[0]
+    calls = 0
+    for j in range(n):
+        if not cols[j]:
+            continue
+        ysafe = y[j]
+        delt = np.sqrt(EPS * max(1e-5, abs(ysafe)))
+        y[j] = ysafe + delt
+        delt = y[j] - ysafe
+        fj = rhs(t, y, p)
+        calls += 1
+        y[j] = ysafe
+        for i in range(n):
+            jac[i, j] = (fj[i] - f0[i]) / delt
+    return calls
+
+
 @njit(cache=True, fastmath=FASTMATH, inline="always")
 def _shifted(jac, idx, fac1, mc, e1, e2):
     """e1 = fac1 I - J[idx, idx] and e2 = mc I - J[idx, idx]."""
@@ -202,12 +221,3 @@ def structured_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad):
     lu_solve(qm, qpiv, xq)
     for a in range(nq):
         b[quad[a]] = xq[a]
-
-
-@njit(cache=True, fastmath=FASTMATH, inline="always")
-def factorize(jac, h, e1, piv1, eq1, qpiv1, e2, piv2, eq2, qpiv2, core, pos, vloc, quad):
-    """Build and LU-factorise both shifted matrices for step h; False if one is singular."""
-    build_matrices(jac, h, e1, e2, eq1, eq2, core, pos, vloc, quad)
-    info1 = lu_factor(e1, piv1) + lu_factor(eq1, qpiv1)
-    info2 = lu_factor(e2, piv2) + lu_factor(eq2, qpiv2)
-    return info1 == 0 and info2 == 0
