@@ -21,11 +21,11 @@ Layout
 ------
 As SciPy's ``integrate/_ivp`` (one solver, its helpers apart) and diffrax (the
 tableau as data): :mod:`~pecfin.solve.radau.tableau` holds the coefficients and
-the step-control constants, :mod:`~pecfin.solve.radau.linalg` the LU routines,
-the structured Newton-system solve and the norms,
-:mod:`~pecfin.solve.radau.stages` the stages of a step (Newton iteration, error
-estimate, step-size proposal, dense output, start-up),
-:mod:`~pecfin.solve.radau.core` the stepping loop ``radau5``, and this module
+the step-control constants, :mod:`~pecfin.solve.radau.linalg` the Jacobian, the
+LU routines, the structured Newton-system solve and the norms,
+:mod:`~pecfin.solve.radau.control` the scalar step control (initial step, stops,
+Newton rate, step-size proposal), :mod:`~pecfin.solve.radau.core` the stepping
+loop ``radau5`` (its docstring says why it is one function), and this module
 the checked Python entry points and their two compiled kernels.
 
 Method
@@ -47,11 +47,12 @@ Hairer's RADAU5 [HW]_ (Sec. IV.8), with the changes listed below.
   complex one ((alpha - i beta)/h I - J).  With a ``struct`` (positions whose
   rate is exactly a velocity state, and quadratures nothing else depends on:
   for a fish, the fin angles and X, Y, psi, energies) each is solved by block
-  elimination (:func:`~pecfin.solve.radau.linalg.structured_solve`): only the core (velocities and the
-  rest) is LU-factorised, and the quadratures get their own small system;
-  for pecfin's 22 states that is 9 + 7 instead of 22 unknowns, an LU pair in
-  1.5 us instead of 5 us.  The factorisations are the small compiled
-  partial-pivoting routines below.  The result equals the dense solve.
+  elimination (:func:`~pecfin.solve.radau.linalg.structured_solve`): only the
+  core (velocities and the rest) is LU-factorised, and the quadratures get
+  their own small system; for pecfin's 22 states that is 9 + 7 instead of 22
+  unknowns, an LU pair in 1.5 us instead of 5 us.  The factorisations are
+  small compiled partial-pivoting routines (:mod:`~pecfin.solve.radau.linalg`).
+  The result equals the dense solve.
 * **Newton.**  Simplified Newton with Hairer's convergence-rate control
   (theta, faccon, predicted divergence -> smaller step); starting values are
   extrapolated from the previous step's collocation polynomial.  Stopping

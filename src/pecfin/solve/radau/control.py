@@ -5,8 +5,9 @@ the collapse test.
 The inline helpers take and return scalars only: inlined into the core at numba's IR level,
 under its fast-math flags, they compile to the same code as written out (array arguments
 would not: see :mod:`~pecfin.solve.radau.core`). ``initial_step`` and ``next_boundary`` are
-ordinary compiled calls (once a run, once a stop). They follow [HW] Sec. IV.8 and RADAU5's RADCOR; the docstring of
-:mod:`pecfin.solve.radau` lists where they differ. References: see there.
+ordinary compiled calls (once a run, once a stop). They follow [HW] Sec. IV.8 and RADAU5's
+RADCOR; the docstring of :mod:`pecfin.solve.radau` lists where they differ, and the
+references.
 """
 import numpy as np
 from numba import njit

@@ -37,7 +37,8 @@ DD1 = -(13.0 + 7.0 * _S6) / 3.0
 DD2 = (-13.0 + 7.0 * _S6) / 3.0
 DD3 = -1.0 / 3.0
 
-# --- eigen-decomposition of A^-1: T^-1 A^-1 T = [[GAMMA, 0, 0], [0, ALPHA, BETA], [0, -BETA, ALPHA]]
+# --- eigen-decomposition of A^-1 ---------------------------------------------------------
+# T^-1 A^-1 T = [[GAMMA, 0, 0], [0, ALPHA, BETA], [0, -BETA, ALPHA]]
 #: real eigenvalue gamma (RADAU5: 1/U1)
 GAMMA = 3.0 + 3.0 ** (2.0 / 3.0) - 3.0 ** (1.0 / 3.0)
 #: complex pair alpha -/+ i beta (RADAU5: ALPH/CNO, BETA/CNO)
