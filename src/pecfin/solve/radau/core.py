@@ -99,43 +99,24 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
         h = tb - t
         land = True
 
-    # work arrays: the Jacobian; per shift (real 1, complex 2) the core's and the quadratures'
-    # factors, pivots and solution vectors; the stages z and w = T^-1 z, the stage states ys,
-    # the residuals r1, rc; the collocation polynomial's coefficients cont
+    # work arrays: the Jacobian; per shift (real 1, complex 2) the factors, pivots and
+    # solution vectors of the core's and of the quadratures' systems
     core, pos, vel, vloc, quad, cols = split_structure(struct, n)
     m = core.shape[0]
     nq = quad.shape[0]
+    c16 = np.complex128
     jac = np.zeros((n, n))
-    e1 = np.empty((m, m))
-    e2 = np.empty((m, m), dtype=np.complex128)
-    eq1 = np.empty((nq, nq))
-    eq2 = np.empty((nq, nq), dtype=np.complex128)
-    piv1 = np.empty(m, dtype=np.int64)
-    piv2 = np.empty(m, dtype=np.int64)
-    qpiv1 = np.empty(nq, dtype=np.int64)
-    qpiv2 = np.empty(nq, dtype=np.int64)
-    xr1 = np.empty(m)
-    xr2 = np.empty(m, dtype=np.complex128)
-    xq1 = np.empty(nq)
-    xq2 = np.empty(nq, dtype=np.complex128)
-    z1 = np.zeros(n)
-    z2 = np.zeros(n)
-    z3 = np.zeros(n)
-    w1 = np.zeros(n)
-    w2 = np.zeros(n)
-    w3 = np.zeros(n)
-    ys1 = np.empty(n)
-    ys2 = np.empty(n)
-    ys3 = np.empty(n)
-    r1 = np.empty(n)
-    rc = np.empty(n, dtype=np.complex128)
-    cont1 = np.zeros(n)
-    cont2 = np.zeros(n)
-    cont3 = np.zeros(n)
-    iscal = np.empty(n)
-    errv = np.empty(n)
-    f2 = np.empty(n)
-    ynew = np.empty(n)
+    e1, eq1, e2, eq2 = (np.empty((m, m)), np.empty((nq, nq)), np.empty((m, m), dtype=c16),
+                        np.empty((nq, nq), dtype=c16))
+    piv1, qpiv1, piv2, qpiv2 = (np.empty(m, dtype=np.int64), np.empty(nq, dtype=np.int64),
+                                np.empty(m, dtype=np.int64), np.empty(nq, dtype=np.int64))
+    xr1, xq1, xr2, xq2 = np.empty(m), np.empty(nq), np.empty(m, dtype=c16), np.empty(nq, dtype=c16)
+    z1, z2, z3 = np.zeros(n), np.zeros(n), np.zeros(n)            # stage increments z
+    w1, w2, w3 = np.zeros(n), np.zeros(n), np.zeros(n)            # w = T^-1 z
+    ys1, ys2, ys3 = np.empty(n), np.empty(n), np.empty(n)         # stage states y + z
+    r1, rc = np.empty(n), np.empty(n, dtype=c16)                  # Newton residuals
+    cont1, cont2, cont3 = np.zeros(n), np.zeros(n), np.zeros(n)   # collocation polynomial
+    iscal, errv, f2, ynew = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
 
     for i in range(n):
         iscal[i] = 1.0 / (atol_t[i] + rtol * abs(y[i]))   # inverse error scales
