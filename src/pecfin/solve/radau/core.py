@@ -3,7 +3,7 @@
 :func:`radau5` is the stepping loop of [HW] Sec. IV.8 (RADAU5's RADCOR): Jacobian and LU
 refresh, starting values, the simplified Newton iteration, the error estimate, acceptance
 with the collocation polynomial and the dense output, the step-size decision. It is one
-algorithm and one function, read best whole, and it is 250 lines because its array stages
+algorithm and one function, read best whole, and it is 330 lines because its array stages
 cannot leave it without a cost: numba's IR inliner binds every array argument of an inlined
 helper to a new variable, a reference-count increment and decrement per argument and call
 that its refcount pruning does not remove across loops. Written as inline helpers, the
