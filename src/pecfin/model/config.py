@@ -149,7 +149,7 @@ class Simulation:
     duration: float = _p(60.0, "s", "simulated time", lo=0.0, lo_open=True, hi=1.0e6)
     formulation: str = _p("coupled", "-", "'coupled' (docs/model.md D7) or 'paper' (D8)",
                           choices=FORMULATIONS)
-    solver: str = _p("radau5", "-", "integrator: 'radau5' (compiled Radau IIA, pecfin.solve.integrator) "
+    solver: str = _p("radau5", "-", "integrator: 'radau5' (compiled Radau IIA, pecfin.solve.radau) "
                      "or scipy's 'Radau', 'BDF', 'LSODA'", choices=("radau5", "Radau", "BDF", "LSODA"))
     rtol: float = _p(1e-4, "-", "relative tolerance; steady speed, period and radius then agree "
                      "with rtol = 1e-9 runs to < 1e-4 (benchmarks/run.py)", lo=1e-13, hi=1e-2)
