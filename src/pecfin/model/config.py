@@ -137,8 +137,8 @@ class Actuation:
                           lo=-85.0, hi=85.0)
     idle_angle: float = _p(0.0, "deg", "angle of the fin held still while turning: the servo's "
                            "neutral, normal to the body (paper: not stated)", lo=-85.0, hi=85.0)
-    servo_max_rate: float = _p(10.5, "rad/s", "the servo's top speed: 0.10 s/60 deg, a standard "
-                               "hobby servo at 6 V (paper: not stated); the strokes peak at "
+    servo_max_rate: float = _p(13.09, "rad/s", "the servo's top speed: 0.08 s/60 deg, a fast "
+                               "standard hobby servo (paper: not stated); the strokes peak at "
                                "pi f (power_end - power_start), 9.9 rad/s at 2 Hz for +-45 deg, "
                                "and every profile is checked against it",
                                lo=0.0, lo_open=True, hi=1.0e4)
