@@ -47,6 +47,8 @@ def _parser():
     s.add_argument("--mode", choices=MODE_NAMES, default=None)
     s.add_argument("--frequency", type=float, default=None, metavar="HZ")
     s.add_argument("--duration", type=float, default=None, metavar="S")
+    s.add_argument("--output-rate", type=float, default=None, metavar="HZ",
+                   help="stored samples per second (default: the config's)")
     s.add_argument("--formulation", choices=FORMULATIONS, default=None)
     s.add_argument("--profile", default=None, metavar="CSV",
                    help="sampled servo angles: columns time_s, left_deg, right_deg")
@@ -69,6 +71,8 @@ def _parser():
 def _simulate(args) -> int:
     from pecfin.solve.simulate import simulate
     cfg = _resolve_config(args)
+    if args.output_rate is not None:
+        cfg = cfg.replace({"simulation.output_rate": args.output_rate}, name=cfg.name)
     res = simulate(cfg, mode=args.mode, frequency=args.frequency, duration=args.duration,
                    formulation=args.formulation, profile=args.profile)
     m = res.metrics()

@@ -91,6 +91,7 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
             raise ConfigError("state0", f"shape {state0.shape}", f"{y0.size} finite numbers")
         y0 = state0.copy()
     if t_eval is None:
+        _check_output_size(sim.duration, sim.output_rate, model.cycle, model.n_state)
         t_out = output_times(t0, sim.duration, sim.output_rate, model.cycle)
     else:
         t_out = np.asarray(t_eval, float)
@@ -100,9 +101,39 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
                               f"starting at t0 = {t0:g} s")
     _check_profile(model.profile, float(t_out[0]), float(t_out[-1]),
                    config.actuation.servo_max_rate)
-    if sim.solver == "radau5" and not isinstance(model.profile, CallableProfile):
-        return _integrate_compiled(model, y0, t_out, sim)
-    return _integrate_scipy(model, y0, t_out, sim)
+    try:
+        if sim.solver == "radau5" and not isinstance(model.profile, CallableProfile):
+            return _integrate_compiled(model, y0, t_out, sim)
+        return _integrate_scipy(model, y0, t_out, sim)
+    except SimulationError as exc:
+        if model.profile is None:
+            raise
+        raise SimulationError(f"{exc} (servos driven by {model.profile.name})", t=exc.t,
+                              state=exc.state, cause=exc.cause) from None
+
+
+def _memory_limit() -> int:
+    """The largest time series a run may hold [bytes]: a quarter of the machine's memory,
+    at most 4 GiB."""
+    try:
+        phys = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        phys = 16 * 2 ** 30
+    return int(min(4 * 2 ** 30, phys // 4))
+
+
+def _check_output_size(duration: float, rate: float, cycle: float, n_state: int) -> None:
+    """Refuse, before allocating, a run whose stored time series would not fit in memory."""
+    samples = duration * rate + duration / cycle + 2
+    need = 8.0 * samples * (n_state + 1)
+    limit = _memory_limit()
+    if need > limit:
+        raise ConfigError("simulation.duration", duration,
+                          f"a run whose stored states fit in memory: {samples:.3g} samples x "
+                          f"{n_state + 1} values = {need / 2 ** 30:.3g} GiB, more than "
+                          f"{limit / 2 ** 30:.3g} GiB; lower simulation.output_rate "
+                          f"(--output-rate, now {rate:g} Hz) or the duration, or use "
+                          "pecfin.run_batch, which keeps only the cycle starts")
 
 
 def _check_profile(profile, t0: float, t1: float, max_rate: float) -> None:
