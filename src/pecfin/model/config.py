@@ -389,10 +389,12 @@ def _coerce(dotted, f, value):
         if not isinstance(value, str) or (meta["choices"] and value not in meta["choices"]):
             raise ConfigError(dotted, value, f"one of {', '.join(meta['choices'])}")
         return value
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+    plain = type(value) in (int, float)         # the common case, without the ABC checks
+    if not plain and (isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real)):
         raise ConfigError(dotted, value, f"a number ({typ.__name__}) in {meta['unit']}")
     if typ is int:                              # NumPy integers and whole floats are accepted
-        if not (isinstance(value, numbers.Integral) or float(value).is_integer()):
+        if not (type(value) is int or isinstance(value, numbers.Integral)
+                or float(value).is_integer()):
             raise ConfigError(dotted, value, "a whole number")
         value = int(value)
     else:

@@ -138,6 +138,9 @@ class Block:
         names = [f.name for f in self.scalars] + [f.name for f in self.arrays]
         self.at = namedtuple(name, names)(*range(len(names)))
         self.size = len(names)
+        self.scalar_names = tuple(f.name for f in self.scalars)
+        self.array_names = tuple(f.name for f in self.arrays)
+        self.names = frozenset(names)
 
 
 _ROBOT = Block("RobotIndex", ROBOT_FIELDS)
@@ -162,16 +165,16 @@ X, Y, PSI, U, V, R = STATE.X, STATE.Y, STATE.psi, STATE.u, STATE.v, STATE.r
 def _fill(block: Block, values: dict, arrays: dict, head: np.ndarray, tail: list, at: int,
           where: int) -> int:
     """Write a block's scalars at ``where`` and append its arrays at ``at``; new ``at``."""
-    missing = {f.name for f in block.fields} - set(values) - set(arrays)
-    if missing:
-        raise KeyError(f"layout: no value for {sorted(missing)}")
-    for f in block.scalars:
-        head[where + getattr(block.at, f.name)] = values[f.name]
-    for f in block.arrays:
-        a = np.asarray(arrays[f.name], dtype=float).ravel()
-        head[where + getattr(block.at, f.name)] = at
-        tail.append(a)
-        at += a.size
+    try:
+        head[where:where + len(block.scalars)] = [values[k] for k in block.scalar_names]
+        for k, slot in zip(block.array_names, range(len(block.scalars), block.size)):
+            a = np.asarray(arrays[k], dtype=float).ravel()
+            head[where + slot] = at
+            tail.append(a)
+            at += a.size
+    except KeyError as exc:
+        raise KeyError(f"layout: no value for {exc.args[0]!r} in the {type(block.at).__name__} "
+                       "block") from None
     return at
 
 
@@ -187,9 +190,8 @@ def pack(robot: dict, parts: list[dict], table: np.ndarray | None = None) -> np.
     at = _fill(_ROBOT, dict(robot, n_parts=n_parts), {"parts": starts}, head, tail, at, 0)
     table_at = at + sum(int(d["n"]) * 2 + int(d["k"]) * 2 for d in parts)
     for start, d in zip(starts, parts):
-        scal = {k: v for k, v in d.items() if k not in {f.name for f in _PART.arrays}}
-        scal.setdefault("table_at", table_at if table is not None else -1.0)
-        at = _fill(_PART, scal, {f.name: d[f.name] for f in _PART.arrays}, head, tail, at, start)
+        d = dict(d, table_at=d.get("table_at", table_at if table is not None else -1.0))
+        at = _fill(_PART, d, d, head, tail, at, start)
     if table is not None:
         tail.append(np.asarray(table, float))
     return np.ascontiguousarray(np.concatenate([head] + tail))
