@@ -504,3 +504,92 @@ def test_invalid_structure_raises():
         with pytest.raises(ValueError):
             solve(misc_rhs, 0.0, y0, np.array([1.0]), np.array([2.0, 1.0]), 1e-6, 1e-9, 0.0,
                   100, None, np.array(bad, dtype=np.int64))
+
+
+# --------------------------------------------------------------------------
+# resumable runs: chunks are bitwise one call
+# --------------------------------------------------------------------------
+def _pecfin_problem(duration):
+    import pecfin
+    from pecfin.model.build import build_model
+    from pecfin.physics.dynamics import rhs
+    from pecfin.solve.simulate import absolute_tolerances, output_times, stroke_switch_times
+    m = build_model(pecfin.preset("aim2013"), None, energy=True)
+    sim = m.config.simulation
+    t_out = output_times(0.0, duration, sim.output_rate, m.cycle)
+    return (rhs, 0.0, m.initial_state((0.0, 0.0, 0.0)), t_out, m.p, sim.rtol,
+            absolute_tolerances(sim, m.layout), 0.0, 1_000_000,
+            stroke_switch_times(m, 0.0, duration), m.layout.newton_structure())
+
+
+def _chunk_problems():
+    p, y0, _ = linear_problem()
+    struct = np.array([2, 0, 0, 0, 2, 1, 3], dtype=np.int64)
+    return {
+        "pecfin": _pecfin_problem(8.0),
+        "linear": (linear_rhs, 0.0, y0, np.linspace(0.0, 2.0, 41), p, 1e-6, 1e-9, 0.0, 100_000,
+                   None, None),
+        "robertson": (robertson_rhs, 0.0, np.array([1.0, 0.0, 0.0]),
+                      np.geomspace(1e-5, 1e3, 30), ROBERTSON_P, 1e-6, 1e-10, 0.0, 100_000,
+                      None, None),
+        "chain, stops, struct": (chain_rhs, 0.0, CHAIN_Y0, CHAIN_T_OUT[:81], CHAIN_P, 1e-6, 1e-8,
+                                 0.0, 100_000, CHAIN_STOPS, struct),
+        "max_steps": (chain_rhs, 0.0, CHAIN_Y0, CHAIN_T_OUT, CHAIN_P, 1e-6, 1e-8, 0.0, 150,
+                      CHAIN_STOPS, struct),
+        "blow-up": (misc_rhs, 0.0, np.array([1.0]), np.linspace(0.0, 2.0, 11),
+                    np.array([0.0, 0.0]), 1e-6, 1e-9, 0.0, 100_000, None, None),
+    }
+
+
+@pytest.mark.parametrize("name", list(_chunk_problems()))
+def test_chunked_run_is_bitwise_one_call(name):
+    """Integrator.advance in chunks of 1, 7 and 1000 steps (and to intermediate times) gives
+    exactly solve's y_out, stats, status, t_last and y_last: nothing of the run is lost at a
+    chunk boundary (a restart from the last state would differ at rounding level and more)."""
+    from pecfin.solve.radau import RUNNING, Integrator
+    args = _chunk_problems()[name]
+    ref = solve(*args)
+    for chunk in (1, 7, 1000):
+        run = Integrator(*args)
+        calls = 0
+        while run.advance(n_steps=chunk) == RUNNING:
+            calls += 1
+        assert calls >= (ref[2][N_STEPS] + ref[2][N_REJ]) // chunk - 1
+        got = run.result()
+        assert got[0] == ref[0]
+        np.testing.assert_array_equal(got[1], ref[1])
+        np.testing.assert_array_equal(got[2], ref[2])
+        assert got[3] == ref[3]
+        np.testing.assert_array_equal(got[4], ref[4])
+    run = Integrator(*args)
+    t_end = args[3][-1]
+    for tu in np.linspace(args[1], t_end, 5)[1:-1]:
+        if run.advance(t_until=tu) == RUNNING:
+            assert run.t >= tu     # advanced past tu, and stopped at the first step beyond
+            np.testing.assert_array_equal(run.dense(run.t), run.y)
+    run.advance()
+    np.testing.assert_array_equal(run.y_out, ref[1])
+    np.testing.assert_array_equal(run.stats, ref[2])
+
+
+def test_batch_in_chunks_is_bitwise_one_call():
+    """BatchIntegrator advanced 7 steps per problem and call: each row is its single solve."""
+    from pecfin.solve.radau import BatchIntegrator
+    struct = np.array([2, 0, 0, 0, 2, 1, 3], dtype=np.int64)
+    ps = [CHAIN_P, CHAIN_P * np.array([1, 1, 2, 1, 1, 1, 1, 0.5, 1.5])]
+    grids = [CHAIN_T_OUT[:41], np.linspace(0.3, 1.5, 9)]
+    run = BatchIntegrator(chain_rhs, np.array([0.0, 0.3]), CHAIN_Y0, grids, ps, 1e-6, 1e-8, 0.0,
+                          100_000, [CHAIN_STOPS, CHAIN_STOPS[CHAIN_STOPS > 0.3]], struct)
+    calls = 0
+    while run.advance(7):
+        calls += 1
+    assert calls > 10
+    st, y_out, stats, t_last, y_last = run.result()
+    for b in range(2):
+        one = solve(chain_rhs, [0.0, 0.3][b], CHAIN_Y0, grids[b], ps[b], 1e-6, 1e-8, 0.0,
+                    100_000, [CHAIN_STOPS, CHAIN_STOPS[CHAIN_STOPS > 0.3]][b], struct)
+        assert st[b] == one[0] == 0
+        np.testing.assert_array_equal(y_out[b, :grids[b].size], one[1])
+        np.testing.assert_array_equal(stats[b], one[2])
+        assert t_last[b] == one[3]
+        np.testing.assert_array_equal(y_last[b], one[4])

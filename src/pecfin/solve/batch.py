@@ -1,8 +1,10 @@
 """Many configurations at once: the integrator's parallel batch over them.
 
-Each configuration is integrated by :func:`pecfin.solve.radau.solve_batch`, the same compiled
-Radau IIA core as :func:`pecfin.simulate` (so results agree with single runs), but only the
-states at the cycle starts are kept: exactly what the stroboscopic metrics need. The caller
+Each configuration is integrated by :class:`pecfin.solve.radau.BatchIntegrator` (what
+:func:`~pecfin.solve.radau.solve_batch` runs), the same compiled Radau IIA core as
+:func:`pecfin.simulate` (so results agree with single runs), but only the states at the cycle
+starts are kept: exactly what the stroboscopic metrics need. The batch advances in chunks of
+about CHUNK_WALL seconds, returning to Python in between, so Ctrl-C stops it within a second. The caller
 (:func:`pecfin.analysis.points.run_batch`) processes the batch in chunks, so memory stays flat
 in N. Threads: numba's (``numba.set_num_threads``), all cores by default.
 """
@@ -10,11 +12,13 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 
 import numpy as np
 
 from pecfin.physics.dynamics import rhs
-from pecfin.solve.radau import solve_batch
+from pecfin.solve.radau import BatchIntegrator
+from pecfin.solve.radau.integrator import next_chunk
 from pecfin.solve.simulate import (MAX_STEPS, absolute_tolerances, output_times,
                                    stroke_switch_times)
 
@@ -44,7 +48,14 @@ def integrate_cycles(models, durations, states0=None, t0s=None, rtol=None, atol=
     sim = dataclasses.replace(sim, **over) if over else sim
     layout = models[0].layout
     atol = absolute_tolerances(sim, layout)
-    status, y_out, _, _, _ = solve_batch(rhs, t0s, y0, times, [m.p for m in models],
-                                         float(sim.rtol), atol, 0.0, MAX_STEPS, stops,
-                                         layout.newton_structure())
+    run = BatchIntegrator(rhs, t0s, y0, times, [m.p for m in models], float(sim.rtol), atol,
+                          0.0, MAX_STEPS, stops, layout.newton_structure())
+    steps = next_chunk(0, 0.0)
+    while True:     # chunks: Python runs (signal handlers) between them
+        c0 = time.perf_counter()
+        if run.advance(steps) == 0:
+            break
+        # a problem still running took all its steps: calibrate the per-problem budget
+        steps = next_chunk(steps, time.perf_counter() - c0)
+    status, y_out = run.status, run.y_out
     return [(t, y_out[i, :t.size], int(status[i])) for i, t in enumerate(times)]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import time
 
 import numpy as np
@@ -18,7 +19,8 @@ from pecfin.physics.actuation import SERVO_STROKES, CallableProfile, SampledProf
 from pecfin.physics.layout import PART, part_offsets
 from pecfin.model.config import Config
 from pecfin.physics.dynamics import evaluate, jacobian, rhs
-from pecfin.solve.radau import solve as _radau_solve
+from pecfin.solve.radau import RUNNING, Integrator, solve as _radau_solve
+from pecfin.solve.radau.integrator import next_chunk
 from pecfin.errors import ConfigError, SimulationError
 from pecfin.model.build import build_model
 from pecfin.solve.result import SimulationResult
@@ -28,6 +30,8 @@ from pecfin.solve.result import SimulationResult
 FOLD_LIMIT = 0.5 * math.pi
 #: a body speed beyond this [m/s] means the run has blown up (the robot swims at cm/s).
 SPEED_LIMIT = 50.0
+#: a run predicted to take longer than this [s of wall time] shows a progress bar on stderr
+PROGRESS_AFTER = 5.0
 
 
 def output_times(t0: float, duration: float, rate: float, cycle: float) -> np.ndarray:
@@ -58,7 +62,8 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
              formulation: str | None = None, solver: str | None = None,
              rtol: float | None = None, atol: float | None = None, profile=None,
              initial_velocity=(0.0, 0.0, 0.0), energy: bool = True,
-             t_eval=None, state0=None, t0: float = 0.0) -> SimulationResult:
+             t_eval=None, state0=None, t0: float = 0.0,
+             max_wall: float | None = None) -> SimulationResult:
     """Simulate the robot described by ``config`` (default: the ``aim2013`` preset).
 
     Keyword arguments override the config's actuation and simulation fields. ``profile``
@@ -67,6 +72,10 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
     energy integrals of :mod:`pecfin.layout` to the state. ``state0`` and ``t0`` continue an
     earlier run (the strokes' phase is absolute time); ``duration`` then counts from ``t0``.
     ``t_eval``: output times (starting at ``t0``) instead of the config's grid.
+    ``max_wall``: a wall-time budget [s]; a run still unfinished after it stops with a
+    SimulationError saying how far it got and why it is slow. A run predicted to take more than
+    PROGRESS_AFTER seconds shows its progress on stderr; Ctrl-C (KeyboardInterrupt) stops any
+    run within about CHUNK_WALL seconds (the compiled integrator returns to Python that often).
     Raises SimulationError if the run diverges.
     """
     if config is None:
@@ -78,6 +87,9 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
             "simulation.duration": duration, "simulation.formulation": formulation,
             "simulation.solver": solver, "simulation.rtol": rtol, "simulation.atol": atol}
     config = config.replace({k: v for k, v in over.items() if v is not None})
+    if max_wall is not None and not (isinstance(max_wall, (int, float, np.floating, np.integer))
+                                     and max_wall > 0):
+        raise ConfigError("max_wall", max_wall, "a wall-time budget > 0 s, or None")
     if isinstance(profile, (str, os.PathLike)):
         profile = SampledProfile.from_csv(profile)
     model = build_model(config, profile, energy=energy)
@@ -103,8 +115,8 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
                    config.actuation.servo_max_rate)
     try:
         if sim.solver == "radau5" and not isinstance(model.profile, CallableProfile):
-            return _integrate_compiled(model, y0, t_out, sim)
-        return _integrate_scipy(model, y0, t_out, sim)
+            return _integrate_compiled(model, y0, t_out, sim, max_wall)
+        return _integrate_scipy(model, y0, t_out, sim, max_wall)
     except SimulationError as exc:
         if model.profile is None:
             raise
@@ -197,8 +209,9 @@ def _first_divergence(t, y, layout):
     return int(i[0]) if i.size else None
 
 
-def _integrate_compiled(model, y0, t_out, sim):
-    """The compiled Radau IIA solver on the compiled right-hand side."""
+def _integrate_compiled(model, y0, t_out, sim, max_wall=None):
+    """The compiled Radau IIA solver on the compiled right-hand side, advanced in chunks of
+    about CHUNK_WALL seconds (:class:`~pecfin.solve.radau.Integrator`: bitwise one call)."""
     stops = stroke_switch_times(model, float(t_out[0]), float(t_out[-1]))
     struct = model.layout.newton_structure()
     atol = absolute_tolerances(sim, model.layout)
@@ -206,9 +219,10 @@ def _integrate_compiled(model, y0, t_out, sim):
     _radau_solve(rhs, float(t_out[0]), y0, t_out[:1], model.p, sim.rtol, atol, 0.0, 1, stops,
                  struct)
     start = time.perf_counter()
-    status, out, stats, t_last, y_last = _radau_solve(
-        rhs, float(t_out[0]), y0, t_out, model.p, sim.rtol, atol, 0.0,
-        max_steps_for(float(t_out[-1] - t_out[0])), stops, struct)
+    run = Integrator(rhs, float(t_out[0]), y0, t_out, model.p, sim.rtol, atol, 0.0,
+                     max_steps_for(float(t_out[-1] - t_out[0])), stops, struct)
+    _drive(run, float(t_out[0]), float(t_out[-1]), start, max_wall, model.layout)
+    status, out, stats, t_last, y_last = run.result()
     wall = time.perf_counter() - start
     lay = model.layout
     i = _first_divergence(t_out, out, lay)
@@ -220,6 +234,46 @@ def _integrate_compiled(model, y0, t_out, sim):
                             n_steps=int(stats[0]), n_rhs=int(stats[2]))
 
 
+def _drive(run, t0, t1, start, max_wall, layout):
+    """Advance ``run`` to its end in chunks of about CHUNK_WALL seconds; between chunks Python
+    handles signals, shows progress once the run is predicted to take more than
+    PROGRESS_AFTER s, and enforces ``max_wall`` (SimulationError)."""
+    bar = None
+    steps = next_chunk(0, 0.0)
+    try:
+        while True:
+            done0 = run.stats[0] + run.stats[1]
+            c0 = time.perf_counter()
+            if run.advance(n_steps=steps) != RUNNING:
+                return
+            now = time.perf_counter()
+            steps = next_chunk(int(run.stats[0] + run.stats[1] - done0), now - c0)
+            elapsed = now - start
+            frac = max((run.t - t0) / (t1 - t0), 1e-12)
+            predicted = elapsed / frac
+            if bar is None and predicted > PROGRESS_AFTER:
+                from tqdm import tqdm
+                bar = tqdm(total=round(t1 - t0, 6), unit="s", desc="simulating",
+                           file=sys.stderr, leave=False, dynamic_ncols=True,
+                           bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.4g}/{total:.4g} s "
+                                      "simulated [{elapsed}<{remaining}{postfix}]")
+            if bar is not None:
+                bar.n = round(run.t - t0, 6)
+                bar.set_postfix_str(f"h = {run.h:.2g} s, total ~ {predicted:.3g} s wall",
+                                    refresh=False)
+                bar.refresh()
+            if max_wall is not None and elapsed > max_wall:
+                n_att = max(int(run.stats[0] + run.stats[1]), 1)
+                raise _fail(run.t, run.y,
+                            f"wall-time budget max_wall = {max_wall:g} s used up at "
+                            f"{frac:.2%} of the run ({run.t - t0:.4g} of {t1 - t0:.4g} s); "
+                            f"step size {run.h:.3g} s, {1e3 * elapsed / n_att:.3g} ms per "
+                            f"step: the whole run would take about {predicted:.3g} s", layout)
+    finally:
+        if bar is not None:
+            bar.close()
+
+
 def _fail(t, y, cause, layout):
     """The SimulationError for a run stopped at (t, y)."""
     msg = (f"simulation stopped at t = {t:.6g} s: {cause}. State: u = {y[L.U]:.4g} m/s, "
@@ -229,7 +283,7 @@ def _fail(t, y, cause, layout):
     return SimulationError(msg, t=float(t), state=np.array(y, float), cause=cause)
 
 
-def _integrate_scipy(model, y0, t_out, sim):
+def _integrate_scipy(model, y0, t_out, sim, max_wall=None):
     """Step scipy's Radau/BDF/LSODA, checking every accepted step for divergence. A Python
     callable profile cannot enter compiled code: 'radau5' then means scipy's Radau."""
     from scipy.integrate import BDF, LSODA, Radau
@@ -274,6 +328,11 @@ def _integrate_scipy(model, y0, t_out, sim):
             cause = _diverged(solver.t, solver.y, model.layout)
             if cause:
                 raise _fail(solver.t, solver.y, cause, model.layout)
+            if max_wall is not None and time.perf_counter() - start > max_wall:
+                frac = (solver.t - t_out[0]) / (t_out[-1] - t_out[0])
+                raise _fail(solver.t, solver.y,
+                            f"wall-time budget max_wall = {max_wall:g} s used up at {frac:.2%} "
+                            f"of the run; step size {solver.step_size:.3g} s", model.layout)
             k = j
             while k < t_out.size and t_out[k] <= solver.t:
                 k += 1

@@ -1,6 +1,14 @@
-"""The compiled Radau IIA(5) core: one adaptive integration from t0 to t_out[-1].
+"""The compiled Radau IIA(5) core: an adaptive integration from t0 to t_out[-1], resumable.
 
-:func:`radau5` is the stepping loop of [HW] Sec. IV.8 (RADAU5's RADCOR): Jacobian and LU
+:func:`radau5_start` sets a run up in a workspace (:mod:`~pecfin.solve.radau.workspace`: all
+of a run's state in arrays the caller owns); :func:`radau5_advance` then steps it for at most
+``n_steps`` attempted steps or until ``t >= t_until`` and returns, its state saved in the
+workspace, so that the next call continues exactly where it stopped: a run in chunks is
+bitwise the run in one call (tests/test_integrator.py). Returning to Python between chunks
+lets signal handlers (Ctrl-C) run and wall-time budgets be checked; :func:`radau5` is the
+whole run in one call, for compiled callers.
+
+:func:`radau5_advance` is the stepping loop of [HW] Sec. IV.8 (RADAU5's RADCOR): Jacobian and LU
 refresh, starting values, the simplified Newton iteration, the error estimate, acceptance
 with the collocation polynomial and the dense output, the step-size decision. It is one
 algorithm and one function, read best whole, and it is 330 lines because its array stages
@@ -26,6 +34,11 @@ from pecfin.solve.radau.control import (initial_step, newton_rate, next_boundary
                                         predictive_quotient, step_quotient, too_small)
 from pecfin.solve.radau.linalg import (all_finite, build_matrices, fd_jacobian, lu_factor,
                                        rms_scaled, split_structure, structured_solve)
+from pecfin.solve.radau.workspace import (
+    F_BTOL, F_ERRACC, F_FACCON, F_FNEWT, F_H, F_HACC, F_HMIN, F_HOLD, F_HPROP, F_HSTOP, F_RTOL,
+    F_T, F_TB, F_TEND, F_THETA, I_CALJAC, I_FIRST, I_ISTOP, I_KOUT, I_LAND, I_LANDED, I_NACCPT,
+    I_NEED_JAC, I_NEED_LU, I_NONFINITE, I_REJECT, I_STATUS, NFW, NIW, NVEC, RUNNING, V_ATOL,
+    V_CONT1, V_CONT2, V_CONT3, V_F0, V_ISCAL, V_Y, core_sizes)
 from pecfin.solve.radau.tableau import (
     ALPHA, BETA, C1, C1M1, C2, C2M1, DD1, DD2, DD3, EPS, GAMMA, HMIN_REL, INV_C1, INV_C1M1,
     INV_C1MC2, INV_C2, INV_C2M1, NIT, QUOT1, QUOT2, T11, T12, T13, T21, T22, T23, T31, T32,
@@ -33,10 +46,17 @@ from pecfin.solve.radau.tableau import (
 
 RHS_SIGNATURE = types.float64[::1](types.float64, types.float64[::1], types.float64[::1])
 RHS_TYPE = types.FunctionType(RHS_SIGNATURE)
-CORE_SIGNATURE = types.Tuple((types.int64, types.float64, types.float64[::1]))(
-    RHS_TYPE, types.float64, types.float64[::1], types.float64[::1], types.float64[::1],
-    types.float64, types.float64[::1], types.float64, types.int64, types.float64[::1],
-    types.int64[::1], types.float64[:, ::1], types.int64[::1])
+_F64, _I64 = types.float64, types.int64
+_A1, _A2, _IA1 = types.float64[::1], types.float64[:, ::1], types.int64[::1]
+_C2, _IA2 = types.complex128[:, ::1], types.int64[:, ::1]
+#: the workspace's arrays, in order (see :mod:`~pecfin.solve.radau.workspace`)
+WORKSPACE_TYPES = (_A1, _IA1, _A2, _A2, _A2, _A2, _C2, _C2, _IA2, _IA2)
+START_SIGNATURE = _I64(RHS_TYPE, _F64, _A1, _A1, _A1, _F64, _A1, _F64, _A1, _IA1,
+                       *WORKSPACE_TYPES, _A2, _IA1)
+ADVANCE_SIGNATURE = _I64(RHS_TYPE, _A1, _A1, _I64, _A1, _IA1, *WORKSPACE_TYPES, _A2, _IA1,
+                         _I64, _F64)
+CORE_SIGNATURE = types.Tuple((_I64, _F64, _A1))(
+    RHS_TYPE, _F64, _A1, _A1, _A1, _F64, _A1, _F64, _I64, _A1, _IA1, _A2, _IA1)
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
@@ -46,10 +66,12 @@ def collocation_increment(s, a1, a2, a3):
     return s * (a1 + (s - C2M1) * (a2 + (s - C1M1) * a3))
 
 
-@njit(CORE_SIGNATURE, cache=True, fastmath=FASTMATH)
-def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_out, stats):
-    """Integrate; fill y_out (pre-filled with NaN) and stats in place (the arguments as in
-    :func:`pecfin.solve.radau.solve`, checked). Returns (status, t_last, y_last)."""
+@njit(START_SIGNATURE, cache=True, fastmath=FASTMATH)
+def radau5_start(rhs, t0, y0, t_out, p, rtol, atol, h0, t_stops, struct,
+                 fw, iw, vec, jac, e1, eq1, e2, eq2, piv, qpiv, y_out, stats):
+    """Set a run up in the workspace (fw ... qpiv, zeroed): the outputs at t0, f(t0, y0), the
+    first step and boundary. Returns iw[I_STATUS]: RUNNING, or the final status if the run
+    ended already (0: nothing to integrate, 3: non-finite y0 or f(t0, y0))."""
     n = y0.shape[0]
     nout = t_out.shape[0]
     t_end = t_out[nout - 1]
@@ -57,28 +79,37 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
 
     # tolerances used as given (RADAU5's transformation 0.1*rtol**(2/3) is
     # deliberately not applied: with it the global error is ~10-20 x rtol)
-    atol_t = np.empty(n)
+    atol_t = vec[V_ATOL]
     for i in range(n):
         atol_t[i] = atol[i]
-    fnewt = max(10.0 * EPS / rtol, 0.03)  # RADAU5: min(0.03, sqrt(rtol))
+    fw[F_RTOL] = rtol
+    fw[F_FNEWT] = max(10.0 * EPS / rtol, 0.03)  # RADAU5: min(0.03, sqrt(rtol))
+    fw[F_TEND] = t_end
 
-    y = np.empty(n)
+    y = vec[V_Y]
     for i in range(n):
         y[i] = y0[i]
     t = t0
+    fw[F_T] = t
 
     kout = 0
     while kout < nout and t_out[kout] <= t0:
         for i in range(n):
             y_out[kout, i] = y[i]
         kout += 1
+    iw[I_KOUT] = kout
 
     f0 = rhs(t, y, p)
     stats[2] += 1
+    for i in range(n):
+        vec[V_F0, i] = f0[i]
+    iw[I_STATUS] = RUNNING
     if not (all_finite(f0) and all_finite(y)):
-        return 3, t, y
-    if kout >= nout or span <= 0.0:
-        return 0, t, y
+        iw[I_STATUS] = 3
+    elif kout >= nout or span <= 0.0:
+        iw[I_STATUS] = 0
+    if iw[I_STATUS] != RUNNING:
+        return iw[I_STATUS]
 
     if h0 > 0.0:
         h = min(h0, span)
@@ -90,50 +121,104 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
     hmin_base = HMIN_REL * abs(span)
     btol = 100.0 * hmin_base   # a step ending this close to a boundary is stretched onto it
     istop, tb = next_boundary(t_stops, 0, t, t_end, btol)
-    land = False
-    nonfinite = False   # last failures came from non-finite rhs values
-    landed = False      # since landing on a stop, no step accepted yet
-    h_prop = h          # step proposed before clipping to a stop
-    h_stop_hint = np.inf  # first accepted step after the previous stop (x growth)
+    fw[F_HMIN] = hmin_base
+    fw[F_BTOL] = btol
+    iw[I_ISTOP] = istop
+    fw[F_TB] = tb
+    iw[I_NONFINITE] = 0   # last failures came from non-finite rhs values
+    iw[I_LANDED] = 0      # since landing on a stop, no step accepted yet
+    fw[F_HPROP] = h       # step proposed before clipping to a stop
+    fw[F_HSTOP] = np.inf  # first accepted step after the previous stop (x growth)
+    iw[I_LAND] = 0
     if t + h >= tb - btol:
         h = tb - t
-        land = True
+        iw[I_LAND] = 1
+    fw[F_H] = h
 
-    # work arrays: the Jacobian; per shift (real 1, complex 2) the factors, pivots and
-    # solution vectors of the core's and of the quadratures' systems
+    for i in range(n):
+        vec[V_ISCAL, i] = 1.0 / (atol_t[i] + rtol * abs(y[i]))   # inverse error scales
+    iw[I_NEED_JAC] = 1
+    iw[I_NEED_LU] = 1
+    iw[I_CALJAC] = 0
+    iw[I_FIRST] = 1
+    iw[I_REJECT] = 0
+    iw[I_NACCPT] = 0
+    fw[F_HOLD] = h
+    fw[F_HACC] = h
+    fw[F_ERRACC] = 1e-2
+    fw[F_FACCON] = 1.0
+    fw[F_THETA] = THET
+    return RUNNING
+
+
+@njit(ADVANCE_SIGNATURE, cache=True, fastmath=FASTMATH)
+def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
+                   fw, iw, vec, jac, e1, eq1, e2, eq2, piv, qpiv, y_out, stats,
+                   n_steps, t_until):
+    """Continue the run in the workspace for at most ``n_steps`` attempted steps (accepted or
+    rejected) or until t >= ``t_until``, filling y_out and stats in place (the arguments as in
+    :func:`pecfin.solve.radau.solve`, the same on every call of a run). Returns
+    iw[I_STATUS]: RUNNING if paused, else the run's final status."""
+    if iw[I_STATUS] != RUNNING:
+        return iw[I_STATUS]
+    n = vec.shape[1]
+    nout = t_out.shape[0]
+    # the saved state
+    t = fw[F_T]
+    h = fw[F_H]
+    hold = fw[F_HOLD]
+    hacc = fw[F_HACC]
+    erracc = fw[F_ERRACC]
+    faccon = fw[F_FACCON]
+    theta = fw[F_THETA]
+    h_prop = fw[F_HPROP]
+    h_stop_hint = fw[F_HSTOP]
+    tb = fw[F_TB]
+    t_end = fw[F_TEND]
+    fnewt = fw[F_FNEWT]
+    hmin_base = fw[F_HMIN]
+    btol = fw[F_BTOL]
+    rtol = fw[F_RTOL]
+    kout = iw[I_KOUT]
+    istop = iw[I_ISTOP]
+    need_jac = iw[I_NEED_JAC] != 0
+    need_lu = iw[I_NEED_LU] != 0
+    caljac = iw[I_CALJAC] != 0
+    first = iw[I_FIRST] != 0
+    reject = iw[I_REJECT] != 0
+    land = iw[I_LAND] != 0
+    nonfinite = iw[I_NONFINITE] != 0
+    landed = iw[I_LANDED] != 0
+    naccpt = iw[I_NACCPT]
+    y = vec[V_Y]
+    f0 = vec[V_F0]
+    atol_t = vec[V_ATOL]
+    iscal = vec[V_ISCAL]
+    cont1 = vec[V_CONT1]
+    cont2 = vec[V_CONT2]
+    cont3 = vec[V_CONT3]
+    piv1 = piv[0]
+    piv2 = piv[1]
+    qpiv1 = qpiv[0]
+    qpiv2 = qpiv[1]
+
+    # the Newton systems' structure and the per-step scratch arrays
     core, pos, vel, vloc, quad, cols = split_structure(struct, n)
     m = core.shape[0]
     nq = quad.shape[0]
     c16 = np.complex128
-    jac = np.zeros((n, n))
-    e1, eq1, e2, eq2 = (np.empty((m, m)), np.empty((nq, nq)), np.empty((m, m), dtype=c16),
-                        np.empty((nq, nq), dtype=c16))
-    piv1, qpiv1, piv2, qpiv2 = (np.empty(m, dtype=np.int64), np.empty(nq, dtype=np.int64),
-                                np.empty(m, dtype=np.int64), np.empty(nq, dtype=np.int64))
     xr1, xq1, xr2, xq2 = np.empty(m), np.empty(nq), np.empty(m, dtype=c16), np.empty(nq, dtype=c16)
     z1, z2, z3 = np.zeros(n), np.zeros(n), np.zeros(n)            # stage increments z
     w1, w2, w3 = np.zeros(n), np.zeros(n), np.zeros(n)            # w = T^-1 z
     ys1, ys2, ys3 = np.empty(n), np.empty(n), np.empty(n)         # stage states y + z
     r1, rc = np.empty(n), np.empty(n, dtype=c16)                  # Newton residuals
-    cont1, cont2, cont3 = np.zeros(n), np.zeros(n), np.zeros(n)   # collocation polynomial
-    iscal, errv, f2, ynew = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    errv, f2, ynew = np.empty(n), np.empty(n), np.empty(n)
 
-    for i in range(n):
-        iscal[i] = 1.0 / (atol_t[i] + rtol * abs(y[i]))   # inverse error scales
-
-    need_jac = True
-    need_lu = True
-    caljac = False
-    first = True
-    reject = False
-    naccpt = 0
-    hold = h
-    hacc = h
-    erracc = 1e-2
-    faccon = 1.0
-    theta = THET
-
+    attempted0 = stats[0] + stats[1]
+    status = RUNNING
     while True:
+        if stats[0] + stats[1] - attempted0 >= n_steps or t >= t_until:
+            break   # pause: status stays RUNNING
         if need_jac:
             stats[2] += fd_jacobian(rhs, t, y, f0, p, jac, cols)
             stats[3] += 1
@@ -141,7 +226,8 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
             need_jac = False
             need_lu = True
             if not all_finite(jac.ravel()):
-                return 3, t, y
+                status = 3
+                break
         if need_lu:
             build_matrices(jac, h, e1, e2, eq1, eq2, core, pos, vloc, quad)
             info1 = lu_factor(e1, piv1) + lu_factor(eq1, qpiv1)
@@ -155,15 +241,18 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
                 reject = True
                 need_lu = True
                 if too_small(h, t, hmin_base):
-                    return (3 if nonfinite else 2), t, y
+                    status = 3 if nonfinite else 2
+                    break
                 continue
 
         # --- attempt a step of size h -----------------------------------
         if stats[0] + stats[1] >= max_steps:
-            return 1, t, y
+            status = 1
+            break
         if too_small(h, t, hmin_base):
             # the step collapsed; say why if it was non-finite rhs values
-            return (3 if nonfinite else 2), t, y
+            status = 3 if nonfinite else 2
+            break
         t_new = tb if land else t + h
 
         # starting values: zero on the first step, else the last polynomial extrapolated
@@ -304,7 +393,8 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
             for i in range(n):
                 ynew[i] = y[i] + z3[i]
             if not all_finite(ynew):
-                return 3, t, y
+                status = 3
+                break
             hold = h
             t = t_new
             for i in range(n):
@@ -338,7 +428,8 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
             caljac = False
             if land:
                 if t >= t_end:
-                    return 0, t, y
+                    status = 0
+                    break
                 # landed on a stop: continue with the step size before clipping
                 istop, tb = next_boundary(t_stops, istop, t, t_end, btol)
                 hnew = max(hnew, h_prop)
@@ -350,7 +441,8 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
             f0 = rhs(t, y, p)
             stats[2] += 1
             if not all_finite(f0):
-                return 3, t, y
+                status = 3
+                break
             if reject:
                 hnew = min(hnew, h)
             reject = False
@@ -380,3 +472,53 @@ def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_
                 need_lu = True
             else:
                 need_jac = True
+
+    # save the state
+    fw[F_T] = t
+    fw[F_H] = h
+    fw[F_HOLD] = hold
+    fw[F_HACC] = hacc
+    fw[F_ERRACC] = erracc
+    fw[F_FACCON] = faccon
+    fw[F_THETA] = theta
+    fw[F_HPROP] = h_prop
+    fw[F_HSTOP] = h_stop_hint
+    fw[F_TB] = tb
+    iw[I_KOUT] = kout
+    iw[I_ISTOP] = istop
+    iw[I_NEED_JAC] = need_jac
+    iw[I_NEED_LU] = need_lu
+    iw[I_CALJAC] = caljac
+    iw[I_FIRST] = first
+    iw[I_REJECT] = reject
+    iw[I_LAND] = land
+    iw[I_NONFINITE] = nonfinite
+    iw[I_LANDED] = landed
+    iw[I_NACCPT] = naccpt
+    iw[I_STATUS] = status
+    for i in range(n):
+        vec[V_F0, i] = f0[i]
+    return status
+
+
+@njit(CORE_SIGNATURE, cache=True, fastmath=FASTMATH)
+def radau5(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct, y_out, stats):
+    """The whole run in one call: fill y_out (pre-filled with NaN) and stats in place (the
+    arguments as in :func:`pecfin.solve.radau.solve`, checked). Returns (status, t_last,
+    y_last)."""
+    n = y0.shape[0]
+    m, nq = core_sizes(struct, n)
+    fw = np.zeros(NFW)
+    iw = np.zeros(NIW, dtype=np.int64)
+    vec = np.zeros((NVEC, n))
+    jac = np.zeros((n, n))
+    e1, eq1 = np.zeros((m, m)), np.zeros((nq, nq))
+    e2, eq2 = np.zeros((m, m), dtype=np.complex128), np.zeros((nq, nq), dtype=np.complex128)
+    piv, qpiv = np.zeros((2, m), dtype=np.int64), np.zeros((2, nq), dtype=np.int64)
+    status = radau5_start(rhs, t0, y0, t_out, p, rtol, atol, h0, t_stops, struct, fw, iw, vec,
+                          jac, e1, eq1, e2, eq2, piv, qpiv, y_out, stats)
+    if status == RUNNING:
+        status = radau5_advance(rhs, t_out, p, max_steps, t_stops, struct, fw, iw, vec, jac,
+                                e1, eq1, e2, eq2, piv, qpiv, y_out, stats,
+                                np.iinfo(np.int64).max, np.inf)
+    return status, fw[F_T], vec[V_Y].copy()

@@ -1,0 +1,83 @@
+"""Ctrl-C stops a long run within about a second, cleanly (real subprocesses, real SIGINT).
+
+The compiled integrator returns to Python every ~0.1 s (pecfin.solve.radau.integrator), and
+Python runs its SIGINT handler then: a single simulation and a batch must both exit soon after
+the signal, with exit code 130 and no traceback. Each test waits for a marker that the long
+integration is under way (compilation done), signals, and times the exit.
+"""
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ENV = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "src"))
+#: seconds from SIGINT to exit allowed (chunks take ~0.1 s; the rest is interpreter shutdown)
+EXIT_WITHIN = 1.5
+
+pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+
+
+def _interrupt_after(cmd, marker, timeout=120.0):
+    """Start cmd, wait for ``marker`` on its stderr, send SIGINT; return (seconds from the
+    signal to exit, exit code, stderr)."""
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENV,
+                            cwd=ROOT)
+    err = b""
+    deadline = time.monotonic() + timeout
+    try:
+        while marker not in err:
+            chunk = os.read(proc.stderr.fileno(), 4096)
+            if not chunk or time.monotonic() > deadline:
+                pytest.fail(f"no marker {marker!r} (exit {proc.poll()}): {err.decode()}")
+            err += chunk
+        time.sleep(0.3)          # well inside the integration
+        assert proc.poll() is None, "the run ended before the signal"
+        sent = time.monotonic()
+        proc.send_signal(signal.SIGINT)
+        _, rest = proc.communicate(timeout=30)
+        elapsed = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    return elapsed, proc.returncode, (err + rest).decode(errors="replace")
+
+
+def test_sigint_stops_a_long_simulation_with_exit_130():
+    # 40,000 s of swimming take ~10 s; its progress bar ("simulating") says it has started
+    elapsed, code, err = _interrupt_after(
+        [sys.executable, "-m", "pecfin", "simulate", "--duration", "40000", "--output-rate",
+         "1", "--json"], b"simulating")
+    assert code == 130, err
+    assert "interrupted" in err and "Traceback" not in err, err
+    assert elapsed < EXIT_WITHIN, f"exit {elapsed:.2f} s after SIGINT"
+    print(f"exit {elapsed:.3f} s after SIGINT")
+
+
+BATCH_SCRIPT = textwrap.dedent("""
+    import sys
+    import pecfin
+    cfgs = [pecfin.preset("aim2013").replace({"actuation.frequency": f}) for f in (1.0, 1.5)]
+    pecfin.run_batch(cfgs, duration=2.0, until_steady=False)     # compile / load the kernels
+    print("batch running", file=sys.stderr, flush=True)
+    try:
+        pecfin.run_batch(cfgs * 2, duration=20000.0, until_steady=False)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        sys.exit(130)
+    sys.exit(0)
+""")
+
+
+def test_sigint_stops_a_long_batch():
+    elapsed, code, err = _interrupt_after([sys.executable, "-c", BATCH_SCRIPT],
+                                          b"batch running")
+    assert code == 130, err
+    assert "interrupted" in err and "Traceback" not in err, err
+    assert elapsed < EXIT_WITHIN, f"exit {elapsed:.2f} s after SIGINT"
+    print(f"exit {elapsed:.3f} s after SIGINT")
