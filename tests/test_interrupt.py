@@ -81,3 +81,52 @@ def test_sigint_stops_a_long_batch():
     assert "interrupted" in err and "Traceback" not in err, err
     assert elapsed < EXIT_WITHIN, f"exit {elapsed:.2f} s after SIGINT"
     print(f"exit {elapsed:.3f} s after SIGINT")
+
+
+# --- runs that crawl: progress, a wall-time budget, Ctrl-C ----------------------------------
+def _stiff_config():
+    """64 stiff fin segments: ~10 ms a step, ~1 simulated second in a minute."""
+    import pecfin
+    return pecfin.preset("aim2013").replace({"fins.segments": 64,
+                                              "fins.bending_stiffness": 1e6})
+
+
+def test_max_wall_stops_a_crawling_run_naming_why(capsys):
+    import pecfin
+    cfg = _stiff_config()
+    pecfin.simulate(cfg, duration=1e-3)              # compile / load first
+    start = time.monotonic()
+    with pytest.raises(pecfin.SimulationError) as info:
+        pecfin.simulate(cfg, duration=2.0, max_wall=1.0)
+    took = time.monotonic() - start
+    assert took < 1.0 + EXIT_WITHIN
+    msg = str(info.value)
+    assert "max_wall = 1 s" in msg and "step size" in msg and "ms per step" in msg
+    assert "the whole run would take about" in msg
+    assert 0.0 < info.value.t < 2.0 and "max_wall" in info.value.cause
+    err = capsys.readouterr().err
+    assert "simulating" in err and "total ~" in err       # progress, with the predicted total
+    with pytest.raises(pecfin.ConfigError):
+        pecfin.simulate(duration=1.0, max_wall=0.0)
+
+
+def test_short_run_shows_no_progress(capsys):
+    import pecfin
+    pecfin.simulate(duration=5.0, max_wall=60.0)
+    assert capsys.readouterr().err == ""
+
+
+def test_sigint_stops_a_crawling_run():
+    import threading
+    import pecfin
+    cfg = _stiff_config()
+    pecfin.simulate(cfg, duration=1e-3)
+    timer = threading.Timer(0.5, os.kill, (os.getpid(), signal.SIGINT))
+    start = time.monotonic()
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            pecfin.simulate(cfg, duration=2.0)
+    finally:
+        timer.cancel()
+    assert time.monotonic() - start < 0.5 + EXIT_WITHIN

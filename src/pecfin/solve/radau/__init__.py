@@ -25,8 +25,10 @@ the step-control constants, :mod:`~pecfin.solve.radau.linalg` the Jacobian, the
 LU routines, the structured Newton-system solve and the norms,
 :mod:`~pecfin.solve.radau.control` the scalar step control (initial step, stops,
 Newton rate, step-size proposal), :mod:`~pecfin.solve.radau.core` the stepping
-loop ``radau5`` (its docstring says why it is one function), and this module
-the checked Python entry points and their two compiled kernels.
+loop ``radau5_advance`` (its docstring says why it is one function) and its set-up,
+:mod:`~pecfin.solve.radau.workspace` a run's state, :mod:`~pecfin.solve.radau.integrator`
+the resumable runs and the batch kernels, :mod:`~pecfin.solve.radau.checks` the argument
+checks, and this module the Python entry points.
 
 Method
 ------
@@ -122,16 +124,17 @@ Compilation and caching
 -----------------------
 The rhs is passed to the core as a first-class function (a function pointer
 of the fixed signature ``RHS_SIGNATURE``), so the core, the one kernel behind
-``solve`` and the ``solve_batch`` kernel are compiled once for all rhs and
+``solve``, the resumable core (start, advance) and the batch kernels are compiled once
+for all rhs and
 cached with ``cache=True`` (numba's cache directory; pecfin sets
 NUMBA_CACHE_DIR before numba is imported, :mod:`pecfin._jit`).  ``solve``'s
-kernel is compiled at import (cold cache: ~10-20 s once; warm: < 1 s), the
-batch kernel on its first use (cold: ~10 s).  A new rhs costs only its own
+kernel and the core are compiled at import (cold cache: ~30 s once; warm: ~1 s), the
+batch kernels on their first use (cold: ~15 s).  A new rhs costs only its own
 compilation (~0.2 s).  ``solve`` and ``solve_batch`` are Python functions that
 check and convert their arguments; the rhs must return a C-contiguous float64
 array (``np.empty``, arithmetic on such arrays: fine; a slice such as
-``y[::2]``: not).  Many problems go through ``solve_batch`` (as
-:mod:`pecfin.solve.batch` does); from ``@njit`` code call
+``y[::2]``: not).  Many problems go through ``solve_batch`` (or
+``BatchIntegrator``, as :mod:`pecfin.solve.batch` does); from ``@njit`` code call
 :func:`~pecfin.solve.radau.core.radau5` itself.  The core and its helpers use
 fast-math flags that keep NaN and inf semantics (contraction, reciprocals,
 reassociation), since failures are detected by them.

@@ -16,10 +16,11 @@ the collocation polynomial are all kept, so any chunking gives bitwise the resul
     status, y_out, stats, t_last, y_last = run.result()
 """
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
 
 from pecfin.solve.radau.checks import batch_args, single_args
-from pecfin.solve.radau.core import collocation_increment, radau5_advance, radau5_start
+from pecfin.solve.radau.core import (RHS_TYPE, collocation_increment, radau5_advance,
+                                     radau5_start)
 from pecfin.solve.radau.workspace import (F_H, F_HOLD, F_T, I_STATUS, RUNNING, V_CONT1,
                                           V_CONT2, V_CONT3, V_Y, allocate)
 
@@ -122,9 +123,27 @@ def _batch_advance_py(rhs, t_out, n_out, p, max_steps, t_stops, n_stops, struct,
     return running
 
 
+_F64, _I64 = types.float64, types.int64
+_A1, _A2, _A3, _IA1, _IA2 = (types.float64[::1], types.float64[:, ::1], types.float64[:, :, ::1],
+                             types.int64[::1], types.int64[:, ::1])
+_C3, _IA3 = types.complex128[:, :, ::1], types.int64[:, :, ::1]
+_BATCH_WS = (_A2, _IA2, _A3, _A3, _A3, _A3, _C3, _C3, _IA3, _IA3)
+_BATCH_START = types.none(RHS_TYPE, _A1, _A2, _A2, _IA1, _A2, _F64, _A1, _F64, _A2, _IA1, _IA1,
+                          *_BATCH_WS, _A3, _IA2)
+_BATCH_ADVANCE = _I64(RHS_TYPE, _A2, _IA1, _A2, _I64, _A2, _IA1, _IA1, *_BATCH_WS, _A3, _IA2,
+                      _I64)
 # compiled (or loaded from the cache) on first use, not at import
 _batch_start = njit(cache=True)(_batch_start_py)
 _batch_advance = njit(parallel=True, cache=True)(_batch_advance_py)
+
+
+def _compiled(kernel, signature):
+    """``kernel`` compiled for its one signature (the rhs a function pointer: one compilation
+    for all rhs), on first use."""
+    if not kernel.signatures:
+        kernel.compile(signature)
+        kernel.disable_compile()
+    return kernel
 
 
 class BatchIntegrator:
@@ -142,14 +161,15 @@ class BatchIntegrator:
         self.stats = np.zeros((nb, 5), dtype=np.int64)
         self.ws = allocate(n, s, batch=nb)
         self._fixed = (T, n_out, P, max_steps, S, n_stops, s)
-        _batch_start(rhs, t0, y0, T, n_out, P, rtol, atolv, h0, S, n_stops, s, *self.ws,
-                     self.y_out, self.stats)
+        _compiled(_batch_start, _BATCH_START)(rhs, t0, y0, T, n_out, P, rtol, atolv, h0, S,
+                                              n_stops, s, *self.ws, self.y_out, self.stats)
 
     def advance(self, n_steps=None):
         """At most ``n_steps`` more attempted steps for each unfinished run (None: to the
         end). Returns the number of runs still unfinished."""
-        return int(_batch_advance(self.rhs, *self._fixed, *self.ws, self.y_out, self.stats,
-                                  UNLIMITED if n_steps is None else int(n_steps)))
+        kernel = _compiled(_batch_advance, _BATCH_ADVANCE)
+        return int(kernel(self.rhs, *self._fixed, *self.ws, self.y_out, self.stats,
+                          UNLIMITED if n_steps is None else int(n_steps)))
 
     @property
     def status(self):
