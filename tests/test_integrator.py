@@ -547,6 +547,7 @@ def test_chunked_run_is_bitwise_one_call(name):
     exactly solve's y_out, stats, status, t_last and y_last: nothing of the run is lost at a
     chunk boundary (a restart from the last state would differ at rounding level and more)."""
     from pecfin.solve.radau import RUNNING, Integrator
+    from pecfin.solve.radau.workspace import F_HOLD
     args = _chunk_problems()[name]
     ref = solve(*args)
     for chunk in (1, 7, 1000):
@@ -567,6 +568,9 @@ def test_chunked_run_is_bitwise_one_call(name):
         if run.advance(t_until=tu) == RUNNING:
             assert run.t >= tu     # advanced past tu, and stopped at the first step beyond
             np.testing.assert_array_equal(run.dense(run.t), run.y)
+            for k in np.flatnonzero((args[3] > run.t - run.ws[0][F_HOLD]) & (args[3] <= run.t)):
+                np.testing.assert_allclose(run.dense(args[3][k]), ref[1][k], rtol=1e-12,
+                                           atol=1e-12 * np.abs(ref[1][k]).max())
     run.advance()
     np.testing.assert_array_equal(run.y_out, ref[1])
     np.testing.assert_array_equal(run.stats, ref[2])
