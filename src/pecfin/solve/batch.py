@@ -14,11 +14,12 @@ import dataclasses
 import math
 import time
 
+import numba
 import numpy as np
 
 from pecfin.physics.dynamics import rhs
 from pecfin.solve.radau import BatchIntegrator
-from pecfin.solve.radau.integrator import next_chunk
+from pecfin.solve.radau.integrator import first_chunk, next_chunk
 from pecfin.solve.simulate import (MAX_STEPS, absolute_tolerances, output_times,
                                    stroke_switch_times)
 
@@ -50,7 +51,8 @@ def integrate_cycles(models, durations, states0=None, t0s=None, rtol=None, atol=
     atol = absolute_tolerances(sim, layout)
     run = BatchIntegrator(rhs, t0s, y0, times, [m.p for m in models], float(sim.rtol), atol,
                           0.0, MAX_STEPS, stops, layout.newton_structure())
-    steps = next_chunk(0, 0.0)
+    # the problems share the threads: a first chunk of about a single run's
+    steps = max(1, first_chunk(y0.shape[1]) * numba.get_num_threads() // B)
     while True:     # chunks: Python runs (signal handlers) between them
         c0 = time.perf_counter()
         if run.advance(steps) == 0:

@@ -20,7 +20,7 @@ from pecfin.physics.layout import PART, part_offsets
 from pecfin.model.config import Config
 from pecfin.physics.dynamics import evaluate, jacobian, rhs
 from pecfin.solve.radau import RUNNING, Integrator, solve as _radau_solve
-from pecfin.solve.radau.integrator import next_chunk
+from pecfin.solve.radau.integrator import first_chunk, next_chunk
 from pecfin.errors import ConfigError, SimulationError
 from pecfin.model.build import build_model
 from pecfin.solve.result import SimulationResult
@@ -239,7 +239,7 @@ def _drive(run, t0, t1, start, max_wall, layout):
     handles signals, shows progress once the run is predicted to take more than
     PROGRESS_AFTER s, and enforces ``max_wall`` (SimulationError)."""
     bar = None
-    steps = next_chunk(0, 0.0)
+    steps = first_chunk(run.y.shape[0])
     try:
         while True:
             done0 = run.stats[0] + run.stats[1]

@@ -187,13 +187,20 @@ class BatchIntegrator:
 #: wall time a chunk should take [s]: short enough for Ctrl-C to act within a second, long
 #: enough that returning to Python costs nothing measurable
 CHUNK_WALL = 0.1
-#: the first chunk's steps (before the cost of a step has been measured)
-FIRST_CHUNK = 50
+#: the first chunk's steps are FIRST_CHUNK_WORK / n**2 (n states), clipped to FIRST_CHUNK_RANGE:
+#: a step costs ~0.02-0.15 us x n**2 on pecfin's models (13 us at n = 22, 9 ms with 64 fin
+#: segments), so the first chunk takes ~0.02-0.15 s, before the cost is measured
+FIRST_CHUNK_WORK = 1e6
+FIRST_CHUNK_RANGE = (10, 5000)
+
+
+def first_chunk(n):
+    """Steps of a run's first chunk for n states (see FIRST_CHUNK_WORK)."""
+    lo, hi = FIRST_CHUNK_RANGE
+    return int(min(hi, max(lo, FIRST_CHUNK_WORK / max(n, 1) ** 2)))
 
 
 def next_chunk(steps, wall, target=CHUNK_WALL):
     """Steps for the next chunk, from the last one's ``steps`` attempted steps in ``wall``
     seconds: ``target`` seconds at that rate (1 to 10 million)."""
-    if steps <= 0 or wall <= 0.0:
-        return FIRST_CHUNK
-    return int(min(10_000_000, max(1, target * steps / wall)))
+    return int(min(10_000_000, max(1, target * steps / max(wall, 1e-9))))
