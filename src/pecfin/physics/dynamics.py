@@ -48,18 +48,18 @@ from pecfin.physics.layout import DIAG, DIAGNOSTICS, N_DIAG, PART, PART_CHAIN, R
 
 
 @jit_inline
-def _spd_solve(A, b):
-    """Solve A x = b for symmetric positive definite A by Cholesky, in place: x overwrites b,
-    and L (with 1/L_jj on the diagonal) A's lower triangle, the only part read. NaN if A is
-    not positive definite (the integrator then reports the failure)."""
-    m = b.shape[0]
+def _spd_solve(A, b, m):
+    """Solve A x = b on the leading m x m block, for symmetric positive definite A, by
+    Cholesky, in place: x overwrites b[:m], and L (with 1/L_jj on the diagonal) A's lower
+    triangle, the only part read. NaN if A is not positive definite (the integrator then
+    reports the failure). The size is an argument, not a slice: views cost reference counts."""
     x = b
     for j in range(m):
         d = A[j, j]
         for k in range(j):
             d -= A[j, k] * A[j, k]
         if not d > 0.0:
-            x[:] = np.nan
+            x[:m] = np.nan
             return x
         d = np.sqrt(d)
         A[j, j] = 1.0 / d                      # the diagonal holds 1/L_jj: no divisions below
@@ -189,7 +189,7 @@ def paper_root_load(dy, W, Mc, y, p, a):
     and its moment r_C x F_0 about C (Eqs. 35-36)."""
     n, om_at = int(p[a + PART.n]), int(p[a + PART.omega_at])
     sigma, l, mp = p[a + PART.sigma], p[a + PART.seg_len], p[a + PART.m_p]
-    thdd = _spd_solve(Mc[:n, :n], W[C.QC, :n])
+    thdd = _spd_solve(Mc, W[C.QC], n)
     for i in range(n):
         dy[om_at + i] = thdd[i]
     sx, sy, fx0, fy0 = 0.0, 0.0, 0.0, 0.0
@@ -271,7 +271,7 @@ def _evaluate(t, y, p, servo):
         printed_body_equations(dy, u, v, r, p[ROBOT.m_b], p[ROBOT.m_x], p[ROBOT.m_y],
                                p[ROBOT.I_z], fx + F0x, fy + F0y, md + M0)
     else:
-        nudot = _spd_solve(M, Q)
+        nudot = _spd_solve(M, Q, ndof)
         dy[U], dy[V], dy[R] = nudot[0], nudot[1], nudot[2]
         for ip in range(n_parts):
             a = int(p[first + ip])
