@@ -152,7 +152,7 @@ def test_a_run_too_long_to_store_is_refused_before_allocating(tmp_path):
 
 BAD = ["0", "-1", "nan", "inf", "1e300"]
 FLAGS = [("simulate", "--frequency"), ("simulate", "--duration"),
-         ("simulate", "--output-rate"), ("fit", "--max-evals"), ("fit", "--model-noise"),
+         ("simulate", "--output-rate"), ("simulate", "--max-wall"), ("fit", "--max-evals"), ("fit", "--model-noise"),
          ("fit", "--diff-step")]
 
 
@@ -162,8 +162,8 @@ def test_numeric_flags_refuse_nonsense_in_one_line(command, flag, tmp_path, caps
     data.write_text("mode,frequency_hz,quantity,value,std\nforward,1.5,speed_m_s,0.02,0.001\n")
     extra = ["--data", str(data), "--out", str(tmp_path / "fit")] if command == "fit" else []
     for value in BAD:
-        if flag == "--model-noise" and value == "0":
-            continue                                   # zero model noise is allowed
+        if (flag, value) in (("--model-noise", "0"), ("--max-wall", "1e300")):
+            continue                                   # allowed: no model noise, no budget
         try:
             code = cli_main([command, flag, value, *extra])
         except SystemExit as exc:                      # argparse: not a number of its type
@@ -172,4 +172,4 @@ def test_numeric_flags_refuse_nonsense_in_one_line(command, flag, tmp_path, caps
         assert code == 2, (flag, value, err)
         assert "Traceback" not in err and err.strip(), (flag, value)
         assert flag.lstrip("-").split("-")[0] in err or "frequency" in err or \
-            "duration" in err or "output_rate" in err, (flag, value, err)
+            "duration" in err or "output_rate" in err or "max_wall" in err, (flag, value, err)

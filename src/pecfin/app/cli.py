@@ -49,6 +49,9 @@ def _parser():
     s.add_argument("--duration", type=float, default=None, metavar="S")
     s.add_argument("--output-rate", type=float, default=None, metavar="HZ",
                    help="stored samples per second (default: the config's)")
+    s.add_argument("--max-wall", type=float, default=None, metavar="S",
+                   help="stop with an error naming the cause if the run takes longer than "
+                        "this wall time")
     s.add_argument("--formulation", choices=FORMULATIONS, default=None)
     s.add_argument("--profile", default=None, metavar="CSV",
                    help="sampled servo angles: columns time_s, left_deg, right_deg")
@@ -74,7 +77,7 @@ def _simulate(args) -> int:
     if args.output_rate is not None:
         cfg = cfg.replace({"simulation.output_rate": args.output_rate}, name=cfg.name)
     res = simulate(cfg, mode=args.mode, frequency=args.frequency, duration=args.duration,
-                   formulation=args.formulation, profile=args.profile)
+                   formulation=args.formulation, profile=args.profile, max_wall=args.max_wall)
     m = res.metrics()
     out = {k: v for k, v in m.items() if k != "notes"}
     out["wall_s"] = res.wall_s

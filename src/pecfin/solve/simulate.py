@@ -88,8 +88,8 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
             "simulation.solver": solver, "simulation.rtol": rtol, "simulation.atol": atol}
     config = config.replace({k: v for k, v in over.items() if v is not None})
     if max_wall is not None and not (isinstance(max_wall, (int, float, np.floating, np.integer))
-                                     and max_wall > 0):
-        raise ConfigError("max_wall", max_wall, "a wall-time budget > 0 s, or None")
+                                     and 0 < max_wall < math.inf):
+        raise ConfigError("max_wall", max_wall, "a finite wall-time budget > 0 s, or None")
     if isinstance(profile, (str, os.PathLike)):
         profile = SampledProfile.from_csv(profile)
     model = build_model(config, profile, energy=energy)
