@@ -110,7 +110,7 @@ def _special_files(tmp_path):
     fifo = tmp_path / "fifo"
     os.mkfifo(fifo)
     return {"/dev/zero": "not a regular file", str(fifo): "not a regular file",
-            str(tmp_path): "a directory", str(tmp_path / "missing.toml"): "an existing file"}
+            str(tmp_path): "a directory", str(tmp_path / "missing.toml"): "an existing"}
 
 
 @pytest.mark.parametrize("flag", ["--config", "--profile"])

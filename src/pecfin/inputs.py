@@ -15,19 +15,19 @@ from pecfin.errors import ConfigError
 MAX_INPUT_BYTES = 64 * 2 ** 20
 
 
-def read_user_file(path, what: str, binary: bool = False, max_bytes: int = MAX_INPUT_BYTES):
-    """The contents of the file at ``path`` (text, UTF-8, or bytes); ConfigError naming
-    ``what`` (e.g. 'config', '--data') if it is missing, not a regular file, too large or
-    unreadable."""
+def read_user_file(path, what: str, kind: str = "file", max_bytes: int = MAX_INPUT_BYTES):
+    """The text of the file at ``path`` (UTF-8); ConfigError naming
+    ``what`` (e.g. 'config', 'data') and the ``kind`` of file expected ('TOML file') if it
+    is missing, not a regular file, too large or unreadable."""
     try:
         st = os.stat(path)
     except FileNotFoundError:
-        raise ConfigError(what, str(path), "an existing file") from None
+        raise ConfigError(what, str(path), f"an existing {kind}") from None
     except OSError as exc:
-        raise ConfigError(what, str(path), f"a readable file ({exc.strerror})") from None
+        raise ConfigError(what, str(path), f"a readable {kind} ({exc.strerror})") from None
     if not stat.S_ISREG(st.st_mode):
-        kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file"
-        raise ConfigError(what, str(path), f"a regular file ({kind})")
+        kind_found = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file"
+        raise ConfigError(what, str(path), f"a regular file, {kind} ({kind_found})")
     if st.st_size > max_bytes:
         raise ConfigError(what, str(path), f"a file of at most {max_bytes // 2 ** 20} MiB "
                           f"(it has {st.st_size / 2 ** 20:.0f} MiB)")
@@ -38,8 +38,6 @@ def read_user_file(path, what: str, binary: bool = False, max_bytes: int = MAX_I
         raise ConfigError(what, str(path), f"a readable file ({exc.strerror})") from None
     if len(data) > max_bytes:
         raise ConfigError(what, str(path), f"a file of at most {max_bytes // 2 ** 20} MiB")
-    if binary:
-        return data
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:

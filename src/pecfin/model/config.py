@@ -331,7 +331,7 @@ def from_dict(data: dict, name: str = "custom", base: Config | None = None) -> C
 
 def load_config(path, base: Config | None = None) -> Config:
     """Read a TOML file; keys not given keep the values of ``base`` (default: the defaults)."""
-    text = read_user_file(path, "config")
+    text = read_user_file(path, "config", "TOML file")
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -120,7 +120,7 @@ class SampledProfile:
     def from_csv(cls, path):
         """Read columns ``time_s, left_deg, right_deg`` (header row required; lines starting
         with ``#`` are comments)."""
-        lines = read_user_file(path, "profile").splitlines()
+        lines = read_user_file(path, "profile", "CSV file").splitlines()
         rows = list(csv.DictReader((ln for ln in lines if not ln.lstrip().startswith("#")),
                                    skipinitialspace=True))
         need = ("time_s", "left_deg", "right_deg")

@@ -87,7 +87,7 @@ def load_data(path) -> list[DataRow]:
     :class:`~pecfin.ConfigError` naming the file, row and column of the first problem.
     """
     path = str(path)
-    lines = read_user_file(path, "data").splitlines()
+    lines = read_user_file(path, "data", "CSV file").splitlines()
     numbered = [(i + 1, ln) for i, ln in enumerate(lines)
                 if ln.strip() and not ln.lstrip().startswith("#")]
     if not numbered:
