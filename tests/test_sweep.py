@@ -73,7 +73,7 @@ class _Calls(list):
 @pytest.fixture
 def fake(monkeypatch):
     """Replace simulate (used with ``duration``) in this process; returns the call log.
-    actuation.frequency 13 diverges, 17 hits a bug, and ``fake.interrupt_at`` (a frequency)
+    actuation.frequency 1.3 diverges, 1.7 hits a bug, and ``fake.interrupt_at`` (a frequency)
     raises KeyboardInterrupt once, as Ctrl-C during that point."""
     calls = _Calls()
     state = {"interrupt_at": None}
@@ -84,9 +84,9 @@ def fake(monkeypatch):
         if state["interrupt_at"] == f:
             state["interrupt_at"] = None
             raise KeyboardInterrupt
-        if f == 13:
+        if f == 1.3:
             raise SimulationError("simulation stopped at t = 0.1 s: non-finite state")
-        if f == 17:
+        if f == 1.7:
             raise ZeroDivisionError("a bug")
         return _FakeResult(cfg)
 
@@ -289,11 +289,11 @@ def test_kill9_and_ctrl_c_then_resume(cfg, tmp_path, capsys):
 # --- bookkeeping with a fake simulator ---------------------------------------------------------
 
 def test_dataset_layout_attrs_and_failure_kinds(cfg, fake, tmp_path):
-    grid = {"actuation.frequency": [1.0, 13.0, 17.0], "fins.mass": [-1e-3, 6.2e-4]}
+    grid = {"actuation.frequency": [1.0, 1.3, 1.7], "fins.mass": [-1e-3, 6.2e-4]}
     ds = sweep(cfg, "forward", grid, duration=1.0, workers=1, out=tmp_path / "f.nc",
                progress=False, command="pecfin sweep test")
     assert ds["error"].dims == ("actuation.frequency", "fins.mass")
-    assert list(ds["actuation.frequency"].values) == [1.0, 13.0, 17.0]
+    assert list(ds["actuation.frequency"].values) == [1.0, 1.3, 1.7]
     assert ds["actuation.frequency"].attrs["units"] == "Hz"
     # every numeric metric becomes a variable (booleans and the notes list do not)
     assert _metric_vars(ds) == ["speed_m_s", "power_W", "maybe_m"]
@@ -320,24 +320,27 @@ def test_points_list_and_cli_points(cfg, fake, tmp_path, capsys):
     assert list(ds["fins.segments"].values) == [3, 6] and list(ds.speed_m_s.values) == [0.01, 0.02]
     csvfile = tmp_path / "pts.csv"
     csvfile.write_text("actuation.frequency,fins.segments\n1.0,3\n2.0,6\n")
-    out = tmp_path / "pts.nc"
+    out = tmp_path / "pts.nc"  # its CSV would be the --points file itself: refused
     from pecfin.app.cli import main
-    rc = main(["sweep", "--points", str(csvfile), "--mode", "turn-left", "--duration", "1",
-               "--workers", "1", "--out", str(out), "--csv", "--no-progress"])
+    argv = ["sweep", "--points", str(csvfile), "--mode", "turn-left", "--duration", "1",
+            "--workers", "1", "--out", str(out), "--csv", "--no-progress"]
+    assert main(argv + ["--overwrite"]) == 2 and "--points" in capsys.readouterr().err
+    out = tmp_path / "pts_map.nc"
+    rc = main(argv[:-4] + ["--out", str(out), "--csv", "--no-progress"])
     assert rc == 0 and "2 points" in capsys.readouterr().out
     with xr.open_dataset(out, engine="scipy") as f:
         _same(f.load(), ds)
     assert csv_path(out).read_text().splitlines()[0].startswith("point,actuation.frequency,fins.segments,")
 
 
-def test_interrupt_and_resume_in_process(cfg, fake, tmp_path):
-    grid = {"fins.bending_stiffness": [5e-5, 1e-4], "actuation.frequency": [1.0, 2.0, 3.0]}
+def test_interrupt_and_resume_in_process(cfg, fake, tmp_path, capsys):
+    grid = {"fins.bending_stiffness": [5e-5, 1e-4], "actuation.frequency": [1.0, 1.5, 2.0]}
     out = tmp_path / "r.nc"
     fake.state["interrupt_at"] = 1.0  # Ctrl-C during the first point: nothing to resume
     with pytest.raises(SweepInterrupted, match="nothing to resume"):
         sweep(cfg, "forward", grid, duration=1.0, workers=1, out=out, progress=False)
     assert not journal_path(out).exists()
-    fake.state["interrupt_at"] = 3.0  # Ctrl-C during the third point
+    fake.state["interrupt_at"] = 2.0  # Ctrl-C during the third point
     with pytest.raises(SweepInterrupted) as info:
         sweep(cfg, "forward", grid, duration=1.0, workers=1, out=out, progress=False)
     assert info.value.done == 2 and info.value.total == 6 and "--resume" in str(info.value)
@@ -357,15 +360,20 @@ def test_interrupt_and_resume_in_process(cfg, fake, tmp_path):
     del fake[:]
     ds = sweep(cfg, "forward", grid, duration=1.0, workers=1, out=out, resume=True, progress=False)
     assert len(fake) == 4 and ds.attrs["points_resumed"] == 2 and not journal_path(out).exists()
-    # ... but a damaged line followed by good ones is not guessed at
-    fake.state["interrupt_at"] = 3.0
+    # ... and a damaged line followed by good ones is skipped, counted, and its point rerun
+    fake.state["interrupt_at"] = 2.0
     out2 = tmp_path / "r2.nc"
     with pytest.raises(SweepInterrupted):
         sweep(cfg, "forward", grid, duration=1.0, workers=1, out=out2, progress=False)
-    head, *rest = journal_path(out2).read_bytes().split(b"\n", 1)
-    journal_path(out2).write_bytes(head + b"\nnot json\n" + rest[0])
-    with pytest.raises(ConfigError, match="damaged"):
-        sweep(cfg, "forward", grid, duration=1.0, workers=1, out=out2, resume=True, progress=False)
+    head, first, rest = journal_path(out2).read_bytes().split(b"\n", 2)
+    journal_path(out2).write_bytes(head + b"\n" + first[:-9] + b"\x00garbage\n" + rest)
+    del fake[:]
+    capsys.readouterr()
+    ds2 = sweep(cfg, "forward", grid, duration=1.0, workers=1, out=out2, resume=True,
+                progress=False)
+    assert "1 damaged journal records skipped" in capsys.readouterr().err
+    assert len(fake) == 5 and ds2.attrs["points_resumed"] == 1
+    _same(ds2, ds)
     del fake[:]
     full = sweep(cfg, "forward", grid, duration=1.0, workers=1, progress=False)
     _same(ds, full)

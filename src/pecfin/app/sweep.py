@@ -3,15 +3,17 @@ line stored in the output, the summary and the exit codes)."""
 from __future__ import annotations
 
 import argparse
-import math
+import os
 import shlex
 import sys
 import time
+from pathlib import Path
 
 from pecfin.errors import ConfigError
 from pecfin.model.config import Config
-from pecfin.studies.sweep import (SweepIncomplete, SweepInterrupted, parse_set, read_points,
-                                  summary, sweep)
+from pecfin.studies.sweep import (MAX_POINTS, MAX_WORKERS, SweepIncomplete, SweepInterrupted,
+                                  check_duration, check_size, check_workers, csv_path, parse_set,
+                                  read_points, summary, sweep)
 from pecfin.vocabulary import FORMULATIONS, MODE_NAMES
 
 
@@ -19,7 +21,8 @@ def add_cli_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``pecfin sweep`` (the CLI adds --preset/--config itself)."""
     parser.description = ("Run a full factorial grid over numeric config fields (--set, "
                           "repeatable) or a list of configurations (--points) and save every "
-                          "metric as NetCDF. Interrupted sweeps continue with --resume.")
+                          f"metric as NetCDF; at most {MAX_POINTS:,} points. Interrupted "
+                          "sweeps continue with --resume.")
     parser.add_argument("--mode", choices=MODE_NAMES, default=None,
                         help="experiment (default: the config's actuation.mode)")
     parser.add_argument("--set", action="append", default=[], dest="set", metavar="FIELD=SPEC",
@@ -34,11 +37,14 @@ def add_cli_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--csv", action="store_true",
                         help="also write a tidy CSV (one row per point) next to --out")
     parser.add_argument("--workers", default=None, metavar="N",
-                        help="local worker processes (default: the number of cores)")
+                        help=f"local worker processes, 1 to {MAX_WORKERS} (default: the number "
+                        "of cores)")
     parser.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                         help="run on this Dask distributed scheduler (needs pecfin[dask])")
     parser.add_argument("--resume", action="store_true",
                         help="continue the interrupted sweep of --out from its journal")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace an existing --out (and its CSV) that holds results")
     parser.add_argument("--duration", default=None, metavar="S",
                         help="fixed run length in s (default: simulate each point until steady)")
     parser.add_argument("--formulation", choices=FORMULATIONS, default=None,
@@ -46,18 +52,31 @@ def add_cli_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def _cli_number(text, option, kind):
+#: the numeric options of ``pecfin sweep``: option -> (parse, check(value, option))
+NUMERIC_FLAGS = {"--workers": (int, check_workers), "--duration": (float, check_duration)}
+
+
+def _cli_number(args, option):
+    """The value of the numeric ``option`` in ``args`` (None if not given), checked."""
+    text = getattr(args, option.lstrip("-").replace("-", "_"), None)
     if text is None:
         return None
+    parse, check = NUMERIC_FLAGS[option]
     try:
-        x = kind(str(text).strip())
+        value = parse(str(text).strip())
     except ValueError:
-        x = None
-    ok = x is not None and (x >= 1 if kind is int else (math.isfinite(x) and x > 0))
-    if not ok:
-        raise ConfigError(option, text, "a whole number >= 1" if kind is int else
-                          "a number of seconds > 0")
-    return x
+        value = text
+    try:
+        return check(value, option)
+    except ConfigError as exc:
+        raise ConfigError(option, text, exc.allowed) from None
+
+
+def _same_file(a, b) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return False
 
 
 def _command_line(args) -> str:
@@ -76,7 +95,7 @@ def _command_line(args) -> str:
         value = getattr(args, opt, None)
         if value is not None:
             parts += [f"--{opt}", str(value)]
-    for flag in ("csv", "resume", "no_progress"):
+    for flag in ("csv", "resume", "overwrite", "no_progress"):
         if getattr(args, flag, False):
             parts.append("--" + flag.replace("_", "-"))
     return shlex.join(parts)
@@ -96,13 +115,18 @@ def cli_main(args, config: Config) -> int:
         if name in grid:
             raise ConfigError("--set", text, f"{name} is set twice")
         grid[name] = values
+    check_size([len(v) for v in grid.values()], "--set")
     pts = None
     if getattr(args, "points", None):
         if grid:
             raise ConfigError("--points", args.points, "either --points or --set, not both")
         pts = read_points(args.points)
-    workers = _cli_number(getattr(args, "workers", None), "--workers", int)
-    duration = _cli_number(getattr(args, "duration", None), "--duration", float)
+        made = [Path(args.out), *([csv_path(args.out)] if args.csv else [])]
+        if any(_same_file(args.points, p) for p in made):
+            raise ConfigError("--points", args.points, "a file the sweep does not write (it "
+                              "would be replaced by --out or its --csv); choose another --out")
+    workers = _cli_number(args, "--workers")
+    duration = _cli_number(args, "--duration")
     command = _command_line(args)
     start = time.perf_counter()
     try:
@@ -110,7 +134,7 @@ def cli_main(args, config: Config) -> int:
                    workers=workers, scheduler=args.scheduler, resume=args.resume,
                    duration=duration, formulation=args.formulation,
                    progress=not getattr(args, "no_progress", False), csv=args.csv,
-                   command=command)
+                   command=command, overwrite=getattr(args, "overwrite", False))
     except SweepInterrupted as exc:
         if exc.journal is not None:
             print(f"pecfin: sweep interrupted, {exc.done} of {exc.total} points saved in "

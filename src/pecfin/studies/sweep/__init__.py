@@ -31,12 +31,14 @@ Command line: ``pecfin sweep --set fins.bending_stiffness=7.8e-6:7.8e-4:9:log
 """
 from pecfin.studies.sweep.dataset import RESERVED, csv_path, summary
 from pecfin.studies.sweep.dataset import _metric_units  # noqa: F401  (tests read it here)
-from pecfin.studies.sweep.executors import RUNLOG_ENV, default_workers, run_task
+from pecfin.studies.sweep.executors import (MAX_WORKERS, RUNLOG_ENV, check_workers,
+                                            default_workers, run_task)
 from pecfin.studies.sweep.journal import JOURNAL_SUFFIX, journal_path
-from pecfin.studies.sweep.plan import parse_set, read_points
+from pecfin.studies.sweep.plan import MAX_POINTS, check_duration, check_size, parse_set, read_points
 from pecfin.studies.sweep.runner import SweepIncomplete, SweepInterrupted, sweep
 from pecfin.vocabulary import MODE_NAMES as MODES
 
 __all__ = ["sweep", "parse_set", "read_points", "summary", "journal_path", "csv_path",
            "run_task", "default_workers", "SweepInterrupted", "SweepIncomplete", "MODES",
-           "JOURNAL_SUFFIX", "RESERVED", "RUNLOG_ENV"]
+           "JOURNAL_SUFFIX", "RESERVED", "RUNLOG_ENV", "MAX_POINTS", "MAX_WORKERS",
+           "check_size", "check_duration", "check_workers"]

@@ -2,6 +2,7 @@
 dimension, a variable per numeric metric), its tidy CSV, the files and a summary."""
 from __future__ import annotations
 
+import contextlib
 import csv as _csv
 import io
 import json
@@ -134,14 +135,103 @@ def save(ds, out: Path, csv: bool) -> None:
         atomic_write(csv_path(out), csv_bytes(ds))
 
 
+def check_out(out: Path, csv: bool) -> None:
+    """A ConfigError naming ``--out`` unless ``out`` (and its CSV) can be a sweep's file."""
+    import os
+    text = str(out)
+    if text.endswith(("/", os.sep)) or out.is_dir():
+        raise ConfigError("--out", text, "a file name, not a directory")
+    if not out.parent.is_dir():
+        what = "is a file" if out.parent.exists() else "does not exist"
+        raise ConfigError("--out", text, f"a file in an existing directory ({out.parent} {what})")
+    if csv and csv_path(out) == out:
+        raise ConfigError("--out", text, "a name whose suffix is not .csv (the CSV goes "
+                          "next to it)")
+    for path in [out, *([csv_path(out)] if csv else [])]:
+        if path.exists() and not path.is_file():
+            raise ConfigError("--out", text, f"a regular file or a new name ({path} is a "
+                              f"{'directory' if path.is_dir() else 'special file'})")
+
+
+@contextlib.contextmanager
+def out_errors(out: Path):
+    """Turn an OSError on the sweep's files into a ConfigError naming ``--out``."""
+    try:
+        yield
+    except OSError as exc:
+        where = f": {exc.filename}" if exc.filename else ""
+        raise ConfigError("--out", str(out), f"a place where the sweep can write its files "
+                          f"({exc.strerror or exc}{where})") from None
+
+
+def has_data(path: Path) -> bool:
+    """Whether ``path`` is a file with something in it."""
+    try:
+        return path.stat().st_size > 0
+    except OSError:
+        return False
+
+
+def _open_sweep(out: Path):
+    """The sweep Dataset in ``out`` (lazily), or a one-line ConfigError naming ``--out``."""
+    import xarray as xr
+    with open(out, "rb") as fh:
+        head = fh.read(4)
+    why = None
+    if head.startswith(b"\x89HDF"):
+        why = "an HDF5/NetCDF-4 file; pecfin writes NetCDF 3"
+    elif not head.startswith(b"CDF"):
+        why = f"it starts with {head!r}"
+    else:
+        try:
+            ds = xr.open_dataset(out, engine="scipy")
+        except Exception as exc:
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            why = f"unreadable: {first[:200]}"
+        else:
+            if "sweep_hash" in ds.attrs:
+                return ds
+            ds.close()
+            why = "it has no sweep_hash attribute"
+    raise ConfigError("--out", str(out), f"not a NetCDF file written by pecfin sweep ({why})")
+
+
+def same_sweep(out: Path, plan: Plan) -> bool:
+    """Whether ``out`` is a finished file of the sweep ``plan``."""
+    try:
+        with _open_sweep(out) as ds:
+            return ds.attrs.get("sweep_hash") == plan.hash
+    except (ConfigError, OSError):
+        return False
+
+
+def refuse_overwrite(out: Path, csv: bool, plan: Plan, resume: bool, overwrite: bool) -> None:
+    """A ConfigError naming ``--out`` if the sweep would replace a file that holds results:
+    ``out`` or (with ``csv``) its CSV, unless ``overwrite``, or ``resume`` and ``out`` is
+    this same sweep (its earlier result)."""
+    if overwrite:
+        return
+    paths = [p for p in [out, *([csv_path(out)] if csv else [])] if has_data(p)]
+    if not paths or (resume and same_sweep(out, plan)):
+        return
+    path = paths[0]
+    what = f"{path.stat().st_size:,} bytes"
+    if path == out:
+        try:
+            with _open_sweep(out) as ds:
+                what = f"a pecfin sweep of {ds.attrs.get('points', '?')} points"
+                if ds.attrs.get("sweep_hash") == plan.hash:
+                    what += ", this same sweep: --resume reads it"
+        except ConfigError:
+            pass
+    raise ConfigError("--out", str(out), f"{path} exists and holds results ({what}); add "
+                      "--overwrite (overwrite=True) to replace it, or choose another --out")
+
+
 def load_finished(out: Path, plan: Plan):
     """The Dataset of a finished sweep at ``out``, which must be the sweep of ``plan``."""
-    import xarray as xr
-    try:
-        with xr.open_dataset(out, engine="scipy") as f:
-            ds = f.load()
-    except Exception as exc:
-        raise ConfigError("--resume", str(out), f"a sweep file written by pecfin ({exc})") from None
+    with _open_sweep(out) as f:
+        ds = f.load()
     if ds.attrs.get("sweep_hash") != plan.hash:
         try:
             diff = plan.differences(json.loads(ds.attrs.get("sweep_definition", "")))
@@ -149,8 +239,8 @@ def load_finished(out: Path, plan: Plan):
             diff = []
         what = f" (it differs in: {', '.join(diff)})" if diff else ""
         raise ConfigError("--resume", str(out), "nothing to resume: there is no journal and this "
-                          f"file holds a different sweep{what}; run without --resume to "
-                          "overwrite it")
+                          f"file holds a different sweep{what}; add --overwrite to replace it, "
+                          "or choose another --out")
     return ds
 
 

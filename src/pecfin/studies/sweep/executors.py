@@ -30,6 +30,7 @@ def run_task(task: dict, config: Config) -> dict:
             os.close(fd)
     rec = {"i": task["i"], "values": task["values"], "metrics": {}, "notes": "", "error": ""}
     start = time.perf_counter()
+    cfg = None
     try:
         from pecfin.analysis.points import run_point
         from pecfin.solve.simulate import simulate
@@ -44,12 +45,33 @@ def run_task(task: dict, config: Config) -> dict:
             metrics = simulate(cfg, mode=task["mode"], duration=duration,
                                formulation=task["formulation"]).metrics()
         rec["metrics"], rec["notes"] = _numeric_metrics(metrics)
+    except ConfigError as exc:
+        rec["error"] = f"ConfigError: {_caused_by(exc, task, cfg)}"
     except PecfinError as exc:
         rec["error"] = f"{type(exc).__name__}: {exc}"
     except Exception as exc:  # a bug, not a property of the point: say so
         rec["error"] = f"internal error, please report ({type(exc).__name__}): {exc}"
     rec["wall_s"] = time.perf_counter() - start
     return rec
+
+
+def _caused_by(exc: ConfigError, task: dict, cfg) -> str:
+    """The message of ``exc`` in terms of the swept values when it is about a field that
+    follows from them (the run length of a point run until steady, ...)."""
+    swept = task["values"]
+    if exc.field in swept or not swept:
+        return str(exc)
+    cause = ", ".join(f"{k} = {v:g}" for k, v in swept.items())
+    if exc.field == "simulation.duration" and task["duration"] is None and cfg is not None \
+            and isinstance(exc.value, numbers.Real):
+        from pecfin.physics.actuation import cycle_period
+        f = cfg.actuation.frequency
+        if "actuation.frequency" in swept:
+            cause = f"actuation.frequency = {f:g}"
+        cycles = exc.value / cycle_period(f, cfg.actuation.recovery_ratio)
+        return (f"{cause} gives a run of {exc.value:.3g} s ({cycles:.3g} cycles until "
+                f"steady); allowed: simulation.duration {exc.allowed}")
+    return f"{cause} gives {exc}"
 
 
 def _numeric_metrics(metrics: dict) -> tuple[dict, str]:
@@ -82,17 +104,39 @@ def default_workers() -> int:
     return max(1, n or 1)
 
 
-class Serial:
-    """In this process, one point after the other (``workers=1``)."""
+#: the most local worker processes a sweep starts
+MAX_WORKERS = 256
 
-    def run(self, tasks, config):
+
+def check_workers(value, option: str):
+    """``value`` as a number of local worker processes (None: one per core), or a
+    ConfigError naming ``option``."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) \
+            or not 1 <= value <= MAX_WORKERS:
+        raise ConfigError(option, value, f"a whole number from 1 to {MAX_WORKERS} (worker "
+                          f"processes; this machine has {default_workers()} cores)")
+    return int(value)
+
+
+class Serial:
+    """In this process, one point after the other (``workers=1``).
+
+    Every executor has ``run(tasks, config, critical)``, a generator of ``(task, record)``
+    (record: an exception if the point was lost), ``close()`` when all ran, and ``abort()``,
+    which stops at once and returns the ``(task, record)`` pairs finished but not yet yielded.
+    ``critical`` is a context manager factory that holds off Ctrl-C (``Signals.critical``)."""
+
+    def run(self, tasks, config, critical=contextlib.nullcontext):
         for t in tasks:
             yield t, run_task(t, config)
 
     def close(self):
         pass
 
-    abort = close
+    def abort(self):
+        return []
 
 
 def _mp_context():
@@ -109,6 +153,10 @@ def _worker_init():
     # Ctrl-C is the parent's business: it journals what is finished and stops the workers.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     import multiprocessing
+    # A worker starts no processes. With "spawn" as its start method numba's threading layer
+    # takes no named semaphore, which a terminated worker would leave to the resource tracker
+    # (and its "leaked semaphore" warning on the sweep's stderr).
+    multiprocessing.set_start_method("spawn", force=True)
     parent = multiprocessing.parent_process()
     if parent is None:
         return
@@ -119,39 +167,145 @@ def _worker_init():
     threading.Thread(target=watch, daemon=True, name="pecfin-parent-watch").start()
 
 
+def _worker_main(conn, config):
+    """A worker process: run the tasks received on ``conn``, send back their records."""
+    _worker_init()
+    while True:
+        try:
+            task = conn.recv()
+        except (EOFError, OSError):
+            return
+        if task is None:
+            return
+        conn.send(run_task(task, config))
+
+
+class WorkerDied(Exception):
+    """A worker process ended while it ran a point."""
+
+
+class WorkersFailed(PecfinError):
+    """Every worker process ended before it finished a single point."""
+
+
+class _Worker:
+    def __init__(self, ctx, config):
+        self.conn, child = ctx.Pipe()
+        self.proc = ctx.Process(target=_worker_main, args=(child, config), daemon=True,
+                                name="pecfin-sweep-worker")
+        self.proc.start()
+        child.close()
+        self.task = None
+
+
 class Pool:
-    """Worker processes on this machine (forkserver where available, else spawn)."""
+    """Worker processes on this machine (forkserver where available, else spawn), each given
+    one point at a time, so that no more tasks exist than workers; ``abort`` terminates (then
+    kills) them, whatever they are doing."""
+
+    #: how long terminated workers get before they are killed [s]
+    GRACE = 0.5
 
     def __init__(self, workers):
-        from concurrent.futures import ProcessPoolExecutor
-        self.ex = ProcessPoolExecutor(max_workers=workers, mp_context=_mp_context(),
-                                      initializer=_worker_init)
+        self.n, self.ctx = workers, _mp_context()
+        self.workers: list[_Worker] = []
+        self.unyielded: list = []  # (task, record) received, not yet handed on
+        self.received = self.died = 0
 
-    def run(self, tasks, config):
-        from concurrent.futures import as_completed
-        futures = {self.ex.submit(run_task, t, config): t for t in tasks}
-        for fut in as_completed(futures):
-            t = futures.pop(fut)
-            try:
-                rec = fut.result()
-            except Exception as exc:  # BrokenProcessPool: a worker died
-                rec = exc
-            yield t, rec
+    def run(self, tasks, config, critical=contextlib.nullcontext):
+        from multiprocessing.connection import wait
+        tasks = iter(tasks)
+        idle: list[_Worker] = []
+        busy: dict = {}  # conn or sentinel -> worker
+        while True:
+            while len(busy) // 2 < self.n:
+                t = next(tasks, None)
+                if t is None:
+                    break
+                with critical():
+                    if idle:
+                        w = idle.pop()
+                    else:
+                        w = _Worker(self.ctx, config)
+                        self.workers.append(w)
+                    w.task = t
+                    w.conn.send(t)
+                    busy[w.conn] = busy[w.proc.sentinel] = w
+            if not busy:
+                return
+            for ready in wait(list(busy)):
+                w = busy.get(ready)
+                if w is None:  # both its pipe and its sentinel were ready
+                    continue
+                with critical():
+                    del busy[w.conn], busy[w.proc.sentinel]
+                    rec = self._receive(w)
+                    if isinstance(rec, WorkerDied):
+                        self.workers.remove(w)
+                        self.died += 1
+                    else:
+                        idle.append(w)
+                        self.received += 1
+                    self.unyielded.append((w.task, rec))
+                    w.task = None
+            while self.unyielded:
+                yield self.unyielded.pop(0)
+            if not self.received and self.died > self.n:
+                raise WorkersFailed(f"every worker process ended before it finished a point "
+                                    f"({self.died} tried; {rec}); in a script, call sweep() "
+                                    "under if __name__ == '__main__':")
+
+    @staticmethod
+    def _receive(w):
+        """The record ``w`` sent, or WorkerDied if it ended without one."""
+        try:
+            if w.conn.poll():
+                return w.conn.recv()
+        except (EOFError, OSError):
+            pass
+        w.proc.join(1.0)
+        return WorkerDied(f"the worker process ended (exit code {w.proc.exitcode}) while it "
+                          "ran this point")
 
     def close(self):
-        self.ex.shutdown(wait=True)
+        for w in self.workers:
+            with contextlib.suppress(OSError):
+                w.conn.send(None)
+        for w in self.workers:
+            w.proc.join(5.0)
+        self._stop()
 
     def abort(self):
-        self.ex.shutdown(wait=False, cancel_futures=True)
-        procs = list((getattr(self.ex, "_processes", None) or {}).values())
+        done = list(self.unyielded)
+        for w in self.workers:  # what the workers finished before the stop
+            if w.task is not None:
+                with contextlib.suppress(Exception):
+                    if w.conn.poll():
+                        done.append((w.task, w.conn.recv()))
+        self.unyielded = []
+        self._stop()
+        return done
+
+    def _stop(self):
+        """Terminate the workers that are still there, kill those that do not end soon."""
+        procs = [w.proc for w in self.workers]
         for p in procs:
             with contextlib.suppress(Exception):
-                p.terminate()
+                if p.is_alive():
+                    p.terminate()
+        deadline = time.monotonic() + self.GRACE
         for p in procs:
             with contextlib.suppress(Exception):
-                p.join(5.0)
-        with contextlib.suppress(Exception):
-            self.ex.shutdown(wait=True)
+                p.join(max(0.0, deadline - time.monotonic()))
+        for p in procs:
+            with contextlib.suppress(Exception):
+                if p.is_alive():
+                    p.kill()
+                p.join(1.0)
+        for w in self.workers:
+            with contextlib.suppress(Exception):
+                w.conn.close()
+        self.workers = []
 
 
 class Dask:
@@ -173,27 +327,42 @@ class Dask:
             except Exception as exc:
                 raise ConfigError("--scheduler", str(address), "the address of a running "
                                   "Dask scheduler, e.g. tcp://HOST:8786 (could not connect: "
-                                  f"{exc})") from None
+                                  f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__})"
+                                  ) from None
             self.own = True
-        self.futures = []
+        self.inflight: dict = {}  # key -> (future, task)
+        self.scattered = None
 
-    def run(self, tasks, config):
+    def _window(self) -> int:
+        """How many points are submitted ahead: twice the cluster's threads (at least 8)."""
+        try:
+            threads = sum(self.client.nthreads().values())
+        except Exception:
+            threads = 32
+        return max(8, 2 * threads)
+
+    def run(self, tasks, config, critical=contextlib.nullcontext):
+        import itertools
         tag = uuid.uuid4().hex[:8]
-        by_key = {}
-        cfg = self.client.scatter(config, broadcast=True, hash=False)  # sent once, not per point
-        self.futures.append(cfg)
-        for t in tasks:
-            fut = self.client.submit(run_task, t, cfg, key=f"pecfin-sweep-{tag}-{t['i']}",
-                                     pure=False)
-            by_key[fut.key] = t
-            self.futures.append(fut)
-        for fut in self.distributed.as_completed(self.futures[1:], loop=self.client.loop):
-            t = by_key[fut.key]
+        tasks = iter(tasks)
+        self.scattered = self.client.scatter(config, broadcast=True, hash=False)  # sent once
+        done = self.distributed.as_completed(loop=self.client.loop)
+
+        def submit(n):
+            for t in itertools.islice(tasks, n):
+                fut = self.client.submit(run_task, t, self.scattered, pure=False,
+                                         key=f"pecfin-sweep-{tag}-{t['i']}")
+                self.inflight[fut.key] = (fut, t)
+                done.add(fut)
+        submit(self._window())
+        for fut in done:
+            _, t = self.inflight.pop(fut.key)
             try:
                 rec = fut.result()
             except Exception as exc:  # KilledWorker, lost data, ...
                 rec = exc
             fut.release()
+            submit(1)  # before the next step of ``done``, which ends when it is empty
             yield t, rec
 
     def close(self):
@@ -202,9 +371,17 @@ class Dask:
                 self.client.close()
 
     def abort(self):
+        finished = []
+        for fut, t in list(self.inflight.values()):
+            if fut.status == "finished":
+                with contextlib.suppress(Exception):
+                    finished.append((t, fut.result(timeout=1)))
         with contextlib.suppress(Exception):
-            self.client.cancel(self.futures)
+            self.client.cancel([f for f, _ in self.inflight.values()]
+                               + ([self.scattered] if self.scattered is not None else []))
+        self.inflight = {}
         self.close()
+        return finished
 
 
 class Signals:

@@ -1,10 +1,14 @@
 """What a sweep runs: the swept fields and their values (``--set``, ``--points``, a grid or a
-list of points) and the plan that numbers its points and fingerprints its definition."""
+list of points) and the plan that numbers its points and fingerprints its definition.
+
+A sweep has at most :data:`MAX_POINTS` points; the size of a grid is computed from its counts
+before anything is allocated, and a larger one is refused."""
 from __future__ import annotations
 
 import csv as _csv
 import difflib
 import hashlib
+import itertools
 import json
 import math
 import numbers
@@ -14,6 +18,9 @@ from pecfin.errors import ConfigError
 from pecfin.model.config import Config, field_info, numeric_fields
 from pecfin.studies.sweep.journal import JOURNAL_FORMAT
 from pecfin.vocabulary import FORMULATIONS, MODE_NAMES
+
+#: the most points a sweep may have (a grid's product of counts, or the rows of --points)
+MAX_POINTS = 10_000_000
 
 _SET_SYNTAX = ("FIELD=START:STOP:COUNT, FIELD=START:STOP:COUNT:log or FIELD=V1,V2,... "
                "(e.g. fins.bending_stiffness=7.8e-6:7.8e-4:9:log, actuation.frequency=0.5,1,1.5)")
@@ -70,10 +77,38 @@ def _values(name: str, values: Iterable, option: str, spec: Any) -> list:
     if not out:
         raise ConfigError(option, spec, f"{name}: at least one value")
     if len(set(out)) != len(out):
-        dup = sorted({v for v in out if out.count(v) > 1})
+        from collections import Counter
+        dup = sorted(v for v, c in Counter(out).items() if c > 1)
         raise ConfigError(option, spec, f"{name}: values must be distinct (repeated: "
                           f"{', '.join(f'{d:g}' for d in dup)})")
     return out
+
+
+def check_size(shape, option: str, shown=None) -> int:
+    """The number of points of a grid of ``shape`` (counts per field), or a ConfigError naming
+    ``option`` (and ``shown``, default: the counts) if it exceeds :data:`MAX_POINTS`."""
+    n = math.prod(int(c) for c in shape)
+    if n > MAX_POINTS:
+        if shown is None:
+            shown = " x ".join(f"{int(c):,}" for c in shape) + " values"
+        way = ("split them over several sweeps" if "points" in option else "use a coarser "
+               "grid (fewer values per field) or list the points you need in a --points FILE")
+        raise ConfigError(option, shown, f"{n:,} points ({n:.2g}); a sweep has at most "
+                          f"{MAX_POINTS:,} points: {way}")
+    return n
+
+
+def check_duration(value, option: str):
+    """``value`` as a run length in s (None: until steady), or a ConfigError naming ``option``;
+    the longest allowed is that of ``simulation.duration``."""
+    if value is None:
+        return None
+    hi = field_info("simulation.duration")["hi"]
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+            or not math.isfinite(value) or not 0 < value <= hi:
+        raise ConfigError(option, value, f"a run length in s, > 0 and <= {hi:g} (or leave it "
+                          "out to simulate each point until steady)")
+    return float(value)
 
 
 def is_int_field(name: str) -> bool:
@@ -112,6 +147,7 @@ def parse_set(text: str) -> tuple[str, list]:
         if count < 2:
             raise ConfigError(option, text, f"COUNT '{parts[2]}' must be a whole number >= 2 "
                               f"(for one value write {name}=VALUE)")
+        check_size([count], option, text)
         if len(parts) == 4:
             if start <= 0 or stop <= 0:
                 raise ConfigError(option, text, "a :log range needs START > 0 and STOP > 0")
@@ -134,8 +170,12 @@ def read_points(path) -> list[dict]:
     option = "--points"
     try:
         with open(path, newline="", encoding="utf-8") as fh:
-            rows = [(i, r) for i, r in enumerate(_csv.reader(fh), 1)
-                    if r and any(c.strip() for c in r) and not r[0].lstrip().startswith("#")]
+            rows = []
+            for i, r in enumerate(_csv.reader(fh), 1):
+                if r and any(c.strip() for c in r) and not r[0].lstrip().startswith("#"):
+                    rows.append((i, r))
+                    if len(rows) > MAX_POINTS + 1:
+                        check_size([len(rows) - 1], option)
     except FileNotFoundError:
         raise ConfigError(option, str(path), "an existing CSV file") from None
     except (OSError, UnicodeDecodeError, _csv.Error) as exc:
@@ -177,19 +217,17 @@ class Plan:
         formulation = formulation or config.simulation.formulation
         if formulation not in FORMULATIONS:
             raise ConfigError("formulation", formulation, f"one of {', '.join(FORMULATIONS)}")
-        if duration is not None:
-            if isinstance(duration, bool) or not isinstance(duration, numbers.Real) \
-                    or not math.isfinite(duration) or duration <= 0:
-                raise ConfigError("duration", duration, "a run length > 0 in s, or None to "
-                                  "simulate until steady")
-            duration = float(duration)
+        duration = check_duration(duration, "duration")
         if grid is not None and points is not None:
             raise ConfigError("points", "given with a grid", "either a grid or a list of points")
         self.config, self.mode = config, mode
         self.duration, self.formulation = duration, formulation
         self.grid, self.points = None, None
         if points is not None:
-            points = list(points)
+            if hasattr(points, "__len__"):
+                check_size([len(points)], "points")
+            points = list(itertools.islice(points, MAX_POINTS + 1))
+            check_size([len(points)], "points")
             if not points or not all(isinstance(p, dict) for p in points):
                 raise ConfigError("points", type(points).__name__, "a non-empty list of dicts "
                                   "{dotted field: value}")
@@ -209,18 +247,23 @@ class Plan:
             self.fields = list(grid)
             for f in self.fields:
                 _check_field(f, "grid")
-            self.grid = {}
             for f, vals in grid.items():
                 if isinstance(vals, numbers.Real):
-                    vals = [vals]
+                    grid[f] = [vals]
                 elif isinstance(vals, (str, bytes, dict)) or not isinstance(vals, Iterable):
                     raise ConfigError("grid", f"{f}: {vals!r}", "a sequence of numbers")
-                elif hasattr(vals, "__array__"):
+                elif not hasattr(vals, "__len__"):
+                    grid[f] = list(itertools.islice(vals, MAX_POINTS + 1))
+            check_size([np.size(v) if hasattr(v, "__array__") else len(v)
+                        for v in grid.values()], "grid")
+            self.grid = {}
+            for f, vals in grid.items():
+                if hasattr(vals, "__array__"):
                     vals = np.asarray(vals).ravel().tolist()
                 self.grid[f] = _values(f, list(vals), "grid", f)
             self.shape = tuple(len(v) for v in self.grid.values())
             self.dims = tuple(self.fields)
-        self.n = int(np.prod(self.shape, dtype=np.int64)) if self.shape else 1
+        self.n = math.prod(self.shape)
         # a swept run length means fixed-duration runs of that length
         self.duration_from_config = self.duration is None and "simulation.duration" in self.fields
         defn = {"format": JOURNAL_FORMAT, "mode": self.mode, "duration": self.duration,

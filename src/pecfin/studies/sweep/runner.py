@@ -2,8 +2,8 @@
 executor, and return (and save) the Dataset."""
 from __future__ import annotations
 
+import contextlib
 import json
-import numbers
 import shlex
 import signal
 import sys
@@ -12,9 +12,11 @@ from typing import Sequence
 
 from pecfin.errors import ConfigError, PecfinError
 from pecfin.model.config import Config
-from pecfin.studies.sweep.dataset import (build_dataset, csv_bytes, csv_path, dataset_attrs,
-                                          load_finished, save)
-from pecfin.studies.sweep.executors import Dask, Pool, Serial, Signals, default_workers
+from pecfin.studies.sweep.dataset import (build_dataset, check_out, csv_bytes, csv_path,
+                                          dataset_attrs, has_data, load_finished,
+                                          out_errors, refuse_overwrite, same_sweep, save)
+from pecfin.studies.sweep.executors import (Dask, Pool, Serial, Signals, check_workers,
+                                            default_workers)
 from pecfin.studies.sweep.journal import Journal, atomic_write, journal_path
 from pecfin.studies.sweep.plan import Plan
 
@@ -50,22 +52,24 @@ def sweep(config: Config, mode: str | None = None,
           points: list[dict] | None = None, *, out=None, workers: int | None = None,
           scheduler=None, resume: bool = False, duration: float | None = None,
           formulation: str | None = None, progress: bool = True, csv: bool = False,
-          command: str | None = None):
+          command: str | None = None, overwrite: bool = False):
     """Run every point of a sweep and return the results as an :class:`xarray.Dataset`.
 
     ``grid`` maps dotted numeric fields to values (a full factorial: one dimension per field,
-    in the given order); ``points`` is instead a list of ``{field: value}`` dicts (one
-    ``point`` dimension, the fields as coordinates). ``mode`` defaults to the config's
-    ``actuation.mode``, ``formulation`` to its ``simulation.formulation``.
-    ``duration=None`` simulates each point until its metrics are steady
-    (:func:`pecfin.analysis.points.run_point`); a number runs for that many seconds.
+    in the given order; at most :data:`~.plan.MAX_POINTS` points); ``points`` is instead a
+    list of ``{field: value}`` dicts (one ``point`` dimension, the fields as coordinates).
+    ``mode`` defaults to the config's ``actuation.mode``, ``formulation`` to its
+    ``simulation.formulation``. ``duration=None`` simulates each point until its metrics are
+    steady (:func:`pecfin.analysis.points.run_point`); a number runs for that many seconds.
 
     ``workers``: local processes (default: the number of cores; 1 runs in this process).
     ``scheduler``: a Dask scheduler address (``tcp://host:8786``), ``distributed.Client`` or
     cluster, instead of local processes. ``out``: the NetCDF file to write (with its journal
     ``out + '.journal.jsonl'`` while the sweep runs), ``csv`` also writes ``out`` with suffix
-    ``.csv``; ``resume`` continues the sweep of that journal. ``progress`` shows a tqdm bar on
-    stderr. ``command`` is stored in the attributes (the CLI passes its command line).
+    ``.csv``; ``resume`` continues the sweep of that journal. An existing ``out`` (or CSV)
+    that holds results is replaced only with ``overwrite=True`` (or, with ``resume``, when it
+    holds this same sweep). ``progress`` shows a tqdm bar on stderr. ``command`` is stored
+    in the attributes (the CLI passes its command line).
 
     Raises :class:`ConfigError` for an invalid sweep, :class:`SweepInterrupted` (a
     KeyboardInterrupt) on Ctrl-C/SIGTERM and :class:`SweepIncomplete` if points were lost
@@ -74,93 +78,83 @@ def sweep(config: Config, mode: str | None = None,
     plan = Plan(config, mode, grid, points, duration, formulation)
     if command is None:
         command = "pecfin.studies.sweep.sweep() called from: " + shlex.join(sys.argv)
-    if workers is not None:
-        if isinstance(workers, bool) or not isinstance(workers, numbers.Integral) or workers < 1:
-            raise ConfigError("workers", workers, "a whole number >= 1")
-        workers = int(workers)
+    workers = check_workers(workers, "workers")
     out = Path(out) if out is not None else None
     if out is None and (resume or csv):
         raise ConfigError("resume" if resume else "csv", True, "needs out= (the file to write)")
     if out is not None:
-        if not out.parent.is_dir():
-            raise ConfigError("--out", str(out), "a file in an existing directory")
-        if out.is_dir():
-            raise ConfigError("--out", str(out), "a file name, not a directory")
-        if csv and csv_path(out) == out:
-            raise ConfigError("--out", str(out), "a name whose suffix is not .csv (the CSV goes "
-                              "next to it)")
-
+        check_out(out, csv)
     dask = Dask(scheduler) if scheduler is not None else None  # fails before any file is made
     try:
-        return _run(plan, out, dask, workers, resume, progress, csv, command)
+        return _run(plan, out, dask, workers, resume, progress, csv, command, bool(overwrite))
     finally:
         if dask is not None:
             dask.close()
 
 
-def _run(plan, out, dask, workers, resume, progress, csv, command):
+def _run(plan, out, dask, workers, resume, progress, csv, command, overwrite):
     journal, records, header, created = None, {}, None, False
-    if out is not None:
-        jpath = journal_path(out)
-        if jpath.exists():
-            if not resume:
-                raise ConfigError("--out", str(out), f"{jpath} holds an unfinished sweep: add "
-                                  "--resume (resume=True) to continue it, or delete the journal "
-                                  "to start over")
-            journal, header, records = Journal.open(jpath, plan)
-        elif resume and out.exists():
-            ds = load_finished(out, plan)
-            ds.attrs["points_resumed"] = ds.attrs.get("points", plan.n)  # nothing ran now
-            if csv:
-                atomic_write(csv_path(out), csv_bytes(ds))
-            return ds
-        else:
-            journal, created = Journal.create(jpath, plan, command), True
-    resumed = len(records)
-    if header and header.get("pecfin_version"):
-        from pecfin import __version__
-        if header["pecfin_version"] != __version__:
-            print(f"pecfin sweep: note: the journal was started by pecfin "
-                  f"{header['pecfin_version']}, this is {__version__}; the results mix both",
-                  file=sys.stderr)
-
-    pending = [plan.task(i) for i in range(plan.n) if i not in records]
     lost: list[tuple[int, str]] = []
     bar, runner = None, None
+    failed = 0
+
+    def record(task, rec):
+        """Journal (and keep) the record of one point; a lost point is left for --resume."""
+        nonlocal failed
+        if isinstance(rec, BaseException):  # the point never ran to its end
+            msg = f"{type(rec).__name__}: {rec}"
+            if journal is not None:
+                lost.append((task["i"], msg))
+                return
+            rec = {"i": task["i"], "values": task["values"], "metrics": {}, "notes": "",
+                   "error": f"lost: {msg}", "wall_s": 0.0}
+        line = json.dumps(rec, separators=(",", ":")) + "\n"
+        if journal is not None:
+            with out_errors(out):
+                journal.append(line)
+        records[task["i"]] = json.loads(line)  # as a resumed sweep will read it
+        failed += bool(rec["error"])
+        if bar is not None:
+            bar.update(1)
+            if failed:
+                bar.set_postfix(failed=failed, refresh=False)
+
     with Signals() as sig:
         try:
-            if pending:
+            if out is not None:
+                with sig.critical(), out_errors(out):
+                    taken = _take_journal(plan, out, resume, overwrite, csv, command)
+                if taken is None:  # resuming a finished sweep: read it, run nothing
+                    with out_errors(out):
+                        ds = load_finished(out, plan)
+                        ds.attrs["points_resumed"] = ds.attrs.get("points", plan.n)
+                        if csv:
+                            atomic_write(csv_path(out), csv_bytes(ds))
+                    return ds
+                journal, header, records, created = taken
+            resumed = len(records)
+            _notes(journal, header)
+            todo = plan.n - resumed
+            tasks = (plan.task(i) for i in range(plan.n) if i not in records)  # lazily
+            if todo:
                 if dask is not None:
                     runner = dask
                 else:
-                    n_workers = min(workers or default_workers(), len(pending))
+                    n_workers = min(workers or default_workers(), todo)
                     runner = Serial() if n_workers == 1 else Pool(n_workers)
             bar = _progress(progress, plan.n, resumed)
             failed = sum(1 for r in records.values() if r["error"])
-            for task, rec in (runner.run(pending, plan.config) if runner else ()):
+            for task, rec in (runner.run(tasks, plan.config, sig.critical) if runner else ()):
                 with sig.critical():
-                    if isinstance(rec, BaseException):  # the point never ran to its end
-                        msg = f"{type(rec).__name__}: {rec}"
-                        if journal is not None:  # left out: --resume runs it again
-                            lost.append((task["i"], msg))
-                            continue
-                        rec = {"i": task["i"], "values": task["values"], "metrics": {},
-                               "notes": "", "error": f"lost: {msg}", "wall_s": 0.0}
-                    line = json.dumps(rec, separators=(",", ":")) + "\n"
-                    if journal is not None:
-                        journal.append(line)
-                    records[task["i"]] = json.loads(line)  # as a resumed sweep will read it
-                    failed += bool(rec["error"])
-                    if bar is not None:
-                        bar.update(1)
-                        if failed:
-                            bar.set_postfix(failed=failed, refresh=False)
+                    record(task, rec)
             if runner is not None:
                 runner.close()
         except BaseException as exc:
             sig.hold()  # no second interruption while cleaning up
             if runner is not None:
-                runner.abort()
+                for task, rec in runner.abort():  # finished, not yet journaled
+                    with contextlib.suppress(Exception):
+                        record(task, rec)
             if bar is not None:
                 bar.close()
                 bar = None
@@ -193,9 +187,48 @@ def _run(plan, out, dask, workers, resume, progress, csv, command):
 
     ds = build_dataset(plan, records, dataset_attrs(plan, command, resumed))
     if out is not None:
-        save(ds, out, csv)
-        journal.remove()
+        with out_errors(out):
+            save(ds, out, csv)
+            journal.remove()
     return ds
+
+
+def _take_journal(plan, out: Path, resume: bool, overwrite: bool, csv: bool, command: str):
+    """``(journal, header, records, created)`` for a sweep to ``out``: the journal there
+    (with ``resume``) or a new one; None to resume a sweep that is finished. Refuses what
+    would overwrite results (:func:`refuse_overwrite`) or another sweep's journal."""
+    jpath = journal_path(out)
+    for _ in range(5):  # a journal that comes and goes: another sweep just started or ended
+        opened = Journal.open(jpath, plan, resume)
+        if opened is not None:
+            journal, header, records = opened
+            try:
+                refuse_overwrite(out, csv, plan, resume, overwrite)
+            except BaseException:
+                journal.close()
+                raise
+            return journal, header, records, False
+        if resume and has_data(out) and (not overwrite or same_sweep(out, plan)):
+            return None
+        refuse_overwrite(out, csv, plan, resume, overwrite)
+        journal = Journal.create(jpath, plan, command)
+        if journal is not None:
+            return journal, None, {}, True
+    raise ConfigError("--out", str(out), f"an output no other sweep is using ({jpath} keeps "
+                      "appearing and disappearing)")
+
+
+def _notes(journal, header) -> None:
+    """Tell about a journal of another pecfin version and about damaged journal lines."""
+    if header and header.get("pecfin_version"):
+        from pecfin import __version__
+        if header["pecfin_version"] != __version__:
+            print(f"pecfin sweep: note: the journal was started by pecfin "
+                  f"{header['pecfin_version']}, this is {__version__}; the results mix both",
+                  file=sys.stderr)
+    if journal is not None and journal.damaged:
+        print(f"pecfin sweep: note: {journal.damaged} damaged journal records skipped in "
+              f"{journal.path} (those points run again)", file=sys.stderr)
 
 
 def _progress(enabled: bool, total: int, initial: int):
