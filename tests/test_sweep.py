@@ -1,7 +1,8 @@
 """Design sweeps (pecfin.studies.sweep): grid parsing, failures, NetCDF/CSV output, Dask, resume.
 
-Real simulations are kept short (1.9 s at 5-6 Hz: three stroke cycles, enough for the mean
-powers, not for a steady speed); the bookkeeping tests replace ``simulate`` by a fake.
+Real simulations are kept short (6 s at 1.5-2 Hz: three or four stroke cycles, enough for the
+mean powers, not for a steady speed; frequencies stay within the servo's rate); the bookkeeping
+tests replace ``simulate`` by a fake.
 """
 import importlib
 import json
@@ -21,8 +22,8 @@ from pecfin.studies import sweep as sw
 from pecfin.studies.sweep import (SweepInterrupted, csv_path, journal_path, parse_set, read_points,
                           sweep)
 
-GRID = {"fins.bending_stiffness": [5e-5, 7.8e-5, 1.2e-4], "actuation.frequency": [5.0, 6.0]}
-DURATION = 1.9
+GRID = {"fins.bending_stiffness": [5e-5, 7.8e-5, 1.2e-4], "actuation.frequency": [1.5, 2.0]}
+DURATION = 6.0
 N = 6
 
 
@@ -163,7 +164,7 @@ def test_read_points(tmp_path):
 
 def test_invalid_point_recorded_rest_finishes(cfg, tmp_path):
     out = tmp_path / "bad.nc"
-    ds = sweep(cfg, "forward", {"fins.mass": [-1e-3, 6.2e-4], "actuation.frequency": [5.0]},
+    ds = sweep(cfg, "forward", {"fins.mass": [-1e-3, 6.2e-4], "actuation.frequency": [1.5]},
                duration=DURATION, workers=1, out=out, csv=True, progress=False)
     bad, good = ds.isel({"actuation.frequency": 0}).sel({"fins.mass": -1e-3}), \
         ds.isel({"actuation.frequency": 0}).sel({"fins.mass": 6.2e-4})
@@ -201,8 +202,8 @@ def test_kill9_and_ctrl_c_then_resume(cfg, tmp_path, capsys):
     """Ctrl-C, then kill -9 of a resumed run, then --resume: the result equals an
     uninterrupted sweep and no journaled point runs again."""
     from pecfin.app.cli import main
-    # points slow enough (~0.7 s each: 20 s at rtol 1e-10) to interrupt a sweep half-way
-    slow_duration = 20.0
+    # points slow enough (~0.6 s each: 60 s at rtol 1e-10) to interrupt a sweep half-way
+    slow_duration = 60.0
     cfg = cfg.replace({"simulation.rtol": 1e-10, "simulation.atol": 1e-13})
     reference = sweep(cfg, "forward", GRID, duration=slow_duration, workers=2, progress=False)
     toml = tmp_path / "robot.toml"
@@ -211,7 +212,7 @@ def test_kill9_and_ctrl_c_then_resume(cfg, tmp_path, capsys):
     out = tmp_path / "map.nc"
     jpath = journal_path(out)
     args = ["sweep", "--config", str(toml), "--set", "fins.bending_stiffness=5e-5,7.8e-5,1.2e-4",
-            "--set", "actuation.frequency=5,6", "--duration", str(slow_duration), "--out", str(out),
+            "--set", "actuation.frequency=1.5,2", "--duration", str(slow_duration), "--out", str(out),
             "--no-progress"]
 
     def start(extra=(), log=None):
@@ -251,7 +252,7 @@ def test_kill9_and_ctrl_c_then_resume(cfg, tmp_path, capsys):
     assert main(args) == 2
     err = capsys.readouterr().err
     assert "--resume" in err and len(err.strip().splitlines()) == 1
-    other = [a.replace("actuation.frequency=5,6", "actuation.frequency=5,7") for a in args]
+    other = [a.replace("actuation.frequency=1.5,2", "actuation.frequency=1.5,1.8") for a in args]
     assert main(other + ["--resume"]) == 2
     err = capsys.readouterr().err
     assert "different sweep" in err and "grid" in err

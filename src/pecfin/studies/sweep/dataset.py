@@ -135,11 +135,18 @@ def save(ds, out: Path, csv: bool) -> None:
         atomic_write(csv_path(out), csv_bytes(ds))
 
 
-def check_out(out: Path, csv: bool) -> None:
-    """A ConfigError naming ``--out`` unless ``out`` (and its CSV) can be a sweep's file."""
+def check_out(out, csv: bool) -> Path:
+    """``out`` as a Path, or a ConfigError naming ``--out`` unless it (and its CSV) can be a
+    sweep's file: a new or regular file in an existing directory."""
     import os
-    text = str(out)
-    if text.endswith(("/", os.sep)) or out.is_dir():
+    try:
+        text = os.fspath(out)
+    except TypeError:
+        raise ConfigError("--out", out, "a file name (str or path)") from None
+    if isinstance(text, bytes):
+        text = os.fsdecode(text)
+    out = Path(text)
+    if not text or text.endswith(("/", os.sep)) or out.is_dir():
         raise ConfigError("--out", text, "a file name, not a directory")
     if not out.parent.is_dir():
         what = "is a file" if out.parent.exists() else "does not exist"
@@ -151,6 +158,7 @@ def check_out(out: Path, csv: bool) -> None:
         if path.exists() and not path.is_file():
             raise ConfigError("--out", text, f"a regular file or a new name ({path} is a "
                               f"{'directory' if path.is_dir() else 'special file'})")
+    return out
 
 
 @contextlib.contextmanager
@@ -223,9 +231,9 @@ def refuse_overwrite(out: Path, csv: bool, plan: Plan, resume: bool, overwrite: 
                 if ds.attrs.get("sweep_hash") == plan.hash:
                     what += ", this same sweep: --resume reads it"
         except ConfigError:
-            pass
-    raise ConfigError("--out", str(out), f"{path} exists and holds results ({what}); add "
-                      "--overwrite (overwrite=True) to replace it, or choose another --out")
+            what += ", not a pecfin sweep file"
+    raise ConfigError("--out", str(out), f"{path} exists ({what}); add --overwrite "
+                      "(overwrite=True) to replace it, or choose another --out")
 
 
 def load_finished(out: Path, plan: Plan):

@@ -79,11 +79,10 @@ def sweep(config: Config, mode: str | None = None,
     if command is None:
         command = "pecfin.studies.sweep.sweep() called from: " + shlex.join(sys.argv)
     workers = check_workers(workers, "workers")
-    out = Path(out) if out is not None else None
     if out is None and (resume or csv):
         raise ConfigError("resume" if resume else "csv", True, "needs out= (the file to write)")
     if out is not None:
-        check_out(out, csv)
+        out = check_out(out, csv)
     dask = Dask(scheduler) if scheduler is not None else None  # fails before any file is made
     try:
         return _run(plan, out, dask, workers, resume, progress, csv, command, bool(overwrite))
