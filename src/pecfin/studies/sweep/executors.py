@@ -222,18 +222,24 @@ class Pool:
                 t = next(tasks, None)
                 if t is None:
                     break
+                if idle:
+                    w = idle.pop()
+                else:  # outside critical(): the first start waits for the forkserver
+                    w = _Worker(self.ctx, config)
+                    self.workers.append(w)
                 with critical():
-                    if idle:
-                        w = idle.pop()
-                    else:
-                        w = _Worker(self.ctx, config)
-                        self.workers.append(w)
                     w.task = t
-                    w.conn.send(t)
+                    try:
+                        w.conn.send(t)
+                    except OSError:  # it died while idle: the point is lost, not the sweep
+                        self.workers.remove(w)
+                        self.died += 1
+                        self.unyielded.append((t, self._receive(w)))
+                        continue
                     busy[w.conn] = busy[w.proc.sentinel] = w
-            if not busy:
+            if not busy and not self.unyielded:
                 return
-            for ready in wait(list(busy)):
+            for ready in wait(list(busy)) if busy else ():
                 w = busy.get(ready)
                 if w is None:  # both its pipe and its sentinel were ready
                     continue
