@@ -55,6 +55,21 @@ def _journal_records(path):
     return header, [json.loads(x) for x in lines[1:-1]]
 
 
+def wait_records(jpath, proc, at_least, timeout=120):
+    """Wait until the journal at ``jpath`` of sweep process ``proc`` has ``at_least``
+    records (fail if the sweep ends first or nothing comes); returns how many."""
+    t_end = time.monotonic() + timeout
+    while time.monotonic() < t_end:
+        if jpath.exists():
+            n = jpath.read_bytes().count(b"\n") - 1
+            if n >= at_least:
+                return n
+        assert proc.poll() is None, f"sweep ended early: {proc.communicate()}"
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)
+    pytest.fail("no journal progress")
+
+
 # --- fake simulations for the bookkeeping ------------------------------------------------------
 
 class _FakeResult:
@@ -223,17 +238,8 @@ def test_kill9_and_ctrl_c_then_resume(cfg, tmp_path, capsys):
                                  *extra], env=env, start_new_session=True,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
-    def wait_for_points(proc, at_least, timeout=120):
-        t_end = time.monotonic() + timeout
-        while time.monotonic() < t_end:
-            if jpath.exists():
-                n = jpath.read_bytes().count(b"\n") - 1
-                if n >= at_least:
-                    return n
-            assert proc.poll() is None, f"sweep ended early: {proc.communicate()}"
-            time.sleep(0.02)
-        proc.kill()
-        pytest.fail("no journal progress")
+    def wait_for_points(proc, at_least):
+        return wait_records(jpath, proc, at_least)
 
     # 1. Ctrl-C (SIGINT to the whole process group, as a terminal does)
     p1 = start()

@@ -15,12 +15,11 @@ import numpy as np
 import pytest
 import xarray as xr
 
-import pecfin
 from pecfin import ConfigError
 from pecfin.app.sweep import NUMERIC_FLAGS, add_cli_arguments
 from pecfin.studies import sweep as sw
 from pecfin.studies.sweep import SweepInterrupted, csv_path, journal_path, sweep
-from test_sweep import _journal_records, cfg, fake  # noqa: F401  (fixtures)
+from test_sweep import _journal_records, cfg, fake, wait_records  # noqa: F401  (fixtures)
 
 #: a run of at most this long after a signal counts as "at once" on this shared 2-core machine
 STOP_S = 3.0
@@ -85,19 +84,6 @@ def _group_alive(pgid) -> bool:
     return False
 
 
-def _wait_records(jpath, proc, at_least, timeout=120):
-    t_end = time.monotonic() + timeout
-    while time.monotonic() < t_end:
-        if jpath.exists():
-            n = jpath.read_bytes().count(b"\n") - 1
-            if n >= at_least:
-                return n
-        assert proc.poll() is None, f"sweep ended early: {proc.communicate()}"
-        time.sleep(0.02)
-    os.killpg(proc.pid, signal.SIGKILL)
-    pytest.fail("no journal progress")
-
-
 def _one_line_error(err, *fragments):
     lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("pecfin: error: "), err
@@ -145,7 +131,7 @@ def test_signals_stop_workers_at_once_and_resume_finishes(tmp_path):
         time.sleep(0.3)  # well inside the slow points
 
     proc = _cli(*args, log=logs[0])
-    _wait_records(jpath, proc, 2)  # the fast points are done: both workers are in slow ones
+    wait_records(jpath, proc, 2)  # the fast points are done: both workers are in slow ones
     wait_started(logs[0], [0, 1, 2, 3])
     err, t_exit, t_gone = _stop(proc, signal.SIGINT, to_group=True)
     proc2 = _cli(*args, "--resume", log=logs[1])
@@ -269,7 +255,7 @@ def test_two_sweeps_on_one_out_one_fails_cleanly(tmp_path):
         _, err = procs[loser].communicate()
         assert procs[loser].returncode == 2, err
         _one_line_error(err, "--out", "another sweep is writing", str(jpath))
-        _wait_records(jpath, procs[winner], 1)
+        wait_records(jpath, procs[winner], 1)
         os.killpg(procs[winner].pid, signal.SIGKILL)
         procs[winner].communicate()
         header, recs = _journal_records(jpath)

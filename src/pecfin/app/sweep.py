@@ -33,7 +33,8 @@ def add_cli_arguments(parser: argparse.ArgumentParser) -> None:
                         help="instead of --set: one configuration per row, columns = dotted fields")
     parser.add_argument("--out", required=True, metavar="FILE.nc",
                         help="the NetCDF file to write (its journal FILE.nc.journal.jsonl is "
-                        "kept until the sweep is complete)")
+                        "kept until the sweep is complete); an existing one is kept unless "
+                        "--overwrite")
     parser.add_argument("--csv", action="store_true",
                         help="also write a tidy CSV (one row per point) next to --out")
     parser.add_argument("--workers", default=None, metavar="N",
@@ -46,7 +47,8 @@ def add_cli_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--overwrite", action="store_true",
                         help="replace an existing --out (and its CSV) that holds results")
     parser.add_argument("--duration", default=None, metavar="S",
-                        help="fixed run length in s (default: simulate each point until steady)")
+                        help="fixed run length in s, at most that of simulation.duration "
+                        "(default: simulate each point until steady)")
     parser.add_argument("--formulation", choices=FORMULATIONS, default=None,
                         help="dynamics formulation (default: the config's)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -107,7 +109,8 @@ def _resume_hint(command: str) -> str:
 
 def cli_main(args, config: Config) -> int:
     """``pecfin sweep``: run, print the summary, return the exit code (0 when every point
-    ran, whether it succeeded or failed; 1 if points were lost; 130 on Ctrl-C)."""
+    ran, whether it succeeded or failed; 1 if points were lost; 130 on Ctrl-C, 143 on
+    SIGTERM)."""
     sets = list(getattr(args, "set", None) or [])
     grid = {}
     for text in sets:

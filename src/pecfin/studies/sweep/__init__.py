@@ -6,14 +6,22 @@ names as in the TOML, ``fins.bending_stiffness``, ``actuation.frequency``) or of
 Dataset: a dimension per swept field (or a single ``point`` dimension), a variable for every
 numeric metric of the mode, and ``notes``, ``error`` and ``wall_s``.
 
+A sweep has at most :data:`MAX_POINTS` (10^7) points: the size of a grid is computed from
+its counts before anything is allocated, and the points are handed to the workers one by one.
+
 With ``out`` the sweep is checkpointed: every finished point is appended to a JSON-lines
 journal next to the output (``OUT.journal.jsonl``; one line per point, flushed and fsynced;
-its first line holds the sweep definition), and the final NetCDF file is written to a
-temporary file and renamed into place. An interrupted sweep (Ctrl-C, SIGTERM, kill -9, a
-power cut) continues with ``resume=True`` (``--resume``): the points in the journal are
-taken as they are, only the others run. A point that fails - invalid parameters
-(:class:`~pecfin.errors.ConfigError`), a diverged run (:class:`~pecfin.errors.SimulationError`)
-- is recorded with its message and the sweep goes on.
+its first line holds the sweep definition). The journal appears whole and locked, so a
+second sweep on the same ``out`` is refused while the first runs. The final NetCDF file is
+written to a temporary file and renamed into place; an existing file that holds results is
+replaced only with ``overwrite=True`` (``--overwrite``). Ctrl-C and SIGTERM stop the worker
+processes at once (terminated, then killed), journal every point finished by then and raise
+:class:`SweepInterrupted` (exit 130 / 143). An interrupted sweep (also kill -9, a power cut)
+continues with ``resume=True`` (``--resume``): the points in the journal are taken as they
+are, only the others run; damaged journal lines are skipped and counted. A point that fails
+- invalid parameters (:class:`~pecfin.errors.ConfigError`, blamed on the swept value that
+caused it), a diverged run (:class:`~pecfin.errors.SimulationError`) - is recorded with its
+message and the sweep goes on.
 
     >>> import pecfin
     >>> from pecfin.studies.sweep import sweep
