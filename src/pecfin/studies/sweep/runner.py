@@ -120,17 +120,27 @@ def _run(plan, out, dask, workers, resume, progress, csv, command, overwrite):
 
     with Signals() as sig:
         try:
-            if out is not None:
-                with sig.critical(), out_errors(out):
-                    taken = _take_journal(plan, out, resume, overwrite, csv, command)
-                if taken is None:  # resuming a finished sweep: read it, run nothing
+            for _ in range(5 if out is not None else 0):  # a journal may come and go
+                with out_errors(out):
+                    found = _existing(plan, out, resume, overwrite, csv)
+                if found == "finished":  # resuming a finished sweep: read it, run nothing
                     with out_errors(out):
                         ds = load_finished(out, plan)
                         ds.attrs["points_resumed"] = ds.attrs.get("points", plan.n)
                         if csv:
                             atomic_write(csv_path(out), csv_bytes(ds))
                     return ds
-                journal, header, records, created = taken
+                if found is not None:
+                    journal, header, records = found
+                    break
+                with sig.critical(), out_errors(out):  # no signal between file and variable
+                    journal = Journal.create(journal_path(out), plan, command)
+                    created = journal is not None
+                if created:
+                    break
+            if out is not None and journal is None:
+                raise ConfigError("--out", str(out), "an output no other sweep is using (its "
+                                  f"journal {journal_path(out)} keeps appearing and vanishing)")
             resumed = len(records)
             _notes(journal, header)
             todo = plan.n - resumed
@@ -192,29 +202,23 @@ def _run(plan, out, dask, workers, resume, progress, csv, command, overwrite):
     return ds
 
 
-def _take_journal(plan, out: Path, resume: bool, overwrite: bool, csv: bool, command: str):
-    """``(journal, header, records, created)`` for a sweep to ``out``: the journal there
-    (with ``resume``) or a new one; None to resume a sweep that is finished. Refuses what
-    would overwrite results (:func:`refuse_overwrite`) or another sweep's journal."""
-    jpath = journal_path(out)
-    for _ in range(5):  # a journal that comes and goes: another sweep just started or ended
-        opened = Journal.open(jpath, plan, resume)
-        if opened is not None:
-            journal, header, records = opened
-            try:
-                refuse_overwrite(out, csv, plan, resume, overwrite)
-            except BaseException:
-                journal.close()
-                raise
-            return journal, header, records, False
-        if resume and has_data(out) and (not overwrite or same_sweep(out, plan)):
-            return None
-        refuse_overwrite(out, csv, plan, resume, overwrite)
-        journal = Journal.create(jpath, plan, command)
-        if journal is not None:
-            return journal, None, {}, True
-    raise ConfigError("--out", str(out), f"an output no other sweep is using ({jpath} keeps "
-                      "appearing and disappearing)")
+def _existing(plan, out: Path, resume: bool, overwrite: bool, csv: bool):
+    """What is at ``out`` for a sweep there: ``(journal, header, records)`` of its journal
+    (with ``resume``), ``"finished"`` for a finished sweep to resume, or None when a new
+    journal is to be made. Refuses another sweep's journal and what would overwrite
+    results (:func:`refuse_overwrite`)."""
+    opened = Journal.open(journal_path(out), plan, resume)
+    if opened is not None:
+        try:
+            refuse_overwrite(out, csv, plan, resume, overwrite)
+        except BaseException:
+            opened[0].close()
+            raise
+        return opened
+    if resume and has_data(out) and (not overwrite or same_sweep(out, plan)):
+        return "finished"
+    refuse_overwrite(out, csv, plan, resume, overwrite)
+    return None
 
 
 def _notes(journal, header) -> None:
