@@ -28,7 +28,7 @@ import os
 import numpy as np
 
 import pecfin
-from pecfin.studies.sweep import journal_path, sweep
+from pecfin.studies.sweep import csv_path, journal_path, sweep
 
 EI0 = 7.8e-5  # N m^2, the aim2013 default
 
@@ -54,7 +54,7 @@ def run_maps(out_dir, quick, workers=None, scheduler=None, fresh=False):
                                ("root", "fins.root_stiffness_scale", scale)]:
         out = os.path.join(out_dir, f"stiffness_map_{key}{tag}.nc")
         if fresh:
-            for path in (out, str(journal_path(out))):
+            for path in (out, str(journal_path(out)), str(csv_path(out))):
                 if os.path.exists(path):
                     os.remove(path)
         maps[key] = sweep(cfg, "forward", {field: values, "actuation.frequency": freq},

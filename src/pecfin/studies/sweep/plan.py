@@ -15,6 +15,7 @@ import numbers
 from typing import Any, Iterable
 
 from pecfin.errors import ConfigError
+from pecfin.inputs import check_regular_file
 from pecfin.model.config import Config, field_info, numeric_fields
 from pecfin.studies.sweep.journal import JOURNAL_FORMAT
 from pecfin.vocabulary import FORMULATIONS, MODE_NAMES
@@ -168,6 +169,7 @@ def read_points(path) -> list[dict]:
     """Configurations from a CSV file: a header of dotted field names, one row per point.
     Blank lines and lines starting with '#' are skipped."""
     option = "--points"
+    check_regular_file(path, option, "CSV file")
     try:
         with open(path, newline="", encoding="utf-8") as fh:
             rows = []
