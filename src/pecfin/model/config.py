@@ -265,30 +265,27 @@ class Config:
             return tomli_w.dumps(self.to_dict())
         lines = [f"# pecfin configuration '{self.name}'. Units and sources after each value;",
                  "# angles in degrees, frequencies in Hz. Omitted optional keys are computed."]
-        for s, cls in SECTIONS.items():
-            lines.append(f"\n[{s}]")
-            sec = getattr(self, s)
-            for f in fields(cls):
-                v = getattr(sec, f.name)
-                note = f"[{f.metadata['unit']}] {f.metadata['source']}"
-                if v is None:
-                    lines.append(f"# {f.name} = ...  # {note}")
-                else:
-                    lines.append(f"{tomli_w.dumps({f.name: v}).strip()}  # {note}")
+        for s in SECTIONS:
+            lines += _commented(f"[{s}]", getattr(self, s))
         for a in self.appendages:
-            lines.append("\n[[appendages]]")
-            for f in fields(Appendage):
-                v = getattr(a, f.name)
-                note = f"[{f.metadata['unit']}] {f.metadata['source']}"
-                if v is None:
-                    lines.append(f"# {f.name} = ...  # {note}")
-                else:
-                    lines.append(f"{tomli_w.dumps({f.name: v}).strip()}  # {note}")
+            lines += _commented("[[appendages]]", a)
         return "\n".join(lines) + "\n"
 
     def save(self, path) -> None:
         with open(path, "w", encoding="utf-8") as fh:
             fh.write(self.to_toml())
+
+
+def _commented(header: str, section) -> list[str]:
+    """A TOML table's lines, each value followed by its unit and source (unset optional
+    values as comments)."""
+    lines = [f"\n{header}"]
+    for f in fields(section):
+        v = getattr(section, f.name)
+        note = f"[{f.metadata['unit']}] {f.metadata['source']}"
+        lines.append(f"# {f.name} = ...  # {note}" if v is None
+                     else f"{tomli_w.dumps({f.name: v}).strip()}  # {note}")
+    return lines
 
 
 def field_info(dotted: str) -> dict:
