@@ -140,7 +140,6 @@ class Block:
         self.size = len(names)
         self.scalar_names = tuple(f.name for f in self.scalars)
         self.array_names = tuple(f.name for f in self.arrays)
-        self.names = frozenset(names)
 
 
 _ROBOT = Block("RobotIndex", ROBOT_FIELDS)
@@ -277,16 +276,6 @@ class StateLayout:
     @property
     def n_state(self) -> int:
         return N_BODY + 2 * self.n_coords + (N_ENERGY if self.energy else 0)
-
-    def column_names(self) -> list[str]:
-        """A name with its unit for every state entry (CSV headers)."""
-        cols = [f"{f.name}_{f.unit.replace('/', '_')}" for f in BODY_STATE]
-        for kind, unit in (("theta", "rad"), ("thetadot", "rad_s")):
-            for name, n in zip(self.names, self.segments):
-                cols += [f"{kind}_{name}_{i + 1}_{unit}" for i in range(n)]
-        if self.energy:
-            cols += [f"{f.name}_{f.unit}" for f in ENERGY_STATE]
-        return cols
 
     def newton_structure(self) -> np.ndarray:
         """The state's structure for the integrator's Newton systems (pecfin.solve.radau):
