@@ -128,6 +128,19 @@ def _part_values(name, fins, chain, mount, servo, cfg, nodes, weights) -> dict:
                 m_seg=m_s, K_S=KS, K_D=KD, nodes=nodes, weights=weights, **servo)
 
 
+#: segments per chain from which the O(n) recursion is the faster evaluation of the
+#: right-hand side (docs/model.md §5.4: measured crossover, benchmarks/run.py --segments)
+RECURSIVE_FROM = 1
+
+
+def use_recursion(parts) -> bool:
+    """Whether the chains go through the articulated-body recursion (docs/model.md §5.4): every
+    part a chain (the recursion covers no other kind) and a chain of at least
+    :data:`RECURSIVE_FROM` segments."""
+    return bool(parts) and all(d["kind"] == PART_CHAIN for d in parts) and max(
+        int(d["n"]) for d in parts) >= RECURSIVE_FROM
+
+
 def _exact_trig(x: float) -> float:
     """cos/sin of a mount angle with the rounding residue of multiples of 90 deg removed, so
     that the pectoral fins' frames are exact (cos 90 deg = 0, not 6e-17)."""
@@ -177,7 +190,8 @@ def _build(cfg: Config, profile, energy: bool) -> Model:
         col += chain.segments
         parts.append(d)
     robot = dict(formulation=0.0 if coupled else 1.0, energy_at=layout.energy_at, n_dof=col,
-                 max_n=max(layout.segments, default=0), rho=rho, m_b=body.mass,
+                 max_n=max(layout.segments, default=0),
+                 recursive=1.0 if use_recursion(parts) else 0.0, rho=rho, m_b=body.mass,
                  m_x=body.mass + am["m_ax"],           # Eq. (12)
                  m_y=body.mass + am["m_ay"],           # Eq. (13)
                  I_z=body.inertia + am["I_az"],        # Eq. (14)

@@ -13,6 +13,8 @@ The kernels below are per segment and scalar (numba inlines them into
 quantities independently with dense matrices.
 """
 from pecfin._jit import jit_inline
+from pecfin.physics.hydro.blade_element import segment_fluid_forces
+from pecfin.physics.layout import DIAG, PART
 
 
 @jit_inline
@@ -77,6 +79,65 @@ def kirchhoff_wrench(m1, m2, kc, a1, a2, w, b1, b2):
     W2 = m2 * b2 + w * mu1s
     W3 = kc * b2 + a1 * mu2s - a2 * mu1s
     return W1, W2, W3
+
+
+@jit_inline
+def segment_loads(W, i, p, a, omi, u, v, r, rho, paper, diag, P1, P2, Sc, Ss):
+    """Segment i's twist, fluid load and inertial wrench, from the chain's part of its pivot
+    velocity (P1, P2) = (e1, e2) . pdot_i and the centripetal sums (Sc, Ss) of
+    :func:`twist_row` (frame and pivot read from W's rows E1X..PY). Writes the fluid force
+    into W's rows F1, F2 and adds it, its moment about C and its power to ``diag``.
+
+    Returns (f1, f2, mh): the fluid force in the segment frame and its moment about the
+    pivot (Eqs. 20-23), (W1, W2, W3): the inertial wrench K b + ad*(xi) K xi (D7, D13; in the
+    paper formulation from the twist relative to the body, D8), and (j1r, j2r): the yaw
+    rate's column of the twist Jacobian, e1 . (z x p_i) and e2 . (z x p_i).
+    """
+    e1x, e1y, e2x, e2y = W[E1X, i], W[E1Y, i], W[E2X, i], W[E2Y, i]
+    px, py = W[PX, i], W[PY, i]
+    sigma, l, chord = p[a + PART.sigma], p[a + PART.seg_len], p[a + PART.chord]
+    j1r = -(e2x * px + e2y * py)                         # e1 . (z x p_i)
+    j2r = e1x * px + e1y * py                            # e2 . (z x p_i)
+    a1 = e1x * u + e1y * v + j1r * r + P1                # twist relative to still water
+    a2 = e2x * u + e2y * v + j2r * r + P2
+    w = r + sigma * omi
+    f1, f2, mh, pw = segment_fluid_forces(a1, a2, w, l, chord, rho, p, int(p[a + PART.nodes]),
+                                          int(p[a + PART.weights]), int(p[a + PART.k]))
+    W[F1, i], W[F2, i] = f1, f2
+    fxs, fys = f1 * e1x + f2 * e2x, f1 * e1y + f2 * e2y
+    diag[DIAG.fin_fx] += fxs
+    diag[DIAG.fin_fy] += fys
+    diag[DIAG.fin_mz] += mh + px * fys - py * fxs
+    diag[DIAG.p_water] -= pw
+    if paper:
+        A1, A2, Wz, rr = P1, P2, sigma * omi, 0.0
+    else:
+        A1, A2, Wz, rr = a1, a2, w, r
+    b1, b2 = twist_bias(A1, A2, omi, rr, P1, P2, Sc, Ss, sigma)
+    W1, W2, W3 = kirchhoff_wrench(p[a + PART.m1], p[a + PART.m2], p[a + PART.kc], A1, A2, Wz,
+                                  b1, b2)
+    return f1, f2, mh, W1, W2, W3, j1r, j2r
+
+
+@jit_inline
+def paper_root_force(W, thdd, y, p, a):
+    """Paper formulation (D8): a chain's load on the body from its angular accelerations
+    ``thdd`` (frames and fluid forces read from W): the root force
+    F_0 = sum_i (F_h,i - m_p a_i), a_i of segment i's midpoint relative to the body (Eq. 22),
+    and its moment r_C x F_0 about C (Eqs. 35-36)."""
+    n, om_at = int(p[a + PART.n]), int(p[a + PART.omega_at])
+    sigma, l, mp = p[a + PART.sigma], p[a + PART.seg_len], p[a + PART.m_p]
+    sx, sy, fx0, fy0 = 0.0, 0.0, 0.0, 0.0
+    for i in range(n):
+        e1x, e1y, e2x, e2y = W[E1X, i], W[E1Y, i], W[E2X, i], W[E2Y, i]
+        omi = y[om_at + i]
+        gx = l * (sigma * e2x * thdd[i] - e1x * omi * omi)
+        gy = l * (sigma * e2y * thdd[i] - e1y * omi * omi)
+        fx0 += W[F1, i] * e1x + W[F2, i] * e2x - mp * (sx + 0.5 * gx)
+        fy0 += W[F1, i] * e1y + W[F2, i] * e2y - mp * (sy + 0.5 * gy)
+        sx += gx
+        sy += gy
+    return fx0, fy0, p[a + PART.mount_x] * fy0 - p[a + PART.mount_y] * fx0
 
 
 def segment_inertia(m_s, m_a, l, formulation, paper_inertia="lumped"):

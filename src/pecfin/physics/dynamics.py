@@ -40,8 +40,8 @@ from pecfin._jit import jit, jit_inline
 from pecfin.physics import chain as C
 from pecfin.physics.actuation import servo_angle
 from pecfin.physics.body import body_kinematics, body_kirchhoff, printed_body_equations
-from pecfin.physics.chain import kirchhoff_wrench, segment_frame, twist_bias, twist_row
-from pecfin.physics.hydro.blade_element import segment_fluid_forces
+from pecfin.physics.chain import segment_frame, segment_loads, twist_row
+from pecfin.physics.chain_recursive import parts_recursive
 from pecfin.physics.hydro.body_forces import body_forces
 from pecfin.physics.joints import joint_torque
 from pecfin.physics.layout import DIAG, DIAGNOSTICS, N_DIAG, PART, PART_CHAIN, R, ROBOT, U, V  # noqa: F401
@@ -90,12 +90,11 @@ def chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, rho, paper, diag):
     chain's fluid force, moment and powers to ``diag`` and writes nothing else.
     ``a``: offset of the part's block in p; (th0, thd0): its servo angle and rate.
     """
-    n, k = int(p[a + PART.n]), int(p[a + PART.k])
+    n = int(p[a + PART.n])
     th_at, om_at = int(p[a + PART.theta_at]), int(p[a + PART.omega_at])
     ks_at, kd_at = int(p[a + PART.K_S]), int(p[a + PART.K_D])
-    nd_at, wt_at = int(p[a + PART.nodes]), int(p[a + PART.weights])
     cmu, smu, sigma = p[a + PART.mount_cos], p[a + PART.mount_sin], p[a + PART.sigma]
-    l, chord = p[a + PART.seg_len], p[a + PART.chord]
+    l = p[a + PART.seg_len]
     m1, m2, kc, ki = p[a + PART.m1], p[a + PART.m2], p[a + PART.kc], p[a + PART.ki]
     nb = 0 if paper else 3
     # chain geometry: span e1, normal e2 = z x e1, pivots A_i = root + l sum_{j<i} e1_j
@@ -112,34 +111,16 @@ def chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, rho, paper, diag):
     W[C.QC, :] = 0.0
     for i in range(n):
         e1x, e1y, e2x, e2y = W[C.E1X, i], W[C.E1Y, i], W[C.E2X, i], W[C.E2Y, i]
-        px, py = W[C.PX, i], W[C.PY, i]
         omi = y[om_at + i]
         W[C.G1, :], W[C.G2, :], W[C.GW, :] = 0.0, 0.0, 0.0
         P1, P2, Sc, Ss = twist_row(W, i, y, om_at, l, sigma, nb)
         W[C.GW, nb + i] = sigma
-        j1r = -(e2x * px + e2y * py)                         # e1 . (z x p_i)
-        j2r = e1x * px + e1y * py                            # e2 . (z x p_i)
-        a1 = e1x * u + e1y * v + j1r * r + P1                # twist relative to still water
-        a2 = e2x * u + e2y * v + j2r * r + P2
-        w = r + sigma * omi
-        f1, f2, mh, pw = segment_fluid_forces(a1, a2, w, l, chord, rho, p, nd_at, wt_at, k)
-        W[C.F1, i], W[C.F2, i] = f1, f2
-        fxs, fys = f1 * e1x + f2 * e2x, f1 * e1y + f2 * e2y
-        diag[DIAG.fin_fx] += fxs
-        diag[DIAG.fin_fy] += fys
-        diag[DIAG.fin_mz] += mh + px * fys - py * fxs
-        diag[DIAG.p_water] -= pw
-        # inertial wrench of the segment (D7, D13); in the paper formulation from the twist
-        # relative to the body (D8)
-        if paper:
-            A1, A2, Wz, rr = P1, P2, sigma * omi, 0.0
-        else:
-            A1, A2, Wz, rr = a1, a2, w, r
+        f1, f2, mh, W1, W2, W3, j1r, j2r = segment_loads(W, i, p, a, omi, u, v, r, rho, paper,
+                                                         diag, P1, P2, Sc, Ss)
+        if not paper:
             W[C.G1, 0], W[C.G1, 1], W[C.G1, 2] = e1x, e1y, j1r
             W[C.G2, 0], W[C.G2, 1], W[C.G2, 2] = e2x, e2y, j2r
             W[C.GW, 2] = 1.0
-        b1, b2 = twist_bias(A1, A2, omi, rr, P1, P2, Sc, Ss, sigma)
-        W1, W2, W3 = kirchhoff_wrench(m1, m2, kc, A1, A2, Wz, b1, b2)
         hi = nb + i + 1                                      # entries beyond are zero
         for c in range(hi):
             g1a, g2a, gwa = W[C.G1, c], W[C.G2, c], W[C.GW, c]
@@ -188,53 +169,17 @@ def paper_root_load(dy, W, Mc, y, p, a):
     F_0 = sum_i (F_h,i - m_p a_i), a_i of segment i's midpoint relative to the body (Eq. 22),
     and its moment r_C x F_0 about C (Eqs. 35-36)."""
     n, om_at = int(p[a + PART.n]), int(p[a + PART.omega_at])
-    sigma, l, mp = p[a + PART.sigma], p[a + PART.seg_len], p[a + PART.m_p]
     thdd = _spd_solve(Mc, W[C.QC], n)
     for i in range(n):
         dy[om_at + i] = thdd[i]
-    sx, sy, fx0, fy0 = 0.0, 0.0, 0.0, 0.0
-    for i in range(n):
-        e1x, e1y, e2x, e2y = W[C.E1X, i], W[C.E1Y, i], W[C.E2X, i], W[C.E2Y, i]
-        omi = y[om_at + i]
-        gx = l * (sigma * e2x * thdd[i] - e1x * omi * omi)
-        gy = l * (sigma * e2y * thdd[i] - e1y * omi * omi)
-        fx0 += W[C.F1, i] * e1x + W[C.F2, i] * e2x - mp * (sx + 0.5 * gx)
-        fy0 += W[C.F1, i] * e1y + W[C.F2, i] * e2y - mp * (sy + 0.5 * gy)
-        sx += gx
-        sy += gy
-    return fx0, fy0, p[a + PART.mount_x] * fy0 - p[a + PART.mount_y] * fx0
-
-
-@jit
-def evaluate(t, y, p, servo):
-    """State derivative and diagnostics at (t, y) for the servo angles and rates ``servo`` =
-    (theta0, thetadot0) of every part in turn.
-
-    Diagnostics (:data:`pecfin.physics.layout.DIAGNOSTIC_FIELDS`): the parts' hydrodynamic
-    force on the robot in body axes and its moment about C; the body's drag + lift force and
-    yaw moment (Eqs. 29-34); servo power sum M_1 thetadot_0, joint dissipation
-    sum K_D (dthetadot)^2, power given to the water -[sum dF.w + f_body.(u, v) + M_D r], and
-    the servo power counting positive parts only.
-    """
-    return _evaluate(t, y, p, servo)
+    return C.paper_root_force(W, thdd, y, p, a)
 
 
 @jit_inline
-def _evaluate(t, y, p, servo):
-    """:func:`evaluate`; ``servo`` None: each part's servo from p (:func:`servo_angle`)."""
+def _parts_dense(t, y, p, servo, dy, diag, u, v, r, rho, paper, fx, fy, md):
+    """Stages 2-3 of :func:`evaluate` by the dense assembly: every part's compact block,
+    scattered into M and Q (or solved in the body frame, paper formulation), then solved."""
     n_parts, first = int(p[ROBOT.n_parts]), int(p[ROBOT.parts])
-    paper = p[ROBOT.formulation] == 1.0
-    u, v, r = y[U], y[V], y[R]
-    rho = p[ROBOT.rho]
-    dy = np.zeros(y.shape[0])
-    diag = np.zeros(N_DIAG)
-    # (a non-finite state propagates NaN to dy: the integrator reports the divergence)
-
-    # stage 1: the body, drag, lift, yaw moment (Eqs. 29-34) and its inertia
-    fx, fy, md = body_forces(u, v, r, rho, p[ROBOT.S_A], p[ROBOT.C_D], p[ROBOT.C_L],
-                             p[ROBOT.C_M], p[ROBOT.lift_bounded] == 1.0)
-    diag[DIAG.body_fx], diag[DIAG.body_fy], diag[DIAG.body_mz] = fx, fy, md
-    diag[DIAG.p_water] = -(fx * u + fy * v + md * r)
     ndof = int(p[ROBOT.n_dof])
     M = np.zeros((ndof, ndof))
     Q = np.zeros(ndof)
@@ -278,6 +223,51 @@ def _evaluate(t, y, p, servo):
             om_at, col = int(p[a + PART.omega_at]), int(p[a + PART.col])
             for i in range(int(p[a + PART.n])):
                 dy[om_at + i] = nudot[col + i]
+
+
+
+@jit
+def evaluate(t, y, p, servo):
+    """State derivative and diagnostics at (t, y) for the servo angles and rates ``servo`` =
+    (theta0, thetadot0) of every part in turn.
+
+    Diagnostics (:data:`pecfin.physics.layout.DIAGNOSTIC_FIELDS`): the parts' hydrodynamic
+    force on the robot in body axes and its moment about C; the body's drag + lift force and
+    yaw moment (Eqs. 29-34); servo power sum M_1 thetadot_0, joint dissipation
+    sum K_D (dthetadot)^2, power given to the water -[sum dF.w + f_body.(u, v) + M_D r], and
+    the servo power counting positive parts only.
+    """
+    return _evaluate(t, y, p, servo)
+
+
+@jit_inline
+def _evaluate(t, y, p, servo):
+    """:func:`evaluate`; ``servo`` None: each part's servo from p (:func:`servo_angle`)."""
+    paper = p[ROBOT.formulation] == 1.0
+    u, v, r = y[U], y[V], y[R]
+    rho = p[ROBOT.rho]
+    dy = np.zeros(y.shape[0])
+    diag = np.zeros(N_DIAG)
+    # (a non-finite state propagates NaN to dy: the integrator reports the divergence)
+
+    # stage 1: the body, drag, lift, yaw moment (Eqs. 29-34) and its inertia
+    fx, fy, md = body_forces(u, v, r, rho, p[ROBOT.S_A], p[ROBOT.C_D], p[ROBOT.C_L],
+                             p[ROBOT.C_M], p[ROBOT.lift_bounded] == 1.0)
+    diag[DIAG.body_fx], diag[DIAG.body_fy], diag[DIAG.body_mz] = fx, fy, md
+    diag[DIAG.p_water] = -(fx * u + fy * v + md * r)
+    if p[ROBOT.recursive] == 1.0:
+        # stages 2-3 in O(n): the articulated-body recursion (docs/model.md §5.4)
+        Mb = np.zeros((3, 3))
+        Qb = np.zeros(3)
+        if not paper:
+            body_kirchhoff(Mb, Qb, u, v, r, p[ROBOT.m_x], p[ROBOT.m_y], p[ROBOT.I_z],
+                           p[ROBOT.Y_rdot], fx, fy, md)
+        F0x, F0y, M0 = parts_recursive(t, y, p, servo, dy, diag, Mb, Qb, u, v, r, rho, paper)
+        if paper:
+            printed_body_equations(dy, u, v, r, p[ROBOT.m_b], p[ROBOT.m_x], p[ROBOT.m_y],
+                                   p[ROBOT.I_z], fx + F0x, fy + F0y, md + M0)
+    else:
+        _parts_dense(t, y, p, servo, dy, diag, u, v, r, rho, paper, fx, fy, md)
     # stage 4: kinematics (Eqs. 6-8) and the energy integrals
     body_kinematics(dy, y)
     e = int(p[ROBOT.energy_at])

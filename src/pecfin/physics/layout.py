@@ -39,6 +39,8 @@ ROBOT_FIELDS = (
     Field("energy_at", "-", "offset of the energy integrals in the state, -1 if none"),
     Field("n_dof", "-", "generalised velocities: u, v, r and every part's joint rates"),
     Field("max_n", "-", "largest segment count of any part (workspace size)"),
+    Field("recursive", "-", "1: the chains by the O(n) articulated-body recursion, 0: by the "
+          "dense assembly (docs/model.md §5.4)"),
     Field("rho", "kg/m^3", "water density"),
     Field("m_b", "kg", "body mass without the fins (D0)"),
     Field("m_x", "kg", "m_b + m_ax, Eq. (12)"),
