@@ -107,10 +107,20 @@ def _gauss_legendre(k: int):
     return 0.5 * (nodes + 1.0), 0.5 * weights
 
 
-def _part_values(name, fins, chain, mount, servo, cfg, nodes, weights) -> dict:
+def quadrature_points(fins, n: int) -> int:
+    """Gauss-Legendre points per segment of a chain of n segments (docs/model.md §4):
+    ``fins.quadrature_points`` if set, else ceil(fins.quadrature_per_fin / n)."""
+    if fins.quadrature_points is not None:
+        return int(fins.quadrature_points)
+    return max(1, -(-int(fins.quadrature_per_fin) // int(n)))
+
+
+def _part_values(name, fins, chain, mount, servo, cfg) -> dict:
     """The layout values of one chain (see pecfin.physics.layout.PART_FIELDS)."""
     rho = cfg.fluid.density
     n = chain.segments
+    k = quadrature_points(fins, n)
+    nodes, weights = _gauss_legendre(k)
     l = chain.span / n
     m_s = chain.mass / n
     m_a = fin_added_mass_per_segment(rho, chain.chord, l, fins.added_mass_model)
@@ -120,7 +130,7 @@ def _part_values(name, fins, chain, mount, servo, cfg, nodes, weights) -> dict:
     KS[0] *= chain.root_stiffness_scale
     KD = np.full(n, chain.damping / l)              # D12: K_D = b/l
     x, y, angle, sense = mount
-    return dict(kind=PART_CHAIN, n=n, k=fins.quadrature_points, mount_x=x, mount_y=y,
+    return dict(kind=PART_CHAIN, n=n, k=k, mount_x=x, mount_y=y,
                 mount_cos=_exact_trig(math.cos(math.radians(angle))),
                 mount_sin=_exact_trig(math.sin(math.radians(angle))), sigma=float(sense),
                 chord=chain.chord, seg_len=l, m1=m1, m2=m2, kc=c, ki=I,
@@ -151,7 +161,6 @@ def _build(cfg: Config, profile, energy: bool) -> Model:
     rho = cfg.fluid.density
     fin, co, act, body = cfg.fins, cfg.coefficients, cfg.actuation, cfg.body
     am = body_added_mass(cfg)
-    nodes, weights = _gauss_legendre(fin.quadrature_points)
     beat_l, beat_r = MODES[act.mode]
     coupled = cfg.simulation.formulation == "coupled"
     if profile is not None and not isinstance(profile, (SampledProfile, CallableProfile)):
@@ -185,7 +194,7 @@ def _build(cfg: Config, profile, energy: bool) -> Model:
     parts = []
     col = 3
     for i, (name, chain, mount, sv) in enumerate(chains):
-        d = _part_values(name, fin, chain, mount, sv, cfg, nodes, weights)
+        d = _part_values(name, fin, chain, mount, sv, cfg)
         d.update(theta_at=layout.angles(i).start, omega_at=layout.rates(i).start, col=col)
         col += chain.segments
         parts.append(d)

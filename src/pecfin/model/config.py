@@ -80,8 +80,13 @@ class AddedMass:
 class Fins:
     present: bool = _p(True, "-", "False removes both fins (coast-down studies)")
     segments: int = _p(3, "-", "n, paper Sec. III-A", lo=1, hi=64)
-    quadrature_points: int = _p(4, "-", "Gauss-Legendre blade elements per segment (docs/model.md §4)",
-                                lo=1, hi=32)
+    quadrature_points: int | None = _p(None, "-", "Gauss-Legendre blade elements per segment "
+                                       "(default: from quadrature_per_fin, docs/model.md §4)",
+                                       lo=1, hi=32, optional=True)
+    quadrature_per_fin: int = _p(12, "-", "blade elements per chain when quadrature_points is "
+                                 "unset: ceil(quadrature_per_fin / n) per segment (docs/model.md "
+                                 "§4: converged to 0.1 % of the steady metrics; 4 per segment "
+                                 "at n = 3 as before)", lo=1, hi=2048)
     span: float = _p(0.045, "m", "S, paper Sec. III-A (at least a micrometre: shorter segments "
                      "make K_S = EI/l overflow)", lo=1e-6, hi=10.0)
     chord: float = _p(0.03, "m", "c, paper Sec. III-A", lo=1e-6, hi=10.0)

@@ -1,0 +1,133 @@
+"""Convergence in the number of segments: Richardson extrapolation and n for an accuracy.
+
+At fixed EI and b (docs/model.md D12) the steady metrics converge at first order in 1/n
+(docs/model.md, Numerics, "Discretisation error"): X(n) = X_inf - C/n + O(1/n^2). Two runs,
+at n and 2n, give both the limit and the constant:
+
+    X_inf ~ (2^q X(2n) - X(n)) / (2^q - 1),   C = 2n (X(2n) - X(n))   (q = 1),
+
+so the relative error of X(n) is |C| / (n |X_inf|), and the n that reads a metric within a
+relative ``accuracy`` of its limit is ceil(|C| / (accuracy |X_inf|)).
+"""
+from __future__ import annotations
+
+import math
+
+from pecfin.analysis.points import run_batch
+from pecfin.errors import ConfigError
+from pecfin.model.config import Config
+
+#: the metrics of each mode whose convergence is tracked
+MODE_METRICS = {"forward": ("speed_m_s",),
+                "turn-left": ("turn_period_s", "turn_radius_m"),
+                "turn-right": ("turn_period_s", "turn_radius_m")}
+#: the largest segment count a configuration accepts (``fins.segments``)
+MAX_SEGMENTS = 64
+
+
+def richardson(x_n: float, x_2n: float, order: float = 1.0) -> float:
+    """The limit n -> infinity from a metric at n and at 2n segments.
+
+    Parameters
+    ----------
+    x_n, x_2n : float
+        The metric (any unit) at n and 2n segments.
+    order : float
+        Order q of the leading error term C/n^q (1 for the chains, docs/model.md Numerics).
+
+    Returns
+    -------
+    float
+        (2^q x_2n - x_n) / (2^q - 1), in the metric's unit.
+    """
+    f = 2.0 ** order
+    return (f * x_2n - x_n) / (f - 1.0)
+
+
+def segments_for(x_n: float, x_2n: float, n: int, accuracy: float) -> int:
+    """Segments that read a metric within a relative ``accuracy`` of its limit, from its
+    values at n and 2n segments (first-order error C/n; C = 2n (x_2n - x_n)).
+
+    Parameters
+    ----------
+    x_n, x_2n : float
+        The metric at n and 2n segments.
+    n : int
+        The smaller segment count.
+    accuracy : float
+        Relative accuracy wanted, in (0, 1).
+
+    Returns
+    -------
+    int
+        The smallest n' with |C| / (n' |x_inf|) <= accuracy (at least 1).
+    """
+    if not 0.0 < accuracy < 1.0:
+        raise ConfigError("accuracy", accuracy, "a relative accuracy in (0, 1)")
+    limit = richardson(x_n, x_2n)
+    c = 2.0 * n * (x_2n - x_n)
+    if limit == 0.0:
+        return 1
+    return max(1, math.ceil(abs(c) / (accuracy * abs(limit)) - 1e-9))
+
+
+def converged_point(config: Config, mode: str, frequency: float, accuracy: float = 0.01,
+                    probe: int = 6) -> dict:
+    """Steady metrics of one experiment at the segment count its requested accuracy needs.
+
+    Runs ``probe`` and 2 ``probe`` segments (one batch), estimates from them the first-order
+    error of every metric of the mode (:func:`segments_for`), runs at the largest n needed
+    (at most :data:`MAX_SEGMENTS`) and returns its metrics with ``segments`` (the n used),
+    ``<metric>_limit`` (the Richardson limit from n/2 and n, or from the probes if n is
+    one of them) and ``<metric>_error`` (the estimated relative error at n).
+
+    Parameters
+    ----------
+    config : Config
+        The configuration; its ``fins.segments`` is replaced.
+    mode : str
+        ``forward``, ``turn-left`` or ``turn-right``.
+    frequency : float
+        Power-stroke frequency [Hz].
+    accuracy : float
+        Relative accuracy wanted for every metric of the mode, in (0, 1).
+    probe : int
+        The smaller probe's segment count (1 to 32).
+
+    Returns
+    -------
+    dict
+        The metrics at the chosen n plus ``segments``, the limits and the error estimates.
+    """
+    if mode not in MODE_METRICS:
+        raise ConfigError("mode", mode, f"one of {', '.join(MODE_METRICS)}")
+    if not (isinstance(probe, int) and 1 <= probe <= MAX_SEGMENTS // 2):
+        raise ConfigError("probe", probe, f"an integer from 1 to {MAX_SEGMENTS // 2}")
+    if not 0.0 < accuracy < 1.0:
+        raise ConfigError("accuracy", accuracy, "a relative accuracy in (0, 1)")
+    base = config.replace({"actuation.mode": mode, "actuation.frequency": frequency})
+    keys = MODE_METRICS[mode]
+    lo, hi = run_batch([base.replace({"fins.segments": probe}),
+                        base.replace({"fins.segments": 2 * probe})])
+    for m in (lo, hi):
+        if m.get("error") or any(m.get(k) is None for k in keys):
+            raise ConfigError("fins.segments", probe, f"a probe run that gives {keys}: "
+                              f"{m.get('error') or 'no steady value'}")
+    n = max(segments_for(lo[k], hi[k], probe, accuracy) for k in keys)
+    n = min(max(n, probe), MAX_SEGMENTS)
+    if n == probe:
+        out, pair = dict(lo), (lo, hi, probe)
+    elif n == 2 * probe:
+        out, pair = dict(hi), (lo, hi, probe)
+    else:
+        half = max(1, n // 2)
+        got = run_batch([base.replace({"fins.segments": half}),
+                         base.replace({"fins.segments": 2 * half})])
+        out, pair, n = dict(got[1]), (got[0], got[1], half), 2 * half
+    a, b, m0 = pair
+    out["segments"] = n
+    for k in keys:
+        limit = richardson(a[k], b[k])
+        out[f"{k}_limit"] = limit
+        out[f"{k}_error"] = abs(2.0 * m0 * (b[k] - a[k])) / (n * abs(limit)) if limit else 0.0
+    return out
