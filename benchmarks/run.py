@@ -79,7 +79,61 @@ def time_split(cfg, T, repeat=7):
     t_rhs = wall[rhs_twice] - wall[rhs]
     return {"total_s": wall[rhs], "rhs_s": t_rhs, "integrator_s": wall[rhs] - t_rhs,
             "rhs_calls": n_rhs, "rhs_us_per_call": 1e6 * t_rhs / n_rhs,
-            "steps": int(out[2][0]), "lu": int(out[2][4]), "jacobians": int(out[2][3])}
+            "steps": int(out[2][0]), "rejected": int(out[2][1]), "lu": int(out[2][4]),
+            "jacobians": int(out[2][3])}
+
+
+def segments_table(T=60.0, ns=(3, 6, 12, 24, 48), repeat=3):
+    """One T-second forward swim (aim2013, 1.5 Hz) for each n: today's defaults (the chains'
+    O(n) recursion, 12 blade elements per fin) against the dense path of pecfin 0.2 (mass
+    matrix + Cholesky, 4 elements per segment), both in this run; with the step counts and
+    where the time goes (right-hand side against the integrator's linear algebra)."""
+    import pecfin
+
+    cfg0 = pecfin.preset("aim2013")
+    rows = []
+    for n in ns:
+        new = cfg0.replace({"fins.segments": n})
+        old = new.replace({"simulation.chain_algorithm": "dense", "fins.quadrature_points": 4})
+        row = {"n": n}
+        for key, cfg in (("new", new), ("dense", old)):
+            pecfin.simulate(cfg, duration=1.0)          # compile, warm up
+            k = repeat if (key == "new" or n <= 12) else 1
+            wall = best(lambda: pecfin.simulate(cfg, duration=T), repeat=k)
+            sp = time_split(cfg, T, repeat=k)
+            row[key] = {"wall_s": wall, "x_real_time": T / wall, "steps": sp["steps"],
+                        "rejected": sp["rejected"], "rhs_calls": sp["rhs_calls"],
+                        "jacobians": sp["jacobians"], "lu": sp["lu"],
+                        "rhs_us_per_call": sp["rhs_us_per_call"],
+                        "rhs_share": sp["rhs_s"] / sp["total_s"],
+                        "speed_cm_s": 100 * pecfin.simulate(cfg, duration=T)
+                        .metrics()["speed_m_s"]}
+        rows.append(row)
+    return rows
+
+
+def print_segments_table(rows, T=60.0):
+    import math
+    print(f"one {T:.0f} s forward swim (aim2013, 1.5 Hz) by segments per fin n: this version "
+          "(O(n) recursion, 12 elements per fin) vs the dense path (4 per segment), same run")
+    print(f"{'n':>3s} {'new [ms]':>9s} {'x real':>7s} {'dense [ms]':>10s} {'x real':>7s} "
+          f"{'ratio':>6s} {'steps':>6s} {'rej':>5s} {'RHS calls':>9s} {'jac':>5s} {'LU':>5s} "
+          f"{'us/RHS':>7s} {'RHS %':>5s} {'U [cm/s]':>9s}")
+    for r in rows:
+        a, b = r["new"], r["dense"]
+        print(f"{r['n']:3d} {1e3 * a['wall_s']:9.1f} {a['x_real_time']:7.0f} "
+              f"{1e3 * b['wall_s']:10.1f} {b['x_real_time']:7.0f} "
+              f"{b['wall_s'] / a['wall_s']:6.2f} {a['steps']:6d} {a['rejected']:5d} "
+              f"{a['rhs_calls']:9d} {a['jacobians']:5d} {a['lu']:5d} "
+              f"{a['rhs_us_per_call']:7.2f} {100 * a['rhs_share']:5.0f} {a['speed_cm_s']:9.4f}")
+    big = [r for r in rows if r["n"] >= 6]
+    if len(big) >= 2:
+        for key in ("new", "dense"):
+            x = [math.log(r["n"]) for r in big]
+            y = [math.log(r[key]["wall_s"]) for r in big]
+            slope = (y[-1] - y[0]) / (x[-1] - x[0])
+            print(f"  log-log slope of the wall time, n = {big[0]['n']}..{big[-1]['n']}, "
+                  f"{key}: {slope:.2f}")
 
 
 def best(f, repeat=5):
@@ -95,7 +149,16 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--segments", action="store_true",
+                    help="only the table by segments per fin (new vs dense path)")
     args = ap.parse_args(argv)
+    if args.segments:
+        rows = segments_table()
+        if args.json:
+            print(json.dumps(rows))
+        else:
+            print_segments_table(rows)
+        return
     import numpy as np
 
     import pecfin
@@ -158,9 +221,9 @@ def main(argv=None):
     # reproduce: the full default grid, both formulations (computation, after warm-up)
     from pecfin.app.reproduce import reproduce
     with tempfile.TemporaryDirectory() as d:
-        reproduce(cfg, out_dir=d, sensitivity=False, printed=False, progress=False)
+        reproduce(cfg, out_dir=d, sensitivity=False, printed=False)
         t = time.perf_counter()
-        reproduce(cfg, out_dir=d, sensitivity=False, printed=False, progress=False)
+        reproduce(cfg, out_dir=d, sensitivity=False, printed=False)
         rep = time.perf_counter() - t
 
     out = {

@@ -1,5 +1,5 @@
 """The O(n) articulated-body recursion gives the dense assembly's equations of motion
-(docs/model.md §5.4), and the blade elements follow the fin, not the segment (§4)."""
+(docs/model.md §5.6), and the blade elements follow the fin, not the segment (§4)."""
 import numpy as np
 import pytest
 

@@ -139,16 +139,30 @@ def _part_values(name, fins, chain, mount, servo, cfg) -> dict:
 
 
 #: segments per chain from which the O(n) recursion is the faster evaluation of the
-#: right-hand side (docs/model.md §5.4: measured crossover, benchmarks/run.py --segments)
+#: right-hand side under ``chain_algorithm = 'auto'``: measured, it is faster from n = 1 on
+#: (docs/model.md §5.6, benchmarks/run.py)
 RECURSIVE_FROM = 1
 
 
-def use_recursion(parts) -> bool:
-    """Whether the chains go through the articulated-body recursion (docs/model.md §5.4): every
-    part a chain (the recursion covers no other kind) and a chain of at least
-    :data:`RECURSIVE_FROM` segments."""
-    return bool(parts) and all(d["kind"] == PART_CHAIN for d in parts) and max(
-        int(d["n"]) for d in parts) >= RECURSIVE_FROM
+def use_recursion(parts, algorithm: str = "auto") -> bool:
+    """Whether the chains go through the articulated-body recursion (docs/model.md §5.6): every
+    part a chain (the recursion covers no other kind of part) and ``algorithm`` 'recursive',
+    or 'auto' with a chain of at least :data:`RECURSIVE_FROM` segments.
+
+    Parameters
+    ----------
+    parts : list of dict
+        The parts' layout values (``kind``, ``n``, ...).
+    algorithm : str
+        ``simulation.chain_algorithm``: 'auto', 'recursive' or 'dense'.
+
+    Returns
+    -------
+    bool
+    """
+    if algorithm == "dense" or not parts or any(d["kind"] != PART_CHAIN for d in parts):
+        return False
+    return algorithm == "recursive" or max(int(d["n"]) for d in parts) >= RECURSIVE_FROM
 
 
 def _exact_trig(x: float) -> float:
@@ -200,7 +214,7 @@ def _build(cfg: Config, profile, energy: bool) -> Model:
         parts.append(d)
     robot = dict(formulation=0.0 if coupled else 1.0, energy_at=layout.energy_at, n_dof=col,
                  max_n=max(layout.segments, default=0),
-                 recursive=1.0 if use_recursion(parts) else 0.0, rho=rho, m_b=body.mass,
+                 recursive=1.0 if use_recursion(parts, cfg.simulation.chain_algorithm) else 0.0, rho=rho, m_b=body.mass,
                  m_x=body.mass + am["m_ax"],           # Eq. (12)
                  m_y=body.mass + am["m_ay"],           # Eq. (13)
                  I_z=body.inertia + am["I_az"],        # Eq. (14)

@@ -156,6 +156,11 @@ class Simulation:
                           choices=FORMULATIONS)
     solver: str = _p("radau5", "-", "integrator: 'radau5' (compiled Radau IIA, pecfin.solve.radau) "
                      "or scipy's 'Radau', 'BDF', 'LSODA'", choices=("radau5", "Radau", "BDF", "LSODA"))
+    chain_algorithm: str = _p("auto", "-", "how the chains' equations are solved: 'recursive' "
+                              "(O(n) articulated-body recursion, docs/model.md §5.6), 'dense' "
+                              "(mass matrix and Cholesky, O(n^3)) or 'auto' (the recursion "
+                              "wherever it applies: faster at every n, §5.6); the same equations",
+                              choices=("auto", "recursive", "dense"))
     rtol: float = _p(1e-4, "-", "relative tolerance; steady speed, period and radius then agree "
                      "with rtol = 1e-9 runs to < 1e-4 (benchmarks/run.py)", lo=1e-13, hi=1e-2)
     atol: float = _p(1e-6, "-", "absolute tolerance (SI units of each state)", lo=1e-15, hi=1e-2)

@@ -1,4 +1,4 @@
-"""The chains' dynamics in O(n): an articulated-body recursion (docs/model.md §5.4).
+"""The chains' dynamics in O(n): an articulated-body recursion (docs/model.md §5.6).
 
 The same equations of motion as the dense assembly of :mod:`pecfin.physics.dynamics`
 (M nudot = Q with M = sum_k J_k^T K_k J_k, both formulations), solved without forming M. The
@@ -21,7 +21,7 @@ segments' twists and loads come from the same per-segment kernels
 
 Every step is O(1) per segment. The dense path (one column of the mass matrix per joint) is
 kept for the kinds of part the recursion does not cover and where it is faster (few
-segments); ``build_model`` chooses by the measured crossover (docs/model.md §5.4).
+segments); ``build_model`` chooses by the measured crossover (docs/model.md §5.6).
 """
 import numpy as np
 

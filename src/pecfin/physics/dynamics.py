@@ -256,7 +256,7 @@ def _evaluate(t, y, p, servo):
     diag[DIAG.body_fx], diag[DIAG.body_fy], diag[DIAG.body_mz] = fx, fy, md
     diag[DIAG.p_water] = -(fx * u + fy * v + md * r)
     if p[ROBOT.recursive] == 1.0:
-        # stages 2-3 in O(n): the articulated-body recursion (docs/model.md §5.4)
+        # stages 2-3 in O(n): the articulated-body recursion (docs/model.md §5.6)
         Mb = np.zeros((3, 3))
         Qb = np.zeros(3)
         if not paper:

@@ -40,7 +40,7 @@ ROBOT_FIELDS = (
     Field("n_dof", "-", "generalised velocities: u, v, r and every part's joint rates"),
     Field("max_n", "-", "largest segment count of any part (workspace size)"),
     Field("recursive", "-", "1: the chains by the O(n) articulated-body recursion, 0: by the "
-          "dense assembly (docs/model.md §5.4)"),
+          "dense assembly (docs/model.md §5.6)"),
     Field("rho", "kg/m^3", "water density"),
     Field("m_b", "kg", "body mass without the fins (D0)"),
     Field("m_x", "kg", "m_b + m_ax, Eq. (12)"),
