@@ -22,20 +22,20 @@ EXIT_WITHIN = 1.5
 pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 
 
-def _interrupt_after(cmd, marker, timeout=120.0):
-    """Start cmd, wait for ``marker`` on its stderr, send SIGINT; return (seconds from the
-    signal to exit, exit code, stderr)."""
+def _interrupt_after(cmd, marker, timeout=120.0, wait=0.3, cwd=ROOT):
+    """Start cmd, wait for ``marker`` on its stderr (None: no marker), then ``wait`` seconds,
+    send SIGINT; return (seconds from the signal to exit, exit code, stderr)."""
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=ENV,
-                            cwd=ROOT)
+                            cwd=cwd)
     err = b""
     deadline = time.monotonic() + timeout
     try:
-        while marker not in err:
+        while marker is not None and marker not in err:
             chunk = os.read(proc.stderr.fileno(), 4096)
             if not chunk or time.monotonic() > deadline:
                 pytest.fail(f"no marker {marker!r} (exit {proc.poll()}): {err.decode()}")
             err += chunk
-        time.sleep(0.3)          # well inside the integration
+        time.sleep(wait)         # well inside the computation
         assert proc.poll() is None, "the run ended before the signal"
         sent = time.monotonic()
         proc.send_signal(signal.SIGINT)
@@ -81,6 +81,54 @@ def test_sigint_stops_a_long_batch():
     assert "interrupted" in err and "Traceback" not in err, err
     assert elapsed < EXIT_WITHIN, f"exit {elapsed:.2f} s after SIGINT"
     print(f"exit {elapsed:.3f} s after SIGINT")
+
+
+def test_sigint_stops_reproduce_and_keeps_the_finished_points(tmp_path):
+    # the first row of the grid on the progress bar (" 1/"): the main grid has finished
+    out = tmp_path / "rep"
+    elapsed, code, err = _interrupt_after(
+        [sys.executable, "-m", "pecfin", "reproduce", "--frequencies", "0.5,1,1.5,2",
+         "--out", str(out)], b" 1/", wait=0.1)
+    assert code == 130, err
+    assert "interrupted" in err and "Traceback" not in err, err
+    assert elapsed < EXIT_WITHIN, f"exit {elapsed:.2f} s after SIGINT"
+    kept = (out / "results.partial.csv").read_text().splitlines()
+    assert kept[0].startswith("mode,frequency_hz") and len(kept) >= 2, kept
+    assert not (out / "results.csv").exists()      # a partial grid is never the result
+    print(f"exit {elapsed:.3f} s after SIGINT, {len(kept) - 1} points kept")
+
+
+def test_sigint_stops_fit(tmp_path):
+    # no progress output: signal 3 s in (import and cache load take ~1-2 s), mid-fit
+    elapsed, code, err = _interrupt_after(
+        [sys.executable, "-m", "pecfin", "fit", "--data",
+         os.path.join(ROOT, "examples", "data", "synthetic_tank.csv"), "--out",
+         str(tmp_path / "fit")], None, wait=3.0, cwd=tmp_path)
+    assert code == 130, err
+    assert "interrupted" in err and "Traceback" not in err, err
+    assert elapsed < EXIT_WITHIN, f"exit {elapsed:.2f} s after SIGINT"
+    print(f"exit {elapsed:.3f} s after SIGINT")
+
+
+def test_run_batch_interrupted_keeps_the_finished_configurations(monkeypatch):
+    import pecfin
+    from pecfin.analysis import points
+    from pecfin.errors import Interrupted
+    real, calls = points._run_group, []
+
+    def second_group_interrupted(*args):     # Ctrl-C while the second chunk runs
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real(*args)
+    monkeypatch.setattr(points, "_run_group", second_group_interrupted)
+    cfgs = [pecfin.preset("aim2013").replace({"actuation.frequency": f}) for f in (1.0, 1.5, 2.0)]
+    with pytest.raises(Interrupted) as info:
+        pecfin.run_batch(cfgs, duration=3.0, until_steady=False, chunk=2)
+    partial = info.value.partial
+    assert [m is not None for m in partial] == [True, True, False]
+    assert all("error" not in m and "notes" in m for m in partial[:2])
+    assert isinstance(info.value, KeyboardInterrupt)     # still stops code that expects Ctrl-C
 
 
 # --- runs that crawl: progress, a wall-time budget, Ctrl-C ----------------------------------
@@ -130,3 +178,20 @@ def test_sigint_stops_a_crawling_run():
     finally:
         timer.cancel()
     assert time.monotonic() - start < 0.5 + EXIT_WITHIN
+
+
+def test_batch_and_sweep_points_have_a_default_wall_budget():
+    import pecfin
+    assert pecfin.Config().simulation.point_max_wall > 0         # on unless changed
+    stalled = _stiff_config().replace({"simulation.point_max_wall": 0.3})
+    good = pecfin.preset("aim2013")
+    pecfin.run_batch([stalled], duration=1e-3, until_steady=False)    # compile / load first
+    start = time.monotonic()
+    out = pecfin.run_batch([stalled, good], duration=2.0, until_steady=False)
+    took = time.monotonic() - start
+    assert "simulation.point_max_wall = 0.3 s used up" in out[0]["error"]
+    assert "step size" in out[0]["error"] and "ms per step" in out[0]["error"]
+    assert "error" not in out[1] and "notes" in out[1]                 # the others go on
+    assert took < 10.0
+    with pytest.raises(pecfin.SimulationError, match=r"point_max_wall = 0.3 s \(the whole"):
+        pecfin.run_point(stalled, "forward", 1.5)

@@ -26,3 +26,16 @@ class SimulationError(PecfinError, RuntimeError):
     def __init__(self, message, t=None, state=None, cause=None):
         self.t, self.state, self.cause = t, state, cause
         super().__init__(message)
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT) stopped a computation of many parts; ``partial`` holds what finished.
+
+    A ``KeyboardInterrupt``, so code that stops on Ctrl-C still does; code that wants the
+    finished part catches this class. ``partial`` is in the order of the request, ``None``
+    where not finished.
+    """
+
+    def __init__(self, message, partial=None):
+        self.partial = partial
+        super().__init__(message)

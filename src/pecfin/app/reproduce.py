@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import csv
 import os
+import sys
 
 from pecfin.app.plotting import FIGURES, plot_figures
 from pecfin.app.report import write_report
+from pecfin.errors import Interrupted
 from pecfin.model.config import Config
 from pecfin.studies import reproduce as study
 from pecfin.studies.experiments import (CSV_COLUMNS, EXPERIMENT_MODES, parse_formulations,
@@ -102,13 +104,22 @@ def cli_main(args, config: Config) -> int:
     for opt in ("no_sensitivity", "no_printed"):
         if getattr(args, opt, False):
             argv.append("--" + opt.replace("_", "-"))
-    res = reproduce(config, out_dir=getattr(args, "out", None) or "pecfin-reproduce",
-                    frequencies=parse_frequencies(getattr(args, "frequencies", None)),
-                    formulations=parse_formulations(getattr(args, "formulations", None)),
-                    data=getattr(args, "data", None),
-                    progress=not getattr(args, "no_progress", False),
-                    sensitivity=not getattr(args, "no_sensitivity", False),
-                    printed=not getattr(args, "no_printed", False), command=" ".join(argv))
+    out_dir = getattr(args, "out", None) or "pecfin-reproduce"
+    try:
+        res = reproduce(config, out_dir=out_dir,
+                        frequencies=parse_frequencies(getattr(args, "frequencies", None)),
+                        formulations=parse_formulations(getattr(args, "formulations", None)),
+                        data=getattr(args, "data", None),
+                        progress=not getattr(args, "no_progress", False),
+                        sensitivity=not getattr(args, "no_sensitivity", False),
+                        printed=not getattr(args, "no_printed", False), command=" ".join(argv))
+    except Interrupted as exc:
+        if exc.partial:     # keep what finished, beside (never over) a complete results.csv
+            os.makedirs(out_dir, exist_ok=True)
+            path = os.path.join(out_dir, "results.partial.csv")
+            write_csv(exc.partial, path, CSV_COLUMNS)
+            print(f"pecfin reproduce: {exc}; wrote them to {path}", file=sys.stderr)
+        raise
     n_bad = sum(r["status"] != "steady" for r in res.rows)
     print(f"pecfin reproduce: config '{config.name}', {len(res.frequencies)} frequencies x "
           f"{len(res.formulations)} formulations x {len(EXPERIMENT_MODES)} experiments in "

@@ -163,6 +163,13 @@ class Simulation:
                                lo=0.0, hi=1.0e3)
     output_rate: float = _p(100.0, "Hz", "samples per second of the stored time series",
                             lo=0.0, lo_open=True, hi=1.0e5)
+    point_max_wall: float = _p(600.0, "s", "wall-time budget of one point of a batch "
+                               "(run_batch) or a sweep, in seconds of one core: a point still "
+                               "unfinished after it ends with an error naming its step size and "
+                               "cost per step, and the others go on (a normal point takes "
+                               "0.02-2 s; a stalled one, e.g. 64 very stiff segments, hours); "
+                               "single simulations take --max-wall instead",
+                               lo=0.0, lo_open=True, hi=1.0e7)
 
 
 @dataclass(frozen=True)

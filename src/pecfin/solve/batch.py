@@ -13,22 +13,35 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
 from pecfin.physics.dynamics import rhs
 from pecfin.solve.radau import BatchIntegrator
+from pecfin.solve.radau.workspace import RUNNING
 from pecfin.solve.radau.integrator import first_chunk, next_chunk
 from pecfin.solve.simulate import (MAX_STEPS, absolute_tolerances, output_times,
                                    stroke_switch_times)
 
 
+class CycleRun(NamedTuple):
+    """One model's run in a batch: output times [s], states there, the solver's status and,
+    if the run was stopped for using up its wall-time budget, why (else None)."""
+    t: np.ndarray
+    states: np.ndarray
+    status: int
+    cause: str | None = None
+
+
 def integrate_cycles(models, durations, states0=None, t0s=None, rtol=None, atol=None,
-                     output_rate=None):
+                     output_rate=None) -> list[CycleRun]:
     """Integrate models (all with the same state layout) and return their states at every cycle
-    start in [t0, t0 + duration] (and on a grid at ``output_rate`` [Hz] if given): a list of
-    (times, states, status) per model."""
+    start in [t0, t0 + duration] (and on a grid at ``output_rate`` [Hz] if given).
+
+    Each run may use ``simulation.point_max_wall`` seconds of one core (its share of every
+    chunk's wall time while it runs); a run over budget is stopped and the others go on."""
     B = len(models)
     t0s = np.zeros(B) if t0s is None else np.asarray(t0s, float)
     y0 = np.array([m.initial_state() if states0 is None else states0[i]
@@ -52,12 +65,33 @@ def integrate_cycles(models, durations, states0=None, t0s=None, rtol=None, atol=
     run = BatchIntegrator(rhs, t0s, y0, times, [m.p for m in models], float(sim.rtol), atol,
                           0.0, MAX_STEPS, stops, layout.newton_structure())
     # the problems share the threads: a first chunk of about a single run's
-    steps = max(1, first_chunk(y0.shape[1]) * numba.get_num_threads() // B)
+    threads = numba.get_num_threads()
+    steps = max(1, first_chunk(y0.shape[1]) * threads // B)
+    used = np.zeros(B)          # core-seconds each run has had, and may have:
+    budget = np.array([m.config.simulation.point_max_wall for m in models])
+    causes: list[str | None] = [None] * B
     while True:     # chunks: Python runs (signal handlers) between them
+        running = run.status == RUNNING
         c0 = time.perf_counter()
         if run.advance(steps) == 0:
             break
+        wall = time.perf_counter() - c0
+        used[running] += wall * min(threads, running.sum()) / running.sum()
+        for b in np.flatnonzero((used > budget) & (run.status == RUNNING)):
+            causes[b] = _over_budget(run, b, t0s[b], durations[b], used[b], budget[b])
+            run.stop(b)
         # a problem still running took all its steps: calibrate the per-problem budget
-        steps = next_chunk(steps, time.perf_counter() - c0)
+        steps = next_chunk(steps, wall)
     status, y_out = run.status, run.y_out
-    return [(t, y_out[i, :t.size], int(status[i])) for i, t in enumerate(times)]
+    return [CycleRun(t, y_out[i, :t.size], int(status[i]), causes[i])
+            for i, t in enumerate(times)]
+
+
+def _over_budget(run, b, t0, duration, used, budget) -> str:
+    """Why run ``b`` of a batch was stopped: how far it got, and what each step costs."""
+    attempts = max(int(run.stats[b, 0] + run.stats[b, 1]), 1)
+    reached = float(run.t[b]) - t0
+    return (f"wall-time budget simulation.point_max_wall = {budget:g} s used up at "
+            f"{reached:.4g} of {duration:.4g} s simulated; step size {run.h[b]:.3g} s, "
+            f"{1e3 * used / attempts:.3g} ms per step: the point would take about "
+            f"{used * duration / max(reached, 1e-12):.3g} s")

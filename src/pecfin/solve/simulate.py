@@ -179,8 +179,9 @@ def stroke_switch_times(model, t0: float, t1: float) -> np.ndarray:
 
 
 #: the compiled solver's status codes (pecfin.solve.radau.solve)
-_STATUS = {1: "too many steps (the run is stiffer than its tolerances allow)",
-           2: "step size collapsed", 3: "non-finite state or derivative"}
+STATUS_CAUSES = {1: "too many steps (the run is stiffer than its tolerances allow)",
+                 2: "step size collapsed", 3: "non-finite state or derivative",
+                 4: "stopped by its wall-time budget"}
 MAX_STEPS = 50_000_000           # batch kernel's cap; single runs use max_steps_for(duration)
 
 
@@ -229,7 +230,7 @@ def _integrate_compiled(model, y0, t_out, sim, max_wall=None):
     if i is not None and np.all(np.isfinite(out[i])):
         raise _fail(t_out[i], out[i], _diverged(t_out[i], out[i], lay), lay)
     if status != 0:
-        raise _fail(t_last, y_last, _STATUS.get(int(status), f"solver status {status}"), lay)
+        raise _fail(t_last, y_last, STATUS_CAUSES.get(int(status), f"solver status {status}"), lay)
     return SimulationResult(t=t_out.copy(), state=out, model=model, wall_s=wall, solver="radau5",
                             n_steps=int(stats[0]), n_rhs=int(stats[2]))
 

@@ -11,7 +11,7 @@ import time
 import numpy as np
 
 from pecfin.analysis.points import run_point
-from pecfin.errors import ConfigError, SimulationError
+from pecfin.errors import ConfigError, Interrupted, SimulationError
 from pecfin.model.config import Config, field_info
 from pecfin.vocabulary import FORMULATIONS, QUANTITIES, quantities_of
 
@@ -177,16 +177,26 @@ def run_grid(config: Config, frequencies=None, formulations=FORMULATIONS,
     # every point without force diagnostics in one compiled, parallel batch (pecfin.solve.batch);
     # its metrics equal run_point's
     todo = [i for i, fz in enumerate(forced) if not fz]
-    batched = dict(zip(todo, run_points(
-        [config.replace({"actuation.mode": points[i][0], "actuation.frequency": points[i][2],
-                         "simulation.formulation": points[i][1]}) for i in todo],
-        output_rate=config.simulation.output_rate))) if todo else {}
+    batched: dict[int, dict] = {}
     try:
+        if todo:
+            batched = dict(zip(todo, run_points(
+                [config.replace({"actuation.mode": points[i][0],
+                                 "actuation.frequency": points[i][2],
+                                 "simulation.formulation": points[i][1]}) for i in todo],
+                output_rate=config.simulation.output_rate)))
         for i, (mode, form, f) in enumerate(points):
             bar.set_postfix_str(f"{config.name}: {mode} {form} {f:g} Hz")
             rows.append(row_from_metrics(mode, f, form, batched[i]) if i in batched
                         else measure(config, mode, f, form, forces=forced[i]))
             bar.update(1)
+    except KeyboardInterrupt as exc:     # keep the finished points, in grid order
+        metrics = dict(zip(todo, getattr(exc, "partial", None) or [])) or batched
+        done = [rows[i] if i < len(rows) else row_from_metrics(m, f, form, metrics[i])
+                for i, (m, form, f) in enumerate(points)
+                if i < len(rows) or metrics.get(i) is not None]
+        raise Interrupted(f"grid interrupted: {len(done)} of {len(points)} points finished",
+                          partial=done) from None
     finally:
         if own:
             bar.close()

@@ -9,7 +9,7 @@ import os
 import time
 from dataclasses import dataclass, field
 
-from pecfin.errors import ConfigError
+from pecfin.errors import ConfigError, Interrupted
 from pecfin.model.build import build_model
 from pecfin.model.config import Config
 from pecfin.model.presets import PRESETS
@@ -177,6 +177,7 @@ def reproduce(config: Config, frequencies=None, formulations=FORMULATIONS, data=
                 if "paper" in formulations else 0))
     bar = progress_bar(progress, total, "pecfin reproduce")
     notes = []
+    rows: list[dict] = []
     try:
         rows = run_grid(config, frequencies, formulations, forces_at=(ref,), bar=bar)
         left = next(r for r in rows if r["mode"] == "turn-left" and r["formulation"] == formulations[0]
@@ -209,6 +210,10 @@ def reproduce(config: Config, frequencies=None, formulations=FORMULATIONS, data=
         if sens_params:
             sens = sensitivities(config, REFERENCE_FREQUENCY, formulations[0],
                                  parameters=sens_params, bar=bar)
+    except KeyboardInterrupt as exc:
+        done = rows or getattr(exc, "partial", None) or []
+        raise Interrupted(f"reproduce interrupted: {len(done)} points of the main grid "
+                          f"finished", partial=done) from None
     finally:
         bar.close()
     claims = check_claims(rows, config.body.length, formulations)

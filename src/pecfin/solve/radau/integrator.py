@@ -21,7 +21,7 @@ from numba import njit, prange, types
 from pecfin.solve.radau.checks import batch_args, single_args
 from pecfin.solve.radau.core import (RHS_TYPE, collocation_increment, radau5_advance,
                                      radau5_start)
-from pecfin.solve.radau.workspace import (F_H, F_HOLD, F_T, I_STATUS, RUNNING, V_CONT1,
+from pecfin.solve.radau.workspace import (F_H, F_HOLD, F_T, I_STATUS, RUNNING, STOPPED, V_CONT1,
                                           V_CONT2, V_CONT3, V_Y, allocate)
 
 #: n_steps meaning "no limit"
@@ -175,6 +175,22 @@ class BatchIntegrator:
     def status(self):
         """int64[B]: RUNNING (-1) for the unfinished runs, else their status codes."""
         return self.ws[1][:, I_STATUS].copy()
+
+    @property
+    def t(self):
+        """float64[B]: the time of each run's last accepted step."""
+        return self.ws[0][:, F_T].copy()
+
+    @property
+    def h(self):
+        """float64[B]: the step size each run will try next."""
+        return self.ws[0][:, F_H].copy()
+
+    def stop(self, b):
+        """End unfinished run ``b`` here (status STOPPED): the others go on, and its outputs so
+        far stay."""
+        if self.ws[1][b, I_STATUS] == RUNNING:
+            self.ws[1][b, I_STATUS] = STOPPED
 
     def result(self):
         """(status [B], y_out [B, m, n], stats [B, 5], t_last [B], y_last [B, n]) as

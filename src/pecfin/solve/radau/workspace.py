@@ -22,6 +22,8 @@ from numba import njit
 
 #: iw[I_STATUS] while a run can continue (the status codes of a finished run are >= 0)
 RUNNING = -1
+#: iw[I_STATUS] of a run its caller ended between two chunks (a wall-time budget, say)
+STOPPED = 4
 
 (F_T, F_H, F_HOLD, F_HACC, F_ERRACC, F_FACCON, F_THETA, F_HPROP, F_HSTOP, F_TB, F_TEND,
  F_FNEWT, F_HMIN, F_BTOL, F_RTOL) = range(15)

@@ -43,7 +43,8 @@ def run_task(task: dict, config: Config) -> dict:
                                    formulation=task["formulation"])
         else:
             metrics = simulate(cfg, mode=task["mode"], duration=duration,
-                               formulation=task["formulation"]).metrics()
+                               formulation=task["formulation"],
+                               max_wall=cfg.simulation.point_max_wall).metrics()
         rec["metrics"], rec["notes"] = _numeric_metrics(metrics)
     except ConfigError as exc:
         rec["error"] = f"ConfigError: {_caused_by(exc, task, cfg)}"
