@@ -77,9 +77,10 @@ def converged_point(config: Config, mode: str, frequency: float, accuracy: float
 
     Runs ``probe`` and 2 ``probe`` segments (one batch), estimates from them the first-order
     error of every metric of the mode (:func:`segments_for`), runs at the largest n needed
-    (at most :data:`MAX_SEGMENTS`) and returns its metrics with ``segments`` (the n used),
-    ``<metric>_limit`` (the Richardson limit from n/2 and n, or from the probes if n is
-    one of them) and ``<metric>_error`` (the estimated relative error at n).
+    as the larger of a pair (n/2, n) (at least the probes', at most :data:`MAX_SEGMENTS`) and
+    returns the metrics at n with ``segments`` (n), ``<metric>_limit`` (the Richardson limit
+    from n/2 and n: more accurate than the metric itself, docs/model.md Numerics) and
+    ``<metric>_error`` (the estimated relative error of the metric at n).
 
     Parameters
     ----------
@@ -114,17 +115,16 @@ def converged_point(config: Config, mode: str, frequency: float, accuracy: float
             raise ConfigError("fins.segments", probe, f"a probe run that gives {keys}: "
                               f"{m.get('error') or 'no steady value'}")
     n = max(segments_for(lo[k], hi[k], probe, accuracy) for k in keys)
-    n = min(max(n, probe), MAX_SEGMENTS)
-    if n == probe:
-        out, pair = dict(lo), (lo, hi, probe)
-    elif n == 2 * probe:
-        out, pair = dict(hi), (lo, hi, probe)
+    # the answer is the larger of a pair (n/2, n), so that its limit comes with it
+    half = min(max(1, math.ceil(n / 2)), MAX_SEGMENTS // 2)
+    if half <= probe:
+        pair = (lo, hi, probe)
     else:
-        half = max(1, n // 2)
         got = run_batch([base.replace({"fins.segments": half}),
                          base.replace({"fins.segments": 2 * half})])
-        out, pair, n = dict(got[1]), (got[0], got[1], half), 2 * half
+        pair = (got[0], got[1], half)
     a, b, m0 = pair
+    out, n = dict(b), 2 * m0
     out["segments"] = n
     for k in keys:
         limit = richardson(a[k], b[k])
