@@ -94,7 +94,7 @@ def fake(monkeypatch):
     calls = _Calls()
     state = {"interrupt_at": None}
 
-    def simulate(cfg, *, mode, duration, formulation):
+    def simulate(cfg, *, mode, duration, formulation, **_budget_and_progress):
         f = cfg.actuation.frequency
         calls.append((cfg.fins.bending_stiffness, f))
         if state["interrupt_at"] == f:

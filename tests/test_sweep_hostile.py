@@ -31,8 +31,8 @@ SLOW_POINTS = ("actuation.frequency,simulation.duration,simulation.rtol,simulati
                "2.0,250,1e-10,1e-13\n2.0,225,1e-10,1e-13\n")
 
 
-class _TooSlow(Exception):
-    pass
+class _TooSlow(BaseException):
+    """Not an Exception: a sweep records a point's Exception and goes on; this must stop it."""
 
 
 @contextlib.contextmanager

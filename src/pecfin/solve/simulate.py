@@ -63,7 +63,7 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
              rtol: float | None = None, atol: float | None = None, profile=None,
              initial_velocity=(0.0, 0.0, 0.0), energy: bool = True,
              t_eval=None, state0=None, t0: float = 0.0,
-             max_wall: float | None = None) -> SimulationResult:
+             max_wall: float | None = None, progress: bool = True) -> SimulationResult:
     """Simulate the robot described by ``config`` (default: the ``aim2013`` preset).
 
     Keyword arguments override the config's actuation and simulation fields. ``profile``
@@ -74,7 +74,8 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
     ``t_eval``: output times (starting at ``t0``) instead of the config's grid.
     ``max_wall``: a wall-time budget [s]; a run still unfinished after it stops with a
     SimulationError saying how far it got and why it is slow. A run predicted to take more than
-    PROGRESS_AFTER seconds shows its progress on stderr; Ctrl-C (KeyboardInterrupt) stops any
+    PROGRESS_AFTER seconds shows its progress on stderr (unless ``progress`` is False: the
+    points of a sweep, which has its own bar); Ctrl-C (KeyboardInterrupt) stops any
     run within about CHUNK_WALL seconds (the compiled integrator returns to Python that often).
     Raises SimulationError if the run diverges.
     """
@@ -115,7 +116,7 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
                    config.actuation.servo_max_rate)
     try:
         if sim.solver == "radau5" and not isinstance(model.profile, CallableProfile):
-            return _integrate_compiled(model, y0, t_out, sim, max_wall)
+            return _integrate_compiled(model, y0, t_out, sim, max_wall, progress)
         return _integrate_scipy(model, y0, t_out, sim, max_wall)
     except SimulationError as exc:
         if model.profile is None:
@@ -210,7 +211,7 @@ def _first_divergence(t, y, layout):
     return int(i[0]) if i.size else None
 
 
-def _integrate_compiled(model, y0, t_out, sim, max_wall=None):
+def _integrate_compiled(model, y0, t_out, sim, max_wall=None, progress=True):
     """The compiled Radau IIA solver on the compiled right-hand side, advanced in chunks of
     about CHUNK_WALL seconds (:class:`~pecfin.solve.radau.Integrator`: bitwise one call)."""
     stops = stroke_switch_times(model, float(t_out[0]), float(t_out[-1]))
@@ -222,7 +223,8 @@ def _integrate_compiled(model, y0, t_out, sim, max_wall=None):
     start = time.perf_counter()
     run = Integrator(rhs, float(t_out[0]), y0, t_out, model.p, sim.rtol, atol, 0.0,
                      max_steps_for(float(t_out[-1] - t_out[0])), stops, struct)
-    _drive(run, float(t_out[0]), float(t_out[-1]), start, max_wall, model.layout)
+    _drive(run, float(t_out[0]), float(t_out[-1]), start, max_wall, model.layout,
+           PROGRESS_AFTER if progress else math.inf)
     status, out, stats, t_last, y_last = run.result()
     wall = time.perf_counter() - start
     lay = model.layout
@@ -235,10 +237,10 @@ def _integrate_compiled(model, y0, t_out, sim, max_wall=None):
                             n_steps=int(stats[0]), n_rhs=int(stats[2]))
 
 
-def _drive(run, t0, t1, start, max_wall, layout):
+def _drive(run, t0, t1, start, max_wall, layout, progress_after=PROGRESS_AFTER):
     """Advance ``run`` to its end in chunks of about CHUNK_WALL seconds; between chunks Python
     handles signals, shows progress once the run is predicted to take more than
-    PROGRESS_AFTER s, and enforces ``max_wall`` (SimulationError)."""
+    ``progress_after`` s, and enforces ``max_wall`` (SimulationError)."""
     bar = None
     steps = first_chunk(run.y.shape[0])
     try:
@@ -252,7 +254,7 @@ def _drive(run, t0, t1, start, max_wall, layout):
             elapsed = now - start
             frac = max((run.t - t0) / (t1 - t0), 1e-12)
             predicted = elapsed / frac
-            if bar is None and predicted > PROGRESS_AFTER:
+            if bar is None and predicted > progress_after:
                 from tqdm import tqdm
                 bar = tqdm(total=round(t1 - t0, 6), unit="s", desc="simulating",
                            file=sys.stderr, leave=False, dynamic_ncols=True,

@@ -40,11 +40,12 @@ def run_task(task: dict, config: Config) -> dict:
             duration = cfg.simulation.duration
         if duration is None:
             metrics, _ = run_point(cfg, mode=task["mode"], frequency=cfg.actuation.frequency,
-                                   formulation=task["formulation"])
+                                   formulation=task["formulation"], progress=False)
         else:
             metrics = simulate(cfg, mode=task["mode"], duration=duration,
                                formulation=task["formulation"],
-                               max_wall=cfg.simulation.point_max_wall).metrics()
+                               max_wall=cfg.simulation.point_max_wall,
+                               progress=False).metrics()
         rec["metrics"], rec["notes"] = _numeric_metrics(metrics)
     except ConfigError as exc:
         rec["error"] = f"ConfigError: {_caused_by(exc, task, cfg)}"
