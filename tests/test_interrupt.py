@@ -195,3 +195,11 @@ def test_batch_and_sweep_points_have_a_default_wall_budget():
     assert took < 10.0
     with pytest.raises(pecfin.SimulationError, match=r"point_max_wall = 0.3 s \(the whole"):
         pecfin.run_point(stalled, "forward", 1.5)
+
+
+def test_sigint_while_loading_is_a_clean_exit():
+    # importing pecfin takes ~1 s (numba, the cached kernels; ~30 s on a cold cache)
+    elapsed, code, err = _interrupt_after([sys.executable, "-m", "pecfin", "presets"], None,
+                                          wait=0.3)
+    assert code == 130 and "Traceback" not in err and "interrupted" in err, (code, err)
+    assert elapsed < EXIT_WITHIN

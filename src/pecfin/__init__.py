@@ -12,14 +12,24 @@ names below are the public interface; the studies (``run_point``, ``run_batch``,
 __version__ = "0.1.0"
 
 import importlib as _importlib
+import os as _os
+import sys as _sys
 
-from pecfin import _compat  # noqa: F401  (old module paths, deprecated)
-from pecfin.errors import ConfigError, PecfinError, SimulationError
-from pecfin.model.config import Config, field_info, load_config, loads_config, numeric_fields
-from pecfin.model.presets import PRESETS, preset
-from pecfin.model.build import Model, build_model
-from pecfin.solve.result import SimulationResult
-from pecfin.solve.simulate import simulate
+try:    # loading compiles the model on a cold cache (~30 s): Ctrl-C may come here
+    from pecfin import _compat  # noqa: F401  (old module paths, deprecated)
+    from pecfin.errors import ConfigError, PecfinError, SimulationError
+    from pecfin.model.config import Config, field_info, load_config, loads_config, numeric_fields
+    from pecfin.model.presets import PRESETS, preset
+    from pecfin.model.build import Model, build_model
+    from pecfin.solve.result import SimulationResult
+    from pecfin.solve.simulate import simulate
+except KeyboardInterrupt:
+    # the command line (``pecfin``, ``python -m pecfin``) ends as after any Ctrl-C: exit 130,
+    # one line, no traceback; in Python, the KeyboardInterrupt goes on as usual
+    if _sys.argv[:1] == ["-m"] or _os.path.basename(_sys.argv[0]) == "pecfin":
+        print("pecfin: interrupted", file=_sys.stderr)
+        raise SystemExit(130) from None
+    raise
 
 #: public names loaded on first use: name -> (module, attribute or None for the module)
 _LAZY = {
