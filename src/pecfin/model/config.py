@@ -85,8 +85,8 @@ class Fins:
                                        lo=1, hi=32, optional=True)
     quadrature_per_fin: int = _p(12, "-", "blade elements per chain when quadrature_points is "
                                  "unset: ceil(quadrature_per_fin / n) per segment (docs/model.md "
-                                 "§4: converged to 0.1 % of the steady metrics; 4 per segment "
-                                 "at n = 3 as before)", lo=1, hi=2048)
+                                 "§4: the steady metrics within 3e-4 of 8 per segment; 4 per "
+                                 "segment at n = 3 as before)", lo=1, hi=128)
     span: float = _p(0.045, "m", "S, paper Sec. III-A (at least a micrometre: shorter segments "
                      "make K_S = EI/l overflow)", lo=1e-6, hi=10.0)
     chord: float = _p(0.03, "m", "c, paper Sec. III-A", lo=1e-6, hi=10.0)
