@@ -3,6 +3,7 @@
     python benchmarks/run.py            # the table
     python benchmarks/run.py --json     # one JSON object
     python benchmarks/run.py --quick    # shorter baseline and smaller batches
+    python benchmarks/run.py --segments # only the table by segments per fin, new vs dense
 
 Baseline: the same equations as vectorised NumPy (pecfin.physics.reference with numba disabled)
 integrated by scipy's solve_ivp(method="BDF", rtol=1e-6), in a subprocess
@@ -218,6 +219,10 @@ def main(argv=None):
         batch[N] = {"configs_per_s": N / (t_run + t_build), "run_s": t_run, "build_s": t_build,
                     "realtime_per_core": N * 30.0 / t_run / (os.cpu_count() or 1), "ok": ok}
 
+    # by segments per fin: the O(n) recursion against the dense path, same run
+    seg_rows = (segments_table(T, ns=(3, 6, 12), repeat=1) if args.quick
+                else segments_table(T))
+
     # reproduce: the full default grid, both formulations (computation, after warm-up)
     from pecfin.app.reproduce import reproduce
     with tempfile.TemporaryDirectory() as d:
@@ -235,6 +240,7 @@ def main(argv=None):
         "batch": batch, "batch_configs_per_s": batch[sizes[-1]]["configs_per_s"],
         "reproduce_wall_s": rep, "cores": os.cpu_count(), "time_split": split,
         "batch_vs_single_per_core": batch[sizes[-1]]["realtime_per_core"] / (T / fast),
+        "segments": seg_rows,
     }
     if args.json:
         print(json.dumps(out))
@@ -264,6 +270,7 @@ def main(argv=None):
     print(f"  batch per core / single run: {out['batch_vs_single_per_core']:.2f} (the batch runs "
           f"0.75-2 Hz, the single run 1.5 Hz)")
     print(f"pecfin reproduce, full default grid, both formulations, after warm-up: {rep:.2f} s")
+    print_segments_table(seg_rows, T)
 
 
 if __name__ == "__main__":
