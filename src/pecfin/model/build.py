@@ -109,7 +109,19 @@ def _gauss_legendre(k: int):
 
 def quadrature_points(fins, n: int) -> int:
     """Gauss-Legendre points per segment of a chain of n segments (docs/model.md §4):
-    ``fins.quadrature_points`` if set, else ceil(fins.quadrature_per_fin / n)."""
+    ``fins.quadrature_points`` if set, else ceil(fins.quadrature_per_fin / n).
+
+    Parameters
+    ----------
+    fins : pecfin.model.config.Fins
+        The ``[fins]`` section.
+    n : int
+        The chain's segments.
+
+    Returns
+    -------
+    int
+    """
     if fins.quadrature_points is not None:
         return int(fins.quadrature_points)
     return max(1, -(-int(fins.quadrature_per_fin) // int(n)))

@@ -124,7 +124,24 @@ def paper_root_force(W, thdd, y, p, a):
     """Paper formulation (D8): a chain's load on the body from its angular accelerations
     ``thdd`` (frames and fluid forces read from W): the root force
     F_0 = sum_i (F_h,i - m_p a_i), a_i of segment i's midpoint relative to the body (Eq. 22),
-    and its moment r_C x F_0 about C (Eqs. 35-36)."""
+    and its moment r_C x F_0 about C (Eqs. 35-36).
+
+    Parameters
+    ----------
+    W : float64[N_ROWS, :]
+        The chain's workspace (frames and fluid forces).
+    thdd : float64[:]
+        The chain's angular accelerations [rad/s^2].
+    y, p : float64[:]
+        State and parameter array.
+    a : int
+        Offset of the part's block in p.
+
+    Returns
+    -------
+    tuple of float
+        F_0 (x, y) [N] in body axes and its moment about C [N m].
+    """
     n, om_at = int(p[a + PART.n]), int(p[a + PART.omega_at])
     sigma, l, mp = p[a + PART.sigma], p[a + PART.seg_len], p[a + PART.m_p]
     sx, sy, fx0, fy0 = 0.0, 0.0, 0.0, 0.0

@@ -46,7 +46,28 @@ def pivot_recursion(qx, qy, cx, cy, l, sigma, e1x, e1y, e2x, e2y, omega):
     thetadot_i e2_i, and centripetal sum, c_{i+1} = c_i + l thetadot_i^2 e1_i (body axes), from
     segment i's. The dense path's sums over j < i (:func:`~pecfin.physics.chain.twist_row`)
     are these partial sums: e1_i . pdot_i = P1, e2_i . pdot_i = P2, e1_i . c_i = C w^2 and
-    -sigma e2_i . c_i = S w^2."""
+    -sigma e2_i . c_i = S w^2.
+
+    Parameters
+    ----------
+    qx, qy : float
+        pdot_i [m/s], body axes.
+    cx, cy : float
+        c_i [m/s^2], body axes.
+    l : float
+        Segment length [m].
+    sigma : float
+        The chain's sense (+1 or -1).
+    e1x, e1y, e2x, e2y : float
+        Segment i's span and normal axes in body axes.
+    omega : float
+        Its rate thetadot_i [rad/s].
+
+    Returns
+    -------
+    tuple of float
+        pdot_{i+1} (x, y) [m/s] and c_{i+1} (x, y) [m/s^2].
+    """
     so = sigma * l * omega
     lo2 = l * omega * omega
     return qx + so * e2x, qy + so * e2y, cx + lo2 * e1x, cy + lo2 * e1y
@@ -60,7 +81,26 @@ def articulated_step(Ixx, Ixy, Iyy, Ixw, Iyw, Iww, px, py, pw, tau, sigma, ax, a
     the joint: I~ = I - U U^T / D, p~ = p + U (tau - s^T p) / D, with s = (0, 0, sigma),
     U = I s, D = s^T I s; then carry both to the inboard point by the transform A (its twist
     maps to this one as V += omega (a_x, a_y)): A^T I~ A, A^T p~. Returns the carried inertia
-    and wrench, and (U, D, tau - s^T p) for the outward pass."""
+    and wrench, and (U, D, tau - s^T p) for the outward pass.
+
+    Parameters
+    ----------
+    Ixx, Ixy, Iyy, Ixw, Iyw, Iww : float
+        The articulated inertia at the segment's pivot [kg, kg m, kg m^2 by entry].
+    px, py, pw : float
+        The bias wrench there [N, N, N m].
+    tau : float
+        Generalised force on the joint coordinate [N m].
+    sigma : float
+        The chain's sense (+1 or -1).
+    ax, ay : float
+        The inboard transform's lever [m].
+
+    Returns
+    -------
+    tuple of float
+        The carried inertia (6 entries), the carried wrench (3), U (3), D and tau - s^T p.
+    """
     Ux, Uy, Uw = sigma * Ixw, sigma * Iyw, sigma * Iww
     D = Iww
     uu = tau - sigma * pw
@@ -82,8 +122,37 @@ def articulated_step(Ixx, Ixy, Iyy, Ixw, Iyw, Iww, px, py, pw, tau, sigma, ax, a
 def chain_recursive(R, W, y, p, a, th0, thd0, u, v, r, rho, paper, diag, c0):
     """One chain's outward and inward passes; its segments' recursion data into R's columns
     c0.. and its frames and fluid forces into W (rows of :mod:`pecfin.physics.chain`, as the
-    dense path). Returns the chain's articulated inertia at C (the 6 entries xx, xy, yy, xw,
-    yw, ww; zero in the paper formulation) and its bias wrench at C (3)."""
+    dense path). Adds the chain's fluid force, moment and powers to ``diag``.
+
+    Parameters
+    ----------
+    R : float64[N_RROWS, n_dof]
+        The recursion's workspace.
+    W : float64[chain.N_ROWS, max_n]
+        The chain's workspace (rows of :mod:`pecfin.physics.chain`).
+    y, p : float64[:]
+        State and parameter array.
+    a : int
+        Offset of the part's block in p.
+    th0, thd0 : float
+        Servo angle [rad] and rate [rad/s].
+    u, v, r : float
+        Body velocity [m/s] and yaw rate [rad/s].
+    rho : float
+        Water density [kg/m^3].
+    paper : bool
+        The paper formulation (D8).
+    diag : float64[N_DIAG]
+        Diagnostics, added to.
+    c0 : int
+        The chain's first column in R.
+
+    Returns
+    -------
+    tuple of float
+        The chain's articulated inertia carried to C (xx, xy, yy, xw, yw, ww) and bias wrench
+        at C (3), both in body axes.
+    """
     n = int(p[a + PART.n])
     th_at, om_at = int(p[a + PART.theta_at]), int(p[a + PART.omega_at])
     ks_at, kd_at = int(p[a + PART.K_S]), int(p[a + PART.K_D])
@@ -156,7 +225,25 @@ def chain_accelerations(dy, R, p, a, thdd, c0, bu, bv, br):
     """The outward pass: the joints' accelerations qddot_i = (u_i - U_i^T A_i alpha_{i-1}) /
     D_i from the inboard pivot's acceleration twist alpha (the body's (bu, bv, br) at C for
     joint 1), thetaddot = L qddot into dy and into ``thdd`` (the paper formulation's root
-    force reads it)."""
+    force reads it).
+
+    Parameters
+    ----------
+    dy : float64[:]
+        State derivative, written at the chain's rates.
+    R : float64[N_RROWS, n_dof]
+        The recursion's workspace, as :func:`chain_recursive` left it.
+    p : float64[:]
+        Parameter array.
+    a : int
+        Offset of the part's block in p.
+    thdd : float64[:]
+        The chain's angular accelerations [rad/s^2], written.
+    c0 : int
+        The chain's first column in R.
+    bu, bv, br : float
+        The body's accelerations [m/s^2, m/s^2, rad/s^2].
+    """
     n, om_at = int(p[a + PART.n]), int(p[a + PART.omega_at])
     sigma, l = p[a + PART.sigma], p[a + PART.seg_len]
     # the mount's acceleration twist
@@ -193,8 +280,35 @@ def parts_recursive(t, y, p, servo, dy, diag, Mb, Qb, u, v, r, rho, paper):
     """Stages 2-3 of :func:`pecfin.physics.dynamics.evaluate` for a robot of chains, in O(n):
     every chain's passes, the body's 3 x 3 system (coupled: body inertia Mb and forces Qb as
     :func:`~pecfin.physics.body.body_kirchhoff` wrote them; the body's accelerations into dy),
-    the joints' accelerations into dy. Returns the chains' load on the body (paper
-    formulation, Eqs. 22, 35-36; zero in the coupled one)."""
+    the joints' accelerations into dy.
+
+    Parameters
+    ----------
+    t : float
+        Time [s].
+    y, p : float64[:]
+        State and parameter array.
+    servo : float64[2 n_parts] or None
+        Servo angles and rates, or None for those p encodes.
+    dy, diag : float64[:]
+        State derivative and diagnostics, written.
+    Mb : float64[3, 3]
+        The body's inertia (coupled formulation).
+    Qb : float64[3]
+        The body's generalised forces (coupled formulation).
+    u, v, r : float
+        Body velocity [m/s] and yaw rate [rad/s].
+    rho : float
+        Water density [kg/m^3].
+    paper : bool
+        The paper formulation (D8).
+
+    Returns
+    -------
+    tuple of float
+        The chains' load on the body (F0x, F0y [N], M0 [N m]; paper formulation, Eqs. 22,
+        35-36; zero in the coupled one).
+    """
     n_parts, first = int(p[ROBOT.n_parts]), int(p[ROBOT.parts])
     ndof = int(p[ROBOT.n_dof])
     R = np.empty((N_RROWS, ndof))
