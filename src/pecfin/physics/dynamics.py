@@ -13,7 +13,10 @@ right-hand side is a short pipeline of named stages, each a kernel of its own mo
    Eq. 24), into the part's compact mass matrix and generalised forces;
 3. assembly and solve: ``coupled`` scatters every part into one mass matrix M and force Q and
    solves M nudot = Q; ``paper`` solves each chain in the body frame and loads the body with
-   its root force (:func:`paper_root_load`, Eqs. 22, 35-36), then Eqs. (3)-(5) as printed;
+   its root force (:func:`paper_root_load`, Eqs. 22, 35-36), then Eqs. (3)-(5) as printed.
+   For a robot of chains (the default, ``p[ROBOT.recursive]``) stages 2-3 are instead
+   :func:`~pecfin.physics.chain_recursive.parts_recursive`: the same equations by the O(n)
+   articulated-body recursion (docs/model.md §5.6), from the same per-segment kernels;
 4. kinematics (Eqs. 6-8) and the energy integrals' rates.
 
 ``coupled`` (default, D7): body plus every segment as one planar multibody system. Each
