@@ -99,11 +99,11 @@ def test_sigint_stops_reproduce_and_keeps_the_finished_points(tmp_path):
 
 
 def test_sigint_stops_fit(tmp_path):
-    # no progress output: signal 3 s in (import and cache load take ~1-2 s), mid-fit
+    # fit reports each model evaluation on stderr: signal after the first, mid-fit
     elapsed, code, err = _interrupt_after(
         [sys.executable, "-m", "pecfin", "fit", "--data",
          os.path.join(ROOT, "examples", "data", "synthetic_tank.csv"), "--out",
-         str(tmp_path / "fit")], None, wait=3.0, cwd=tmp_path)
+         str(tmp_path / "fit")], b"evaluation 1", wait=0.3, cwd=tmp_path)
     assert code == 130, err
     assert "interrupted" in err and "Traceback" not in err, err
     assert elapsed < EXIT_WITHIN, f"exit {elapsed:.2f} s after SIGINT"
@@ -203,3 +203,17 @@ def test_sigint_while_loading_is_a_clean_exit():
                                           wait=0.3)
     assert code == 130 and "Traceback" not in err and "interrupted" in err, (code, err)
     assert elapsed < EXIT_WITHIN
+
+
+def test_an_error_raised_in_place_of_ctrl_c_is_an_interrupt():
+    # numba, when Ctrl-C lands while it loads a kernel from its cache, raises SystemError
+    # "... returned a result with an exception set" caused by the KeyboardInterrupt
+    from pecfin.app.cli import _interrupted
+    try:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as ctrl_c:
+            raise SystemError("returned a result with an exception set") from ctrl_c
+    except SystemError as exc:
+        assert _interrupted(exc)
+    assert not _interrupted(ValueError("a real error"))

@@ -127,6 +127,23 @@ def main(argv=None) -> int:
     except OSError as exc:
         print(f"pecfin: error: {exc}", file=sys.stderr)
         return 2
+    except Exception as exc:
+        if not _interrupted(exc):
+            raise
+        print("pecfin: interrupted", file=sys.stderr)
+        return 130
+
+
+def _interrupted(exc: BaseException) -> bool:
+    """Whether Ctrl-C caused ``exc``: a library that catches the KeyboardInterrupt and raises
+    its own error in its place (numba, loading a kernel from its cache, raises SystemError)."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 if __name__ == "__main__":
