@@ -13,13 +13,26 @@ __version__ = "0.1.0"
 
 import importlib as _importlib
 
-from pecfin import _compat  # noqa: F401  (old module paths, deprecated)
+from pecfin._jit import Compilation as _Compilation
+
+#: first contact: on a cold numba cache, say so on stderr before the imports below compile
+_first_contact = _Compilation("model")
+
+from pecfin import _compat  # noqa: F401,E402  (old module paths, deprecated)
 from pecfin.errors import ConfigError, PecfinError, SimulationError
 from pecfin.model.config import Config, field_info, load_config, loads_config, numeric_fields
 from pecfin.model.presets import PRESETS, preset
 from pecfin.model.build import Model, build_model
 from pecfin.solve.result import SimulationResult
 from pecfin.solve.simulate import simulate
+
+if _first_contact.cold:     # compile the first run's part now too: one burst, then its time
+    try:
+        from pecfin.solve.warmup import warm_model as _warm_model
+        _warm_model()
+        _first_contact.done()
+    except Exception:       # noqa: BLE001  the user's own first run reports the error
+        _first_contact.abandon()
 
 #: public names loaded on first use: name -> (module, attribute or None for the module)
 _LAZY = {

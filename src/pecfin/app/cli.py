@@ -1,4 +1,4 @@
-"""Command line: ``pecfin simulate | presets | config show | reproduce | fit | sweep``.
+"""Command line: ``pecfin simulate | presets | config show | compile | reproduce | fit | sweep``.
 
 Errors a user can cause print as one line on stderr with a non-zero exit, never a traceback.
 """
@@ -64,6 +64,9 @@ def _parser():
     show = csub.add_parser("show", help="print a preset as TOML, with units and sources")
     show.add_argument("name", nargs="?", default="aim2013")
 
+    sub.add_parser("compile", help="compile the model for this machine now (once; a cold "
+                   "cache otherwise compiles on first use, ~30 s)")
+
     for name, (module, help_) in EXTERNAL.items():
         p = sub.add_parser(name, help=help_)
         _add_config_args(p)
@@ -102,6 +105,18 @@ def _simulate(args) -> int:
     return 0
 
 
+def _compile() -> int:
+    """``pecfin compile``: every compiled stage into the cache (announced on stderr when cold)."""
+    import numba
+
+    from pecfin.solve.warmup import compile_all
+    compile_all()
+    where = numba.config.CACHE_DIR or "numba's default location"
+    print(f"pecfin {__import__('pecfin').__version__}: the model and the batch integrator "
+          f"are compiled for this machine; cache: {where}")
+    return 0
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -112,6 +127,8 @@ def main(argv=None) -> int:
             for name, (desc, _) in PRESETS.items():
                 print(f"{name:18s} {desc}")
             return 0
+        if args.command == "compile":
+            return _compile()
         if args.command == "config":
             from pecfin.model.presets import preset
             sys.stdout.write(preset(args.name).to_toml())

@@ -18,6 +18,8 @@ the collocation polynomial are all kept, so any chunking gives bitwise the resul
 import numpy as np
 from numba import njit, prange, types
 
+from pecfin._jit import Compilation
+
 from pecfin.solve.radau.checks import batch_args, single_args
 from pecfin.solve.radau.core import (RHS_TYPE, collocation_increment, radau5_advance,
                                      radau5_start)
@@ -137,12 +139,24 @@ _batch_start = njit(cache=True)(_batch_start_py)
 _batch_advance = njit(parallel=True, cache=True)(_batch_advance_py)
 
 
+def compile_batch_kernels() -> None:
+    """Compile (or load from the cache) both batch kernels for their one signature (the rhs a
+    function pointer: one compilation for all rhs); on a cold cache announced on stderr
+    (:class:`pecfin._jit.Compilation`, stage ``"batch"``)."""
+    kernels = ((_batch_start, _BATCH_START), (_batch_advance, _BATCH_ADVANCE))
+    if all(k.signatures for k, _ in kernels):
+        return
+    with Compilation("batch"):
+        for kernel, signature in kernels:
+            if not kernel.signatures:
+                kernel.compile(signature)
+                kernel.disable_compile()
+
+
 def _compiled(kernel, signature):
-    """``kernel`` compiled for its one signature (the rhs a function pointer: one compilation
-    for all rhs), on first use."""
+    """``kernel`` compiled for its one signature, on first use."""
     if not kernel.signatures:
-        kernel.compile(signature)
-        kernel.disable_compile()
+        compile_batch_kernels()
     return kernel
 
 
