@@ -12,6 +12,7 @@ names below are the public interface; the studies (``run_point``, ``run_batch``,
 __version__ = "0.1.0"
 
 import importlib as _importlib
+from typing import Any as _Any
 
 from pecfin._jit import Compilation as _Compilation
 
@@ -44,7 +45,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name):
+def __getattr__(name: str) -> _Any:
     if name in _LAZY:
         module, attr = _LAZY[name]
         mod = _importlib.import_module(module)

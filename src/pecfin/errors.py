@@ -1,4 +1,7 @@
 """pecfin's own exceptions: every failure a user can cause or meet says what and where."""
+from __future__ import annotations
+
+from typing import Any
 
 
 class PecfinError(Exception):
@@ -12,7 +15,7 @@ class ConfigError(PecfinError, ValueError):
     ``allowed`` a short statement of what is accepted.
     """
 
-    def __init__(self, field, value, allowed):
+    def __init__(self, field: str, value: Any, allowed: str) -> None:
         self.field, self.value, self.allowed = field, value, allowed
         super().__init__(f"{field} = {value!r}: {allowed}")
 
@@ -23,6 +26,7 @@ class SimulationError(PecfinError, RuntimeError):
     ``t`` is the time of failure [s], ``state`` the last state vector, ``cause`` a short reason.
     """
 
-    def __init__(self, message, t=None, state=None, cause=None):
+    def __init__(self, message: str, t: float | None = None, state: Any = None,
+                 cause: str | None = None) -> None:
         self.t, self.state, self.cause = t, state, cause
         super().__init__(message)

@@ -6,9 +6,11 @@ through the compiled batch kernel (:mod:`pecfin.solve.batch`).
 """
 from __future__ import annotations
 
+from typing import Any, Iterable, Sequence, cast
+
 import numpy as np
 
-from pecfin.model.build import build_model
+from pecfin.model.build import Model, build_model
 from pecfin.model.config import Config
 from pecfin.solve.batch import integrate_cycles
 from pecfin.solve.metrics import summary
@@ -18,7 +20,8 @@ from pecfin.solve import steady
 
 
 def run_point(config: Config, mode: str, frequency: float, formulation: str | None = None,
-              *, min_cycles: int = 15, max_cycles: int = 120, **kw):
+              *, min_cycles: int = 15, max_cycles: int = 120,
+              **kw: Any) -> tuple[dict[str, Any], SimulationResult]:
     """Steady metrics of one experiment and the run behind them: ``(metrics, result)``.
 
     Runs until steady (:mod:`pecfin.solve.steady`): ``min_cycles`` stroke cycles (at least
@@ -30,10 +33,11 @@ def run_point(config: Config, mode: str, frequency: float, formulation: str | No
                           **({"simulation.formulation": formulation} if formulation else {})})
     cycle = (1.0 + cfg.actuation.recovery_ratio) / (2.0 * frequency)
 
-    def start(durations):
+    def start(durations: Sequence[float]) -> list[SimulationResult]:
         return [simulate(cfg, duration=durations[0], **kw)]
 
-    def extend(_, durations, results):
+    def extend(_: Any, durations: Sequence[float],
+               results: list[SimulationResult]) -> list[SimulationResult]:
         res = results[0]
         more = simulate(cfg, duration=durations[0], state0=res.state[-1], t0=res.t[-1], **kw)
         return [concatenate(res, more)]
@@ -43,8 +47,9 @@ def run_point(config: Config, mode: str, frequency: float, formulation: str | No
     return metrics[0], results[0]
 
 
-def run_batch(configs, *, duration=None, chunk: int = 256, until_steady: bool = True,
-              min_cycles: int = 15, max_cycles: int = 120, output_rate=None) -> list[dict]:
+def run_batch(configs: Iterable[Config], *, duration: float | None = None, chunk: int = 256,
+              until_steady: bool = True, min_cycles: int = 15, max_cycles: int = 120,
+              output_rate: float | None = None) -> list[dict[str, Any]]:
     """Steady metrics of many configurations (each with its own mode and frequency).
 
     Like :func:`run_point` for each, through the compiled batch kernel: from rest,
@@ -57,11 +62,11 @@ def run_batch(configs, *, duration=None, chunk: int = 256, until_steady: bool = 
     configs = list(configs)
     policy = steady.SteadyPolicy(min_cycles, max_cycles if until_steady else 0,
                                  duration=duration)
-    out: list[dict | None] = [None] * len(configs)
+    out: list[dict[str, Any] | None] = [None] * len(configs)
     for begin in range(0, len(configs), chunk):
         idx = list(range(begin, min(begin + chunk, len(configs))))
         models = [build_model(configs[i]) for i in idx]
-        groups: dict[tuple, list[int]] = {}
+        groups: dict[tuple[Any, ...], list[int]] = {}
         for j, m in enumerate(models):
             s = m.config.simulation             # one tolerance set per kernel call
             groups.setdefault((m.layout, s.rtol, s.atol, s.fin_rate_scale), []).append(j)
@@ -69,7 +74,7 @@ def run_batch(configs, *, duration=None, chunk: int = 256, until_steady: bool = 
             ms = [models[j] for j in members]
             for j, met in zip(members, _run_group(ms, policy, output_rate)):
                 out[idx[j]] = met
-    return out
+    return cast("list[dict[str, Any]]", out)          # every entry was filled
 
 
 class _CycleRun(SimulationResult):
@@ -77,21 +82,23 @@ class _CycleRun(SimulationResult):
     status: int = 0
 
 
-def _run_group(models, policy, output_rate):
-    def runs(ms, results):
+def _run_group(models: list[Model], policy: steady.SteadyPolicy,
+               output_rate: float | None) -> list[dict[str, Any]]:
+    def runs(ms: list[Model], results: list[Any]) -> list[_CycleRun]:
         return [_result(m, t, s, st) for m, (t, s, st) in zip(ms, results)]
 
-    def start(durations):
+    def start(durations: Sequence[float]) -> list[_CycleRun]:
         return runs(models, integrate_cycles(models, durations, output_rate=output_rate))
 
-    def extend(idx, durations, prev):
+    def extend(idx: Sequence[int], durations: Sequence[float],
+               prev: list[_CycleRun]) -> list[_CycleRun]:
         ms = [models[i] for i in idx]
         more = integrate_cycles(ms, durations, states0=[r.state[-1] for r in prev],
                                 t0s=[r.t[-1] for r in prev], output_rate=output_rate)
         return [_result(m, np.concatenate([r.t, t[1:]]), np.vstack([r.state, s[1:]]), st)
                 for m, r, (t, s, st) in zip(ms, prev, more)]
 
-    def measure(_, r):
+    def measure(_: Any, r: _CycleRun) -> dict[str, Any]:
         if r.status != 0 or not np.all(np.isfinite(r.state)):
             return {"error": f"simulation failed (solver status {r.status})", "notes": []}
         met = summary(r)
@@ -100,16 +107,17 @@ def _run_group(models, policy, output_rate):
         return met
 
     metrics, _ = steady.until_steady([m.cycle for m in models], start, extend, measure, policy)
-    return metrics
+    return cast("list[dict[str, Any]]", metrics)
 
 
-def _result(model, t, state, status):
+def _result(model: Model, t: np.ndarray, state: np.ndarray, status: int) -> _CycleRun:
     r = _CycleRun(t=t, state=state, model=model, wall_s=0.0, solver="radau5")
     r.status = int(status)
     return r
 
 
-def configs_for(base: Config, mode: str, frequencies, formulation=None) -> list[Config]:
+def configs_for(base: Config, mode: str, frequencies: Iterable[float],
+                formulation: str | None = None) -> list[Config]:
     """The config of each frequency, for one mode (and formulation)."""
     extra = {"simulation.formulation": formulation} if formulation else {}
     return [base.replace({"actuation.mode": mode, "actuation.frequency": float(f), **extra})

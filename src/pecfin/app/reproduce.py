@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import os
+from typing import Any, Sequence
 
 from pecfin.app.plotting import FIGURES, plot_figures
 from pecfin.app.report import write_report
@@ -18,8 +19,11 @@ from pecfin.studies.sensitivity import SENSITIVITY_PARAMETERS
 from pecfin.vocabulary import FORMULATIONS
 
 
-def reproduce(config: Config, out_dir=None, frequencies=None, formulations=FORMULATIONS,
-              data=None, progress: bool = True, sensitivity=True, printed=True,
+def reproduce(config: Config, out_dir: str | os.PathLike[str] | None = None,
+              frequencies: Sequence[float] | None = None,
+              formulations: Sequence[str] = FORMULATIONS,
+              data: str | os.PathLike[str] | Sequence[Any] | None = None,
+              progress: bool = True, sensitivity: bool = True, printed: bool = True,
               *, command: str = "") -> ReproduceResult:
     """Run the paper's three experiments (Figs. 6-8) over ``frequencies`` (default 0.5 to 2.0 Hz
     in steps of 0.25 Hz) for each formulation, check the paper's claims, and - with ``out_dir``

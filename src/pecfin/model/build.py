@@ -9,6 +9,7 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -30,8 +31,8 @@ class Model:
     config: Config
     p: np.ndarray
     layout: StateLayout
-    derived: dict = field(default_factory=dict)
-    profile: object = None            # None (strokes), SampledProfile or CallableProfile
+    derived: dict[str, Any] = field(default_factory=dict)
+    profile: Any = None               # None (strokes), SampledProfile or CallableProfile
 
     @property
     def parts(self) -> tuple[str, ...]:
@@ -45,6 +46,7 @@ class Model:
 
     @property
     def fins(self) -> bool:
+        """Whether the robot has its two pectoral fins (``fins.present``)."""
         return self.config.fins.present
 
     @property
@@ -64,7 +66,7 @@ class Model:
         a = self.config.actuation
         return cycle_period(a.frequency, a.recovery_ratio)
 
-    def initial_state(self, velocity=(0.0, 0.0, 0.0)) -> np.ndarray:
+    def initial_state(self, velocity: Any = (0.0, 0.0, 0.0)) -> np.ndarray:
         """At rest (or at the given body velocity (u, v, r)), every chain straight at its
         servo's angle theta_0(0), energy integrals zero."""
         y = np.zeros(self.n_state)
@@ -76,13 +78,13 @@ class Model:
 
     def servo(self, t: float) -> np.ndarray:
         """(theta0, thetadot0) of every part's servo at time t, in part order [rad, rad/s]."""
-        out = servo_angles(float(t), self.p)
+        out: np.ndarray = servo_angles(float(t), self.p)
         if isinstance(self.profile, CallableProfile):
             out[:4] = self.profile.servo(t)
         return out
 
 
-def build_model(cfg: Config, profile=None, energy: bool = True) -> Model:
+def build_model(cfg: Config, profile: Any = None, energy: bool = True) -> Model:
     """Derive the flat parameter array. ``profile``: None, a SampledProfile or a callable
     (it drives the two pectoral fins); ``energy``: the state carries the energy integrals.
 
@@ -101,13 +103,15 @@ def build_model(cfg: Config, profile=None, energy: bool = True) -> Model:
 
 
 @functools.lru_cache(maxsize=64)
-def _gauss_legendre(k: int):
+def _gauss_legendre(k: int) -> tuple[np.ndarray, np.ndarray]:
     """k-point Gauss-Legendre nodes and weights on [0, 1] (docs/model.md §4), computed once per k."""
     nodes, weights = np.polynomial.legendre.leggauss(k)
     return 0.5 * (nodes + 1.0), 0.5 * weights
 
 
-def _part_values(name, fins, chain, mount, servo, cfg, nodes, weights) -> dict:
+def _part_values(name: str, fins: Any, chain: Any, mount: tuple[float, float, float, int],
+                 servo: dict[str, Any], cfg: Config, nodes: np.ndarray,
+                 weights: np.ndarray) -> dict[str, Any]:
     """The layout values of one chain (see pecfin.physics.layout.PART_FIELDS)."""
     rho = cfg.fluid.density
     n = chain.segments
@@ -134,7 +138,7 @@ def _exact_trig(x: float) -> float:
     return float(round(x)) if abs(x - round(x)) < 1e-15 else x
 
 
-def _build(cfg: Config, profile, energy: bool) -> Model:
+def _build(cfg: Config, profile: Any, energy: bool) -> Model:
     rho = cfg.fluid.density
     fin, co, act, body = cfg.fins, cfg.coefficients, cfg.actuation, cfg.body
     am = body_added_mass(cfg)
@@ -149,7 +153,7 @@ def _build(cfg: Config, profile, energy: bool) -> Model:
                    theta_a=math.radians(act.power_start), theta_b=math.radians(act.power_end),
                    table_column=0.0)
 
-    def servo(beats, hold, column=None):
+    def servo(beats: bool, hold: float, column: int | None = None) -> dict[str, Any]:
         if column is not None and table is not None:
             kind = SERVO_TABLE
         else:
@@ -158,7 +162,7 @@ def _build(cfg: Config, profile, energy: bool) -> Model:
                     table_column=float(column or 0))
 
     # the parts: two pectoral fins (mounted at (x_f, +-y_f), D1), then the appendages
-    chains = []
+    chains: list[tuple[str, Any, tuple[float, float, float, int], dict[str, Any]]] = []
     if fin.present:
         chains.append(("left", fin, (fin.root_x, fin.root_y, 90.0, 1),
                        servo(beat_l, act.idle_angle, 0)))

@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
+import os
 import sys
 from dataclasses import dataclass, field, fields
 from typing import Any
@@ -20,7 +21,7 @@ from typing import Any
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
-    import tomli as tomllib
+    import tomli as tomllib  # type: ignore[import-not-found, no-redef, unused-ignore]
 import numpy as np
 import tomli_w
 
@@ -29,8 +30,9 @@ from pecfin.inputs import read_user_file
 from pecfin.vocabulary import FORMULATIONS, MODE_NAMES
 
 
-def _p(default, unit, source, *, lo=None, hi=None, lo_open=False, hi_open=False,
-       choices=None, optional=False):
+def _p(default: Any, unit: str, source: str, *, lo: float | None = None,
+       hi: float | None = None, lo_open: bool = False, hi_open: bool = False,
+       choices: tuple[str, ...] | None = None, optional: bool = False) -> Any:
     """A parameter field: default, unit, source note and the allowed range or choices."""
     meta = dict(unit=unit, source=source, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open,
                 choices=choices, optional=optional)
@@ -206,7 +208,7 @@ class Appendage:
                                             if getattr(self, k) is None})
 
 
-SECTIONS = {"fluid": Fluid, "body": Body, "added_mass": AddedMass, "fins": Fins,
+SECTIONS: dict[str, Any] = {"fluid": Fluid, "body": Body, "added_mass": AddedMass, "fins": Fins,
             "coefficients": Coefficients, "actuation": Actuation, "simulation": Simulation}
 
 
@@ -221,22 +223,22 @@ class Config:
     actuation: Actuation = field(default_factory=Actuation)
     simulation: Simulation = field(default_factory=Simulation)
     #: further chains beyond the two pectoral fins (:class:`Appendage`), in order
-    appendages: tuple = ()
+    appendages: tuple[Appendage, ...] = ()
     name: str = "custom"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         validate(self)
 
-    def get(self, dotted: str):
+    def get(self, dotted: str) -> Any:
         """Value of a dotted field name such as ``fins.bending_stiffness``."""
         section, key = _split(dotted)
         return getattr(getattr(self, section), key)
 
-    def replace(self, updates: dict[str, Any] | None = None, **kw) -> "Config":
+    def replace(self, updates: dict[str, Any] | None = None, **kw: Any) -> "Config":
         """A copy with dotted fields changed: ``cfg.replace({"fins.segments": 6})``."""
         updates = dict(updates or {}, **kw)
-        by_section: dict[str, dict] = {}
-        extra = {}
+        by_section: dict[str, dict[str, Any]] = {}
+        extra: dict[str, Any] = {}
         if "appendages" in updates:
             extra["appendages"] = _appendages(updates["appendages"])
         for dotted, value in updates.items():
@@ -245,11 +247,12 @@ class Config:
             section, key = _split(dotted, value)
             by_section.setdefault(section, {})[key] = _coerce(dotted, _field(section, key, value),
                                                               value)
-        new = {s: dataclasses.replace(getattr(self, s), **kv) for s, kv in by_section.items()}
+        new: dict[str, Any] = {s: dataclasses.replace(getattr(self, s), **kv)
+                               for s, kv in by_section.items()}
         return dataclasses.replace(self, name=updates.get("name", self.name), **new, **extra)
 
-    def to_dict(self) -> dict:
-        out = {}
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
         for s in SECTIONS:
             sec = getattr(self, s)
             out[s] = {f.name: getattr(sec, f.name) for f in fields(sec)
@@ -271,12 +274,12 @@ class Config:
             lines += _commented("[[appendages]]", a)
         return "\n".join(lines) + "\n"
 
-    def save(self, path) -> None:
+    def save(self, path: str | os.PathLike[str]) -> None:
         with open(path, "w", encoding="utf-8") as fh:
             fh.write(self.to_toml())
 
 
-def _commented(header: str, section) -> list[str]:
+def _commented(header: str, section: Any) -> list[str]:
     """A TOML table's lines, each value followed by its unit and source (unset optional
     values as comments)."""
     lines = [f"\n{header}"]
@@ -288,7 +291,7 @@ def _commented(header: str, section) -> list[str]:
     return lines
 
 
-def field_info(dotted: str) -> dict:
+def field_info(dotted: str) -> dict[str, Any]:
     """Unit, source and allowed range of a dotted field."""
     section, key = _split(dotted)
     return dict(_field(section, key).metadata)
@@ -296,7 +299,7 @@ def field_info(dotted: str) -> dict:
 
 def numeric_fields() -> list[str]:
     """Dotted names of every numeric field (what sweeps and fits may vary)."""
-    out = []
+    out: list[str] = []
     for s, cls in SECTIONS.items():
         for f in fields(cls):
             if _base_type(f) in (float, int):
@@ -304,12 +307,12 @@ def numeric_fields() -> list[str]:
     return out
 
 
-def from_dict(data: dict, name: str = "custom", base: Config | None = None) -> Config:
+def from_dict(data: dict[str, Any], name: str = "custom", base: Config | None = None) -> Config:
     """Build a Config from nested dicts (as parsed from TOML), strictly: unknown keys fail."""
     if not isinstance(data, dict):
         raise ConfigError("config", data, "a table of sections")
     base = base or Config()
-    updates = {}
+    updates: dict[str, Any] = {}
     for s, table in data.items():
         if s == "name":
             name = str(table)
@@ -326,7 +329,7 @@ def from_dict(data: dict, name: str = "custom", base: Config | None = None) -> C
     return base.replace(updates, name=name)
 
 
-def load_config(path, base: Config | None = None) -> Config:
+def load_config(path: str | os.PathLike[str], base: Config | None = None) -> Config:
     """Read a TOML file; keys not given keep the values of ``base`` (default: the defaults)."""
     text = read_user_file(path, "config", "TOML file")
     try:
@@ -347,7 +350,7 @@ def loads_config(text: str, base: Config | None = None) -> Config:
 
 # --- validation -------------------------------------------------------------------------------
 
-def _split(dotted: str, value=None):
+def _split(dotted: str, value: Any = None) -> tuple[str, str]:
     """(section, key) of a dotted name; ``value`` (what the user gave) goes into the error."""
     if not isinstance(dotted, str) or dotted.count(".") != 1:
         raise ConfigError(str(dotted), value, "a dotted field name such as fins.segments")
@@ -357,7 +360,7 @@ def _split(dotted: str, value=None):
     return section, key
 
 
-def _field(section: str, key: str, value=None):
+def _field(section: str, key: str, value: Any = None) -> dataclasses.Field[Any]:
     for f in fields(SECTIONS[section]):
         if f.name == key:
             return f
@@ -365,13 +368,13 @@ def _field(section: str, key: str, value=None):
     raise ConfigError(f"{section}.{key}", value, f"unknown key; allowed in [{section}]: {names}")
 
 
-def _base_type(f):
+def _base_type(f: dataclasses.Field[Any]) -> type:
     t = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
     t = t.replace(" | None", "")
     return {"float": float, "int": int, "str": str, "bool": bool}[t]
 
 
-def _coerce(dotted, f, value):
+def _coerce(dotted: str, f: dataclasses.Field[Any], value: Any) -> Any:
     """Check type and range of one value; ints are accepted for floats."""
     meta, typ = f.metadata, _base_type(f)
     if value is None:
@@ -408,7 +411,7 @@ def _coerce(dotted, f, value):
     return value
 
 
-def _appendages(value) -> tuple:
+def _appendages(value: Any) -> tuple[Appendage, ...]:
     """Appendages from a list of tables (TOML) or of :class:`Appendage`, checked strictly."""
     if isinstance(value, (dict, str)) or not hasattr(value, "__iter__"):
         raise ConfigError("appendages", value, "a list of [[appendages]] tables")
@@ -420,7 +423,7 @@ def _appendages(value) -> tuple:
         if not isinstance(item, dict):
             raise ConfigError(f"appendages[{i}]", item, "a table of key = value pairs")
         known = {f.name: f for f in fields(Appendage)}
-        kv = {}
+        kv: dict[str, Any] = {}
         for k, v in item.items():
             if k not in known:
                 raise ConfigError(f"appendages[{i}].{k}", v,

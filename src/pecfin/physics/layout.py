@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from collections import namedtuple
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -136,7 +136,7 @@ class Block:
         self.scalars = tuple(f for f in self.fields if f.size == "1")
         self.arrays = tuple(f for f in self.fields if f.size != "1")
         names = [f.name for f in self.scalars] + [f.name for f in self.arrays]
-        self.at = namedtuple(name, names)(*range(len(names)))
+        self.at: Any = namedtuple(name, names)(*range(len(names)))   # fields made at run time
         self.size = len(names)
         self.scalar_names = tuple(f.name for f in self.scalars)
         self.array_names = tuple(f.name for f in self.arrays)

@@ -13,10 +13,12 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
+from typing import Sequence
 
 import numba
 import numpy as np
 
+from pecfin.model.build import Model
 from pecfin.physics.dynamics import rhs
 from pecfin.solve.radau import BatchIntegrator
 from pecfin.solve.radau.integrator import first_chunk, next_chunk
@@ -24,8 +26,11 @@ from pecfin.solve.simulate import (MAX_STEPS, absolute_tolerances, output_times,
                                    stroke_switch_times)
 
 
-def integrate_cycles(models, durations, states0=None, t0s=None, rtol=None, atol=None,
-                     output_rate=None):
+def integrate_cycles(models: Sequence[Model], durations: Sequence[float],
+                     states0: Sequence[np.ndarray] | None = None,
+                     t0s: Sequence[float] | None = None, rtol: float | None = None,
+                     atol: float | None = None, output_rate: float | None = None,
+                     ) -> list[tuple[np.ndarray, np.ndarray, int]]:
     """Integrate models (all with the same state layout) and return their states at every cycle
     start in [t0, t0 + duration] (and on a grid at ``output_rate`` [Hz] if given): a list of
     (times, states, status) per model."""

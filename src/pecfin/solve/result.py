@@ -5,8 +5,10 @@ One object, as SciPy's ``solve_ivp`` returns one; the state's layout is
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 
@@ -18,7 +20,7 @@ from pecfin.model.config import Config
 from pecfin.solve.metrics import summary
 
 
-def _version():
+def _version() -> str:
     from pecfin import __version__
     return __version__
 
@@ -61,12 +63,37 @@ class SimulationResult:
         return self.model.cycle
 
     # body state, by name (pecfin.physics.layout) ----------------------------------------------
-    X = property(lambda self: self.state[:, L.X], doc="x of C, inertial [m]")
-    Y = property(lambda self: self.state[:, L.Y], doc="y of C, inertial [m]")
-    psi = property(lambda self: self.state[:, L.PSI], doc="heading [rad]")
-    u = property(lambda self: self.state[:, L.U], doc="surge velocity, body axes [m/s]")
-    v = property(lambda self: self.state[:, L.V], doc="sway velocity, body axes [m/s]")
-    r = property(lambda self: self.state[:, L.R], doc="yaw rate [rad/s]")
+    @property
+    def X(self) -> np.ndarray:
+        """x of the body's centre C in the inertial frame [m], shape (len(t),)
+        (docs/model.md §1)."""
+        return self.state[:, L.X]
+
+    @property
+    def Y(self) -> np.ndarray:
+        """y of the body's centre C in the inertial frame [m], shape (len(t),)."""
+        return self.state[:, L.Y]
+
+    @property
+    def psi(self) -> np.ndarray:
+        """Heading psi, the body x axis from the inertial x axis [rad], shape (len(t),);
+        unwrapped (it keeps counting through full turns)."""
+        return self.state[:, L.PSI]
+
+    @property
+    def u(self) -> np.ndarray:
+        """Surge velocity u along the body x axis (forward) [m/s], shape (len(t),)."""
+        return self.state[:, L.U]
+
+    @property
+    def v(self) -> np.ndarray:
+        """Sway velocity v along the body y axis (to the left) [m/s], shape (len(t),)."""
+        return self.state[:, L.V]
+
+    @property
+    def r(self) -> np.ndarray:
+        """Yaw rate r = dpsi/dt, positive turning left [rad/s], shape (len(t),)."""
+        return self.state[:, L.R]
 
     @property
     def parts(self) -> tuple[str, ...]:
@@ -87,7 +114,7 @@ class SimulationResult:
         return self.state[:, self.model.layout.rates(side)]
 
     @property
-    def energy(self) -> dict | None:
+    def energy(self) -> dict[str, np.ndarray] | None:
         """The energy integrals [J] over time (``W_servo``, ``E_diss``, ``W_water``,
         ``W_servo_positive``), or None if the run did not carry them."""
         sl = self.model.layout.energy_slice
@@ -102,18 +129,18 @@ class SimulationResult:
         return np.array([self.model.servo(t) for t in self.t])
 
     @cached_property
-    def diagnostics(self) -> dict:
+    def diagnostics(self) -> dict[str, np.ndarray]:
         """Forces and powers at every output time: see
         :data:`pecfin.physics.layout.DIAGNOSTIC_FIELDS`."""
         out = np.array([evaluate(t, s, self.model.p, sv)[1]
                         for t, s, sv in zip(self.t, self.state, self.servo)])
         return {name: out[:, i] for i, name in enumerate(DIAGNOSTICS)}
 
-    def metrics(self) -> dict:
+    def metrics(self) -> dict[str, Any]:
         """The metrics of the run's mode (:func:`pecfin.solve.metrics.summary`)."""
         return summary(self)
 
-    def to_csv(self, path) -> None:
+    def to_csv(self, path: str | os.PathLike[str]) -> None:
         """Time series as CSV: t, body state, fin angles, servo angles, forces."""
         cols = {"t_s": self.t, "X_m": self.X, "Y_m": self.Y, "psi_rad": self.psi,
                 "u_m_s": self.u, "v_m_s": self.v, "r_rad_s": self.r}

@@ -11,18 +11,19 @@ import math
 import os
 import sys
 import time
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from pecfin.physics import layout as L
 from pecfin.physics.actuation import SERVO_STROKES, CallableProfile, SampledProfile
-from pecfin.physics.layout import PART, part_offsets
-from pecfin.model.config import Config
+from pecfin.physics.layout import PART, StateLayout, part_offsets
+from pecfin.model.config import Config, Simulation
 from pecfin.physics.dynamics import evaluate, jacobian, rhs
 from pecfin.solve.radau import RUNNING, Integrator, solve as _radau_solve
 from pecfin.solve.radau.integrator import first_chunk, next_chunk
 from pecfin.errors import ConfigError, SimulationError
-from pecfin.model.build import build_model
+from pecfin.model.build import Model, build_model
 from pecfin.solve.result import SimulationResult
 
 #: a fin segment may not turn further than this from the outward lateral direction [rad]:
@@ -43,10 +44,11 @@ def output_times(t0: float, duration: float, rate: float, cycle: float) -> np.nd
     t = np.union1d(np.concatenate([grid, cycles]), [t0, t1])
     keep = np.concatenate([[True], np.diff(t) > 1e-9 * max(t1, 1.0)])
     t = t[keep]
-    return t[(t >= t0) & (t <= t1)]
+    out: np.ndarray = t[(t >= t0) & (t <= t1)]
+    return out
 
 
-def _diverged(t, y, layout):
+def _diverged(t: float, y: np.ndarray, layout: StateLayout) -> str | None:
     """A short cause if the state is non-finite, too fast, or a fin folds; else None."""
     if not np.all(np.isfinite(y)):
         return "non-finite state"
@@ -60,9 +62,12 @@ def _diverged(t, y, layout):
 def simulate(config: Config | None = None, *, mode: str | None = None,
              frequency: float | None = None, duration: float | None = None,
              formulation: str | None = None, solver: str | None = None,
-             rtol: float | None = None, atol: float | None = None, profile=None,
-             initial_velocity=(0.0, 0.0, 0.0), energy: bool = True,
-             t_eval=None, state0=None, t0: float = 0.0,
+             rtol: float | None = None, atol: float | None = None,
+             profile: str | os.PathLike[str] | SampledProfile
+             | Callable[[float], Sequence[float]] | None = None,
+             initial_velocity: Sequence[float] = (0.0, 0.0, 0.0), energy: bool = True,
+             t_eval: Sequence[float] | np.ndarray | None = None,
+             state0: Sequence[float] | np.ndarray | None = None, t0: float = 0.0,
              max_wall: float | None = None) -> SimulationResult:
     """Simulate the robot described by ``config`` (default: the ``aim2013`` preset).
 
@@ -148,7 +153,7 @@ def _check_output_size(duration: float, rate: float, cycle: float, n_state: int)
                           "pecfin.run_batch, which keeps only the cycle starts")
 
 
-def _check_profile(profile, t0: float, t1: float, max_rate: float) -> None:
+def _check_profile(profile: Any, t0: float, t1: float, max_rate: float) -> None:
     """A sampled profile must cover the run (it is not extended silently) and stay within the
     servo's top speed; a callable's first value must be two finite angles."""
     if isinstance(profile, SampledProfile):
@@ -167,7 +172,7 @@ def _check_profile(profile, t0: float, t1: float, max_rate: float) -> None:
         profile.check(t0)
 
 
-def stroke_switch_times(model, t0: float, t1: float) -> np.ndarray:
+def stroke_switch_times(model: Model, t0: float, t1: float) -> np.ndarray:
     """Times in [t0, t1] where a stroke starts or ends: the servo's acceleration jumps there,
     so the integrator steps exactly onto them."""
     if not any(model.p[a + PART.servo] == SERVO_STROKES for a in part_offsets(model.p)):
@@ -184,7 +189,7 @@ _STATUS = {1: "too many steps (the run is stiffer than its tolerances allow)",
 MAX_STEPS = 50_000_000           # batch kernel's cap; single runs use max_steps_for(duration)
 
 
-def absolute_tolerances(sim, layout) -> np.ndarray:
+def absolute_tolerances(sim: Simulation, layout: StateLayout) -> np.ndarray:
     """Per-state absolute tolerances: ``atol`` for every state, and max(atol, rtol Omega) for the
     fin joint rates, Omega = ``fin_rate_scale`` [rad/s] (see the config field)."""
     atol = np.full(layout.n_state, float(sim.atol))
@@ -198,7 +203,7 @@ def max_steps_for(duration: float) -> int:
     return int(100_000 + 20_000 * duration)
 
 
-def _first_divergence(t, y, layout):
+def _first_divergence(t: np.ndarray, y: np.ndarray, layout: StateLayout) -> int | None:
     """Index of the first output row that is non-finite, too fast or folded, else None."""
     bad = ~np.all(np.isfinite(y), axis=1)
     with np.errstate(invalid="ignore"):
@@ -209,7 +214,8 @@ def _first_divergence(t, y, layout):
     return int(i[0]) if i.size else None
 
 
-def _integrate_compiled(model, y0, t_out, sim, max_wall=None):
+def _integrate_compiled(model: Model, y0: np.ndarray, t_out: np.ndarray, sim: Simulation,
+                        max_wall: float | None = None) -> SimulationResult:
     """The compiled Radau IIA solver on the compiled right-hand side, advanced in chunks of
     about CHUNK_WALL seconds (:class:`~pecfin.solve.radau.Integrator`: bitwise one call)."""
     stops = stroke_switch_times(model, float(t_out[0]), float(t_out[-1]))
@@ -234,7 +240,8 @@ def _integrate_compiled(model, y0, t_out, sim, max_wall=None):
                             n_steps=int(stats[0]), n_rhs=int(stats[2]))
 
 
-def _drive(run, t0, t1, start, max_wall, layout):
+def _drive(run: Integrator, t0: float, t1: float, start: float, max_wall: float | None,
+           layout: StateLayout) -> None:
     """Advance ``run`` to its end in chunks of about CHUNK_WALL seconds; between chunks Python
     handles signals, shows progress once the run is predicted to take more than
     PROGRESS_AFTER s, and enforces ``max_wall`` (SimulationError)."""
@@ -274,7 +281,7 @@ def _drive(run, t0, t1, start, max_wall, layout):
             bar.close()
 
 
-def _fail(t, y, cause, layout):
+def _fail(t: float, y: np.ndarray, cause: str | None, layout: StateLayout) -> SimulationError:
     """The SimulationError for a run stopped at (t, y)."""
     msg = (f"simulation stopped at t = {t:.6g} s: {cause}. State: u = {y[L.U]:.4g} m/s, "
            f"v = {y[L.V]:.4g} m/s, r = {y[L.R]:.4g} rad/s")
@@ -283,21 +290,22 @@ def _fail(t, y, cause, layout):
     return SimulationError(msg, t=float(t), state=np.array(y, float), cause=cause)
 
 
-def _integrate_scipy(model, y0, t_out, sim, max_wall=None):
+def _integrate_scipy(model: Model, y0: np.ndarray, t_out: np.ndarray, sim: Simulation,
+                     max_wall: float | None = None) -> SimulationResult:
     """Step scipy's Radau/BDF/LSODA, checking every accepted step for divergence. A Python
     callable profile cannot enter compiled code: 'radau5' then means scipy's Radau."""
     from scipy.integrate import BDF, LSODA, Radau
     p = model.p
     servo = model.servo
     if isinstance(model.profile, CallableProfile):
-        def fun(t, y):
-            return evaluate(t, np.ascontiguousarray(y), p, servo(t))[0]
+        def fun(t: float, y: np.ndarray) -> np.ndarray:
+            return evaluate(t, np.ascontiguousarray(y), p, servo(t))[0]  # type: ignore[no-any-return]
     else:
-        def fun(t, y):
-            return rhs(t, np.ascontiguousarray(y), p)
+        def fun(t: float, y: np.ndarray) -> np.ndarray:
+            return rhs(t, np.ascontiguousarray(y), p)  # type: ignore[no-any-return]
 
-    def jac(t, y):
-        return jacobian(t, np.ascontiguousarray(y), p, servo(t))
+    def jac(t: float, y: np.ndarray) -> np.ndarray:
+        return jacobian(t, np.ascontiguousarray(y), p, servo(t))  # type: ignore[no-any-return]
 
     fun(float(t_out[0]), y0)  # compile before timing
     jac(float(t_out[0]), y0)
@@ -322,9 +330,9 @@ def _integrate_scipy(model, y0, t_out, sim, max_wall=None):
                 t, y = solver.t, solver.y
                 h = max(abs(solver.t - t_out[0]) * 1e-12, 1e-12)
                 ahead = [np.all(np.isfinite(fun(t + f * h, y))) for f in (0.0, 1e3, 1e6, 1e9)]
-                cause = "non-finite derivative (forces or servo input)" if not all(ahead) \
+                failure = "non-finite derivative (forces or servo input)" if not all(ahead) \
                     else f"step size collapsed ({message})"
-                raise _fail(t, y, cause, model.layout)
+                raise _fail(t, y, failure, model.layout)
             cause = _diverged(solver.t, solver.y, model.layout)
             if cause:
                 raise _fail(solver.t, solver.y, cause, model.layout)

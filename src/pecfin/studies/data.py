@@ -80,7 +80,7 @@ def make_row(mode, frequency_hz, quantity, value, std, where="data") -> DataRow:
     return DataRow(mode, f, quantity, v, s, where)
 
 
-def load_data(path) -> list[DataRow]:
+def load_data(path: str | os.PathLike[str]) -> list[DataRow]:
     """Read a data CSV (columns ``mode, frequency_hz, quantity, value, std``; docs/fit.md).
 
     Lines starting with ``#`` and blank lines are skipped; other columns are ignored. Raises
@@ -122,7 +122,7 @@ def load_data(path) -> list[DataRow]:
     return rows
 
 
-def write_data(path, rows: Sequence[DataRow], comment: str | None = None) -> None:
+def write_data(path: str | os.PathLike[str], rows: Sequence[DataRow], comment: str | None = None) -> None:
     """Write rows in the format :func:`load_data` reads (``comment`` lines first)."""
     with open(path, "w", encoding="utf-8", newline="") as fh:
         for line in (comment or "").splitlines():

@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import os
 import time
+from typing import Any, Sequence
 from dataclasses import dataclass, field
 
 from pecfin.errors import ConfigError
@@ -97,6 +98,7 @@ class ReproduceResult:
     command: str = ""
 
     def claim(self, key: str, formulation: str) -> Claim:
+        """The :class:`Claim` checked for ``key`` and ``formulation`` (KeyError if absent)."""
         for c in self.claims:
             if c.key == key and c.formulation == formulation:
                 return c
@@ -142,8 +144,10 @@ def paper_inertia_readings(config: Config, frequency: float, bar) -> list[dict]:
     return out
 
 
-def reproduce(config: Config, frequencies=None, formulations=FORMULATIONS, data=None,
-              progress: bool = True, sensitivity=True, printed=True,
+def reproduce(config: Config, frequencies: Sequence[float] | None = None,
+              formulations: Sequence[str] = FORMULATIONS,
+              data: str | os.PathLike[str] | Sequence[Any] | None = None,
+              progress: bool = True, sensitivity: bool = True, printed: bool = True,
               *, command: str = "") -> ReproduceResult:
     """Run the paper's three experiments (Figs. 6-8) over ``frequencies`` (default 0.5 to 2.0 Hz
     in steps of 0.25 Hz) for each formulation and check the paper's claims; nothing is written.

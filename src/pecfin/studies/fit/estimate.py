@@ -5,14 +5,15 @@ from __future__ import annotations
 import inspect
 import math
 import numbers
+import os
 from dataclasses import dataclass
-from typing import Callable
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from pecfin.errors import ConfigError
 from pecfin.model.config import Config
-from pecfin.studies.data import as_rows
+from pecfin.studies.data import DataRow, as_rows
 from pecfin.studies.fit.model import PecfinModel
 from pecfin.studies.fit.params import ALIASES, direction, label, parse_params, short, space_of
 from pecfin.studies.fit.problem import FitError, Problem, measure_noise, singular_directions
@@ -40,12 +41,15 @@ class _Stopped:
     active_mask: np.ndarray
 
 
-def fit(config: Config, data, params=("C_D", "C_L", "C_M"), *, formulation: str | None = None,
-        model: Callable | None = None, start: dict | None = None, covariance: str = "known",
+def fit(config: Config, data: str | os.PathLike[str] | Sequence[Any],
+        params: str | Sequence[str] = ("C_D", "C_L", "C_M"), *,
+        formulation: str | None = None,
+        model: Callable[[Config, list[DataRow]], Sequence[float]] | None = None,
+        start: dict[str, float] | None = None, covariance: str = "known",
         confidence: float = 0.95, diff_step: float = DIFF_STEP, max_nfev: int = 30,
         step_tol: float = STEP_TOL, rse_limit: float = RSE_LIMIT, rank_rtol: float = RANK_RTOL,
         model_noise: float | None = None, progress: Callable[[str], None] | None = None,
-        **run_kwargs) -> FitResult:
+        **run_kwargs: Any) -> FitResult:
     """Fit ``params`` of ``config`` to ``data`` by weighted nonlinear least squares.
 
     ``data``: a CSV path (:func:`load_data`) or a sequence of :class:`DataRow` (or dicts /

@@ -12,6 +12,7 @@ import itertools
 import json
 import math
 import numbers
+import os
 from typing import Any, Iterable
 
 from pecfin.errors import ConfigError
@@ -165,7 +166,7 @@ def parse_set(text: str) -> tuple[str, list]:
     return name, _values(name, values, option, text)
 
 
-def read_points(path) -> list[dict]:
+def read_points(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     """Configurations from a CSV file: a header of dotted field names, one row per point.
     Blank lines and lines starting with '#' are skipped."""
     option = "--points"

@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import contextlib
 import json
+import os
 import shlex
 import signal
 import sys
 from pathlib import Path
-from typing import Sequence
+from typing import TYPE_CHECKING, Any, Iterable, Sequence
+
+if TYPE_CHECKING:
+    import xarray
 
 from pecfin.errors import ConfigError, PecfinError
 from pecfin.model.config import Config
@@ -26,7 +30,8 @@ class SweepInterrupted(KeyboardInterrupt):
     ``str(exc)`` says how to resume. ``done``/``total`` count points, ``journal`` is its path
     (None without ``out``), ``signum`` the signal."""
 
-    def __init__(self, message, done=0, total=0, journal=None, signum=signal.SIGINT):
+    def __init__(self, message: str, done: int = 0, total: int = 0, journal: Any = None,
+                 signum: int = signal.SIGINT) -> None:
         super().__init__(message)
         self.done, self.total, self.journal, self.signum = done, total, journal, signum
 
@@ -34,7 +39,7 @@ class SweepInterrupted(KeyboardInterrupt):
     def exit_code(self) -> int:
         return 128 + int(self.signum)
 
-    def __str__(self):
+    def __str__(self) -> str:
         return self.args[0]
 
 
@@ -42,17 +47,18 @@ class SweepIncomplete(PecfinError):
     """Some points could not be run at all (a worker process died, the cluster lost them).
     They are not in the journal, so ``resume=True`` runs them again."""
 
-    def __init__(self, message, lost=(), journal=None):
+    def __init__(self, message: str, lost: Iterable[Any] = (), journal: Any = None) -> None:
         super().__init__(message)
         self.lost, self.journal = list(lost), journal
 
 
 def sweep(config: Config, mode: str | None = None,
           grid: dict[str, Sequence[float]] | None = None,
-          points: list[dict] | None = None, *, out=None, workers: int | None = None,
-          scheduler=None, resume: bool = False, duration: float | None = None,
+          points: list[dict[str, Any]] | None = None, *,
+          out: str | os.PathLike[str] | None = None, workers: int | None = None,
+          scheduler: Any = None, resume: bool = False, duration: float | None = None,
           formulation: str | None = None, progress: bool = True, csv: bool = False,
-          command: str | None = None, overwrite: bool = False):
+          command: str | None = None, overwrite: bool = False) -> xarray.Dataset:
     """Run every point of a sweep and return the results as an :class:`xarray.Dataset`.
 
     ``grid`` maps dotted numeric fields to values (a full factorial: one dimension per field,
