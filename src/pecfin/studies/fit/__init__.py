@@ -36,8 +36,8 @@ Conventions (see docs/fit.md):
   chi^2 / (m - n) and uses Student's t with m - n degrees of freedom.
 * Identifiability. The weighted Jacobian (columns per relative parameter change) is
   decomposed, J_w = U S V^T. A singular value below max(``rank_rtol`` (1e-6) x the largest,
-  the noise level 4 sqrt(2) noise |p/std| / diff_step) marks a direction the data do not
-  determine; the parameters with |V_jk| >= 0.25 in it are reported NOT IDENTIFIABLE and
+  the noise level 4 sqrt(2) noise ``|p/std|`` / diff_step) marks a direction the data do not
+  determine; the parameters with ``|V_jk| >= 0.25`` in it are reported NOT IDENTIFIABLE and
   get infinite standard errors (the covariance is the pseudo-inverse over the determined
   directions). A parameter whose relative standard error exceeds ``rse_limit`` (0.5: the
   95 % interval spans more than a factor e^(1.96 x 0.5) = 2.7 either side) is reported
