@@ -39,6 +39,19 @@ MODULES: dict[str, tuple[str, ...] | None] = {
     "pecfin.app.reproduce": ("reproduce",),
 }
 
+#: parameter name -> the config field it sets, wherever a public callable takes it: its
+#: description must be the field's own (``{field:NAME}``, :mod:`pecfin.model.docfields`)
+PARAMETER_FIELDS: dict[str, str] = {
+    "mode": "actuation.mode",
+    "frequency": "actuation.frequency",
+    "duration": "simulation.duration",
+    "formulation": "simulation.formulation",
+    "solver": "simulation.solver",
+    "rtol": "simulation.rtol",
+    "atol": "simulation.atol",
+    "output_rate": "simulation.output_rate",
+}
+
 #: modules that mypy checks with --strict, whole (their private helpers too)
 STRICT: tuple[str, ...] = (
     "pecfin", "pecfin._jit", "pecfin._public", "pecfin.errors", "pecfin.model.config",

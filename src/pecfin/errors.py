@@ -5,14 +5,31 @@ from typing import Any
 
 
 class PecfinError(Exception):
-    """Base class of all errors raised on purpose by pecfin."""
+    """Base class of all errors raised on purpose by pecfin (catch it to catch them all)."""
 
 
 class ConfigError(PecfinError, ValueError):
     """A configuration value is missing, of the wrong type or outside what is allowed.
 
-    ``field`` is the dotted name (``fins.segments``), ``value`` what was given and
-    ``allowed`` a short statement of what is accepted.
+    Also a :class:`ValueError`. Its message reads ``field = value: allowed``.
+
+    Parameters
+    ----------
+    field : str
+        The dotted name of what was wrong (``fins.segments``), or the argument's name.
+    value : object
+        What was given.
+    allowed : str
+        A short statement of what is accepted (range with unit, choices).
+
+    Examples
+    --------
+    >>> import pecfin
+    >>> try:
+    ...     pecfin.preset().replace({"fins.segments": 0})
+    ... except pecfin.ConfigError as exc:
+    ...     print(exc.field, exc.value)
+    fins.segments 0
     """
 
     def __init__(self, field: str, value: Any, allowed: str) -> None:
@@ -23,7 +40,18 @@ class ConfigError(PecfinError, ValueError):
 class SimulationError(PecfinError, RuntimeError):
     """The integration failed: the state diverged, left its physical range or the step collapsed.
 
-    ``t`` is the time of failure [s], ``state`` the last state vector, ``cause`` a short reason.
+    Also a :class:`RuntimeError`. pecfin never returns a run with NaN values instead.
+
+    Parameters
+    ----------
+    message : str
+        What happened, with the time and state.
+    t : float, optional
+        Time of the failure [s].
+    state : numpy.ndarray, optional
+        The last state vector (laid out as ``SimulationResult.state``'s rows).
+    cause : str, optional
+        A short reason ("non-finite state", "a fin segment folded into the hull", ...).
     """
 
     def __init__(self, message: str, t: float | None = None, state: Any = None,

@@ -3,5 +3,8 @@ static model built from them (MuJoCo's mjModel idea: built once, read-only while
 from pecfin.model.config import Config
 from pecfin.model.build import Model, build_model
 from pecfin.model.presets import PRESETS, preset
+from pecfin.model.docfields import document_config_sections
+
+document_config_sections()          # the sections' Parameters, from the field table
 
 __all__ = ["Config", "Model", "PRESETS", "build_model", "preset"]

@@ -41,12 +41,16 @@ def _p(default: Any, unit: str, source: str, *, lo: float | None = None,
 
 @dataclass(frozen=True)
 class Fluid:
+    """The water the robot swims in (docs/model.md §9)."""
+
     density: float = _p(998.0, "kg/m^3", "fresh water at 20 C (paper: not stated, docs/model.md §9)",
                         lo=0.0, hi=1e5)
 
 
 @dataclass(frozen=True)
 class Body:
+    """The rigid body (hull), without its pectoral fins (docs/model.md §1, D0)."""
+
     mass: float = _p(0.46, "kg", "paper Sec. III-A; body without pectoral fins (docs/model.md D0)",
                      lo=0.0, lo_open=True, hi=1e4)
     inertia: float = _p(6.2e-4, "kg m^2", "uniform ellipsoid 15 x 6.6 cm: m_b (a^2+b^2)/5 "
@@ -58,6 +62,8 @@ class Body:
 
 @dataclass(frozen=True)
 class AddedMass:
+    """Added mass of the body: methods or values given directly (docs/model.md §2, D4)."""
+
     surge_method: str = _p("lamb", "-", "docs/model.md D4: Lamb's k1 of a prolate spheroid; 'eq11' "
                            "is the printed Eq. (11)", choices=("lamb", "eq11"))
     lateral_method: str = _p("ellipsoid", "-", "m_ay, I_az: 'ellipsoid' (Lamb's k2, k') or "
@@ -80,6 +86,9 @@ class AddedMass:
 
 @dataclass(frozen=True)
 class Fins:
+    """The two pectoral fins, each a chain of rigid segments joined by torsional springs and
+    dampers, loaded by blade elements (docs/model.md §4, §5)."""
+
     present: bool = _p(True, "-", "False removes both fins (coast-down studies)")
     segments: int = _p(3, "-", "n, paper Sec. III-A", lo=1, hi=64)
     quadrature_points: int = _p(4, "-", "Gauss-Legendre blade elements per segment (docs/model.md §4)",
@@ -112,6 +121,8 @@ class Fins:
 
 @dataclass(frozen=True)
 class Coefficients:
+    """Body drag, lift and yaw damping, Eqs. (29)-(36) (docs/model.md §6, D9, D10)."""
+
     area: float = _p(6.2e-3, "m^2", "S_A: frontal area of the 6.6 x 12 cm ellipse, pi/4 w h",
                      lo=0.0, hi=100.0)
     drag: float = _p(0.45, "-", "C_D: ellipsoid of fineness 1.7 at Re ~ 1e4 (~0.3) plus "
@@ -127,6 +138,8 @@ class Coefficients:
 
 @dataclass(frozen=True)
 class Actuation:
+    """The servo strokes: mode, frequency, stroke angles (docs/model.md §7, D11)."""
+
     mode: str = _p("forward", "-", "forward: both fins; turn-left: right fin beats; turn-right: "
                    "left fin beats (docs/model.md §7)", choices=MODE_NAMES)
     frequency: float = _p(1.5, "Hz", "power-stroke frequency f (paper Sec. III-A)",
@@ -148,6 +161,8 @@ class Actuation:
 
 @dataclass(frozen=True)
 class Simulation:
+    """Duration, formulation, integrator, tolerances and output (docs/model.md, Numerics)."""
+
     duration: float = _p(60.0, "s", "simulated time", lo=0.0, lo_open=True, hi=1.0e6)
     formulation: str = _p("coupled", "-", "'coupled' (docs/model.md D7) or 'paper' (D8)",
                           choices=FORMULATIONS)
