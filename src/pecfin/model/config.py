@@ -216,20 +216,62 @@ class Appendage:
     hold_angle: float = _p(0.0, "deg", "servo angle held when not beating", lo=-85.0, hi=85.0)
 
     def resolved(self, fins: "Fins") -> "Appendage":
-        """A copy with every unset structural field taken from ``fins``."""
+        """A copy with every unset structural field taken from ``fins``.
+
+        Parameters
+        ----------
+        fins : Fins
+            The ``[fins]`` section whose values fill the unset (None) fields.
+
+        Returns
+        -------
+        Appendage
+            The same appendage with every structural field set.
+        """
         keys = ("segments", "span", "chord", "mass", "bending_stiffness", "damping",
                 "root_stiffness_scale")
         return dataclasses.replace(self, **{k: getattr(fins, k) for k in keys
                                             if getattr(self, k) is None})
 
 
+#: TOML section name -> its dataclass, in file order
 SECTIONS: dict[str, Any] = {"fluid": Fluid, "body": Body, "added_mass": AddedMass, "fins": Fins,
             "coefficients": Coefficients, "actuation": Actuation, "simulation": Simulation}
 
 
 @dataclass(frozen=True)
 class Config:
-    """One robot and one experiment. Sections as in the TOML file."""
+    """One robot and one experiment: the sections of the TOML file, validated on creation.
+
+    Immutable; :meth:`replace` makes a changed copy. Every field's unit, source and range is
+    in its section's docstring (:class:`Fins`, :class:`Actuation`, ...) and in
+    :func:`field_info`. Angles are in degrees and frequencies in Hz here (the edges of the
+    program); :func:`pecfin.build_model` converts them to SI.
+
+    Parameters
+    ----------
+    fluid, body, added_mass, fins, coefficients, actuation, simulation : section
+        The sections (:class:`Fluid`, :class:`Body`, :class:`AddedMass`, :class:`Fins`,
+        :class:`Coefficients`, :class:`Actuation`, :class:`Simulation`); defaults: the
+        ``aim2013`` values.
+    appendages : tuple of Appendage, default ()
+        Further chains beyond the two pectoral fins, in order (docs/model.md §5.3).
+    name : str, default "custom"
+        A label, shown in reports and results (a preset's name, a file's path).
+
+    Raises
+    ------
+    ConfigError
+        If a value has the wrong type or lies outside its range, or the values are
+        inconsistent (a fin root inside the hull, a stroke too fast for the servo, ...).
+
+    Examples
+    --------
+    >>> import pecfin
+    >>> cfg = pecfin.preset("aim2013").replace({"fins.segments": 6})
+    >>> cfg.fins.segments, cfg.get("actuation.frequency")
+    (6, 1.5)
+    """
     fluid: Fluid = field(default_factory=Fluid)
     body: Body = field(default_factory=Body)
     added_mass: AddedMass = field(default_factory=AddedMass)
@@ -245,12 +287,48 @@ class Config:
         validate(self)
 
     def get(self, dotted: str) -> Any:
-        """Value of a dotted field name such as ``fins.bending_stiffness``."""
+        """The value of a dotted field.
+
+        Parameters
+        ----------
+        dotted : str
+            ``section.key`` as in the TOML file, e.g. ``"fins.bending_stiffness"``.
+
+        Returns
+        -------
+        object
+            The value, in the field's unit (:func:`field_info`).
+
+        Raises
+        ------
+        ConfigError
+            If there is no such field.
+        """
         section, key = _split(dotted)
         return getattr(getattr(self, section), key)
 
     def replace(self, updates: dict[str, Any] | None = None, **kw: Any) -> "Config":
-        """A copy with dotted fields changed: ``cfg.replace({"fins.segments": 6})``."""
+        """A validated copy with dotted fields changed.
+
+        Parameters
+        ----------
+        updates : dict of str to object, optional
+            Dotted field name -> new value, e.g. ``{"fins.segments": 6}``; ``"appendages"``
+            takes a list of tables or :class:`Appendage`, ``"name"`` the label.
+        **kw
+            More updates, for names that are identifiers (``name="stiff"``).
+
+        Returns
+        -------
+        Config
+            The new configuration (this one is unchanged).
+
+        Raises
+        ------
+        ConfigError
+            For an unknown field, a value of the wrong type or out of range, or an
+            inconsistent combination.
+        """
         updates = dict(updates or {}, **kw)
         by_section: dict[str, dict[str, Any]] = {}
         extra: dict[str, Any] = {}
@@ -267,6 +345,14 @@ class Config:
         return dataclasses.replace(self, name=updates.get("name", self.name), **new, **extra)
 
     def to_dict(self) -> dict[str, Any]:
+        """The configuration as nested dicts, as in the TOML file (unset optional values left
+        out).
+
+        Returns
+        -------
+        dict
+            Section name -> {key: value}; ``"appendages"`` -> list of tables.
+        """
         out: dict[str, Any] = {}
         for s in SECTIONS:
             sec = getattr(self, s)
@@ -278,7 +364,18 @@ class Config:
         return out
 
     def to_toml(self, comments: bool = True) -> str:
-        """TOML text; with ``comments`` every value carries its unit and source."""
+        """The configuration as TOML text, loadable by :func:`loads_config`.
+
+        Parameters
+        ----------
+        comments : bool, default True
+            Follow every value with its unit and source (unset optional values as comments).
+
+        Returns
+        -------
+        str
+            The TOML document.
+        """
         if not comments:
             return tomli_w.dumps(self.to_dict())
         lines = [f"# pecfin configuration '{self.name}'. Units and sources after each value;",
@@ -290,6 +387,13 @@ class Config:
         return "\n".join(lines) + "\n"
 
     def save(self, path: str | os.PathLike[str]) -> None:
+        """Write :meth:`to_toml` (with units and sources) to a file.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file to write (replaced if it exists).
+        """
         with open(path, "w", encoding="utf-8") as fh:
             fh.write(self.to_toml())
 
@@ -307,13 +411,44 @@ def _commented(header: str, section: Any) -> list[str]:
 
 
 def field_info(dotted: str) -> dict[str, Any]:
-    """Unit, source and allowed range of a dotted field."""
+    """Unit, source and allowed range of a dotted field: the one declaration the validation,
+    the TOML comments and these docstrings read.
+
+    Parameters
+    ----------
+    dotted : str
+        ``section.key``, e.g. ``"actuation.frequency"``.
+
+    Returns
+    -------
+    dict
+        ``unit`` (str, ``"-"`` if none), ``source`` (str), ``lo`` and ``hi`` (float or
+        None), ``lo_open`` and ``hi_open`` (bool: the bound itself excluded), ``choices``
+        (tuple of str or None), ``optional`` (bool: may be unset).
+
+    Raises
+    ------
+    ConfigError
+        If there is no such field.
+
+    Examples
+    --------
+    >>> import pecfin
+    >>> pecfin.field_info("actuation.frequency")["unit"]
+    'Hz'
+    """
     section, key = _split(dotted)
     return dict(_field(section, key).metadata)
 
 
 def numeric_fields() -> list[str]:
-    """Dotted names of every numeric field (what sweeps and fits may vary)."""
+    """Dotted names of every numeric field (what sweeps and fits may vary).
+
+    Returns
+    -------
+    list of str
+        In section and declaration order.
+    """
     out: list[str] = []
     for s, cls in SECTIONS.items():
         for f in fields(cls):
@@ -323,7 +458,26 @@ def numeric_fields() -> list[str]:
 
 
 def from_dict(data: dict[str, Any], name: str = "custom", base: Config | None = None) -> Config:
-    """Build a Config from nested dicts (as parsed from TOML), strictly: unknown keys fail."""
+    """Build a Config from nested dicts (as parsed from TOML), strictly: unknown keys fail.
+
+    Parameters
+    ----------
+    data : dict
+        Section name -> {key: value}; optional ``"name"`` and ``"appendages"`` (list).
+    name : str, default "custom"
+        The label, unless ``data`` has one.
+    base : Config, optional
+        Where the keys not given take their values (default: the defaults, ``aim2013``).
+
+    Returns
+    -------
+    Config
+
+    Raises
+    ------
+    ConfigError
+        For an unknown section or key, or a bad value.
+    """
     if not isinstance(data, dict):
         raise ConfigError("config", data, "a table of sections")
     base = base or Config()
@@ -345,7 +499,25 @@ def from_dict(data: dict[str, Any], name: str = "custom", base: Config | None = 
 
 
 def load_config(path: str | os.PathLike[str], base: Config | None = None) -> Config:
-    """Read a TOML file; keys not given keep the values of ``base`` (default: the defaults)."""
+    """Read a TOML config file (as written by ``pecfin config show`` or :meth:`Config.save`).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file (a regular file of bounded size).
+    base : Config, optional
+        Where the keys not given take their values (default: the defaults).
+
+    Returns
+    -------
+    Config
+        Named by the path.
+
+    Raises
+    ------
+    ConfigError
+        If the file is missing, not TOML, or holds an unknown key or a bad value.
+    """
     text = read_user_file(path, "config", "TOML file")
     try:
         data = tomllib.loads(text)
@@ -355,7 +527,24 @@ def load_config(path: str | os.PathLike[str], base: Config | None = None) -> Con
 
 
 def loads_config(text: str, base: Config | None = None) -> Config:
-    """Parse TOML text (see :func:`load_config`)."""
+    """Parse TOML text into a Config (see :func:`load_config`).
+
+    Parameters
+    ----------
+    text : str
+        The TOML document.
+    base : Config, optional
+        Where the keys not given take their values (default: the defaults).
+
+    Returns
+    -------
+    Config
+
+    Raises
+    ------
+    ConfigError
+        If the text is not TOML or holds an unknown key or a bad value.
+    """
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -449,7 +638,19 @@ def _appendages(value: Any) -> tuple[Appendage, ...]:
 
 
 def validate(cfg: Config) -> None:
-    """Type and range of every field, then the physical limits that involve several fields."""
+    """Check type and range of every field, then the physical limits that involve several
+    fields (run by ``Config`` itself on creation).
+
+    Parameters
+    ----------
+    cfg : Config
+        The configuration to check.
+
+    Raises
+    ------
+    ConfigError
+        On the first violation, naming the field, the value and what is allowed.
+    """
     for s in SECTIONS:
         sec = getattr(cfg, s)
         if not isinstance(sec, SECTIONS[s]):
