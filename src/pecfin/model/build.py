@@ -27,7 +27,23 @@ from pecfin.physics.hydro.added_mass import body_added_mass, fin_added_mass_per_
 @dataclass(frozen=True)
 class Model:
     """The static model: configuration, flat parameter array ``p``, the state's layout and
-    what was derived."""
+    what was derived (built by :func:`build_model`, read-only while simulating).
+
+    Parameters
+    ----------
+    config : Config
+        The configuration it was built from.
+    p : numpy.ndarray
+        The flat SI parameter array the compiled physics reads, laid out by
+        :mod:`pecfin.physics.layout` (robot block, then one block per part).
+    layout : StateLayout
+        Where each part's angles and rates and the energy integrals sit in the state.
+    derived : dict of str to float or numpy.ndarray
+        What was computed from the config, keyed by name with unit (``"m_ax [kg]"``,
+        ``"K_S per joint [N m/rad]"``, ...), docs/model.md §2, §5.
+    profile : SampledProfile or CallableProfile, optional
+        The servo profile replacing the strokes (None: the config's strokes).
+    """
     config: Config
     p: np.ndarray
     layout: StateLayout
@@ -67,8 +83,19 @@ class Model:
         return cycle_period(a.frequency, a.recovery_ratio)
 
     def initial_state(self, velocity: Any = (0.0, 0.0, 0.0)) -> np.ndarray:
-        """At rest (or at the given body velocity (u, v, r)), every chain straight at its
-        servo's angle theta_0(0), energy integrals zero."""
+        """The state at t = 0: every chain straight at its servo's angle theta_0(0), energy
+        integrals zero, at rest or at the given body velocity.
+
+        Parameters
+        ----------
+        velocity : sequence of 3 float, default (0, 0, 0)
+            Surge u [m/s], sway v [m/s] and yaw rate r [rad/s], body axes (docs/model.md §1).
+
+        Returns
+        -------
+        numpy.ndarray
+            Shape (:attr:`n_state`,).
+        """
         y = np.zeros(self.n_state)
         y[L.U:L.R + 1] = velocity
         s = self.servo(0.0)
@@ -77,7 +104,18 @@ class Model:
         return y
 
     def servo(self, t: float) -> np.ndarray:
-        """(theta0, thetadot0) of every part's servo at time t, in part order [rad, rad/s]."""
+        """The servo set-points of every part at time t (docs/model.md §7).
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+
+        Returns
+        -------
+        numpy.ndarray
+            (theta0, thetadot0) of every part in part order, flattened: [rad, rad/s, ...].
+        """
         out: np.ndarray = servo_angles(float(t), self.p)
         if isinstance(self.profile, CallableProfile):
             out[:4] = self.profile.servo(t)
@@ -85,10 +123,30 @@ class Model:
 
 
 def build_model(cfg: Config, profile: Any = None, energy: bool = True) -> Model:
-    """Derive the flat parameter array. ``profile``: None, a SampledProfile or a callable
-    (it drives the two pectoral fins); ``energy``: the state carries the energy integrals.
+    """Derive the static model: added masses, joint stiffness and damping, segment inertia
+    and the flat SI parameter array (docs/model.md §2, §4, §5; the entries of
+    ``Model.derived`` name their equations).
 
-    Raises ConfigError if a derived quantity overflows (absurd magnitudes in the config)."""
+    Parameters
+    ----------
+    cfg : Config
+        The configuration.
+    profile : SampledProfile or callable, optional
+        Servo angles replacing the strokes of the two pectoral fins: a sampled profile, or
+        ``fn(t) -> (theta_left, theta_right)`` in radians. None: the config's strokes.
+    energy : bool, default True
+        Carry the energy integrals (servo work, dissipation, water work) in the state
+        (docs/model.md §5.5).
+
+    Returns
+    -------
+    Model
+
+    Raises
+    ------
+    ConfigError
+        If a derived quantity overflows (absurd magnitudes in the config).
+    """
     try:
         with np.errstate(over="raise", invalid="raise"):
             model = _build(cfg, profile, energy)

@@ -4,7 +4,7 @@ from __future__ import annotations
 from pecfin.model.config import Config
 from pecfin.errors import ConfigError
 
-#: name -> (description, dotted overrides of the defaults)
+#: name -> (description, dotted overrides of the defaults); ``pecfin presets`` lists them
 PRESETS = {
     "aim2013": (
         "The paper's robot: every value it states (mass, size, fin geometry, n = 3, K_S, K_D, "
@@ -22,7 +22,31 @@ PRESETS = {
 
 
 def preset(name: str = "aim2013") -> Config:
-    """The named preset as a :class:`Config`."""
+    """A shipped parameter set as a :class:`~pecfin.model.config.Config`.
+
+    Parameters
+    ----------
+    name : str, default "aim2013"
+        A key of :data:`PRESETS`: ``"aim2013"`` (every value the paper states, the rest
+        estimated from stated physics, docs/model.md §9, D10) or ``"aim2013-printed"`` (the
+        paper's fitted C_D, C_L, C_M as printed).
+
+    Returns
+    -------
+    Config
+        Named after the preset.
+
+    Raises
+    ------
+    ConfigError
+        For an unknown name.
+
+    Examples
+    --------
+    >>> import pecfin
+    >>> pecfin.preset("aim2013-printed").coefficients.drag
+    1820.0
+    """
     if name not in PRESETS:
         raise ConfigError("preset", name, f"one of {', '.join(PRESETS)}")
     return Config(name=name).replace(PRESETS[name][1])
