@@ -29,9 +29,39 @@ def _version() -> str:
 class SimulationResult:
     """Time series of one simulation, with the config, version and formulation behind it.
 
+    Returned by :func:`pecfin.simulate` (as SciPy's ``solve_ivp`` returns one object).
     ``state[i]`` is the state at ``t[i]``, laid out by ``model.layout``
-    (:class:`pecfin.physics.layout.StateLayout`); read it by name: ``X`` ... ``r``,
-    :meth:`fin_angles`, :meth:`fin_rates`, :attr:`energy`.
+    (:class:`pecfin.physics.layout.StateLayout`, docs/model.md §1); read it by name:
+    :attr:`X`, :attr:`Y`, :attr:`psi`, :attr:`u`, :attr:`v`, :attr:`r`, :meth:`fin_angles`,
+    :meth:`fin_rates`, :attr:`energy`.
+
+    Parameters
+    ----------
+    t : numpy.ndarray
+        Output times [s], increasing, shape (m,): a uniform grid at
+        ``simulation.output_rate`` plus every stroke-cycle start.
+    state : numpy.ndarray
+        States at ``t``, shape (m, ``model.n_state``), SI units.
+    model : Model
+        The static model the run integrated (its ``config`` included).
+    wall_s : float
+        Wall time of the integration [s] (compilation excluded).
+    solver : str
+        The integrator that ran: ``"radau5"`` (pecfin's compiled Radau IIA) or scipy's
+        ``"Radau"``, ``"BDF"``, ``"LSODA"``.
+    n_steps : int, default 0
+        Accepted integrator steps.
+    n_rhs : int, default 0
+        Right-hand-side evaluations.
+    version : str
+        The pecfin version that computed it.
+
+    Examples
+    --------
+    >>> import pecfin
+    >>> res = pecfin.simulate(duration=2.0)
+    >>> res.t[0], res.u.shape == res.t.shape
+    (0.0, True)
     """
     t: np.ndarray
     state: np.ndarray
@@ -44,22 +74,28 @@ class SimulationResult:
 
     @property
     def config(self) -> Config:
+        """The configuration of the run (``model.config``)."""
         return self.model.config
 
     @property
     def formulation(self) -> str:
+        """``"coupled"`` or ``"paper"`` (``simulation.formulation``, docs/model.md D7, D8)."""
         return self.config.simulation.formulation
 
     @property
     def mode(self) -> str:
+        """``"forward"``, ``"turn-left"`` or ``"turn-right"`` (``actuation.mode``)."""
         return self.config.actuation.mode
 
     @property
     def frequency(self) -> float:
+        """Power-stroke frequency f [Hz] (``actuation.frequency``)."""
         return self.config.actuation.frequency
 
     @property
     def cycle(self) -> float:
+        """Stroke cycle T_c [s]: a power stroke at f and a recovery at f/ratio
+        (docs/model.md §7)."""
         return self.model.cycle
 
     # body state, by name (pecfin.physics.layout) ----------------------------------------------
@@ -101,14 +137,37 @@ class SimulationResult:
         return self.model.parts
 
     def fin_angles(self, side: str) -> np.ndarray:
-        """Segment angles theta_i [rad] of a part ('left', 'right' or an appendage's name),
-        shape (len(t), n); no columns for a fin the robot does not have."""
+        """Segment angles theta_i of a part, relative to the body (docs/model.md §1, D3).
+
+        Parameters
+        ----------
+        side : str
+            ``"left"``, ``"right"`` (the pectoral fins) or an appendage's name
+            (:attr:`parts`).
+
+        Returns
+        -------
+        numpy.ndarray
+            Angles [rad], shape (len(t), n), segment 1 (the root) first; no columns for a fin
+            the robot does not have.
+        """
         if side in ("left", "right") and not self.model.fins:
             return np.zeros((self.t.size, 0))
         return self.state[:, self.model.layout.angles(side)]
 
     def fin_rates(self, side: str) -> np.ndarray:
-        """Segment angle rates [rad/s] of a part, shape (len(t), n)."""
+        """Segment angle rates of a part.
+
+        Parameters
+        ----------
+        side : str
+            ``"left"``, ``"right"`` or an appendage's name (:attr:`parts`).
+
+        Returns
+        -------
+        numpy.ndarray
+            Rates [rad/s], shape (len(t), n).
+        """
         if side in ("left", "right") and not self.model.fins:
             return np.zeros((self.t.size, 0))
         return self.state[:, self.model.layout.rates(side)]
@@ -137,11 +196,33 @@ class SimulationResult:
         return {name: out[:, i] for i, name in enumerate(DIAGNOSTICS)}
 
     def metrics(self) -> dict[str, Any]:
-        """The metrics of the run's mode (:func:`pecfin.solve.metrics.summary`)."""
+        """The steady metrics of the run's mode, judged over whole stroke cycles
+        (docs/model.md §8; :func:`pecfin.solve.metrics.summary`).
+
+        Returns
+        -------
+        dict
+            Forward runs: ``speed_m_s`` (steady mean surge speed [m/s]) and
+            ``time_to_0_5m_s`` [s]; turns: ``turn_period_s`` [s] and ``turn_radius_m`` [m]
+            (stroboscopic: from the positions at the cycle starts). With the energy
+            integrals: ``servo_power_W``, ``servo_power_positive_W``, ``dissipation_W``,
+            ``water_power_W`` (means over the last cycles [W]) and, forward,
+            ``cost_of_transport`` (P / (m g U)). A value the run was too short to settle is
+            None, and ``notes`` (list of str) says why.
+        """
         return summary(self)
 
     def to_csv(self, path: str | os.PathLike[str]) -> None:
-        """Time series as CSV: t, body state, fin angles, servo angles, forces."""
+        """Write the time series as CSV: t, body state, fin angles, servo angles, forces.
+
+        The column names carry the units (``u_m_s``, ``theta_left_1_rad``, ...); a first
+        comment line names the version, formulation, mode, frequency and config.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file to write.
+        """
         cols = {"t_s": self.t, "X_m": self.X, "Y_m": self.Y, "psi_rad": self.psi,
                 "u_m_s": self.u, "v_m_s": self.v, "r_rad_s": self.r}
         for side in self.parts:
@@ -160,7 +241,21 @@ class SimulationResult:
 
 
 def concatenate(first: SimulationResult, second: SimulationResult) -> SimulationResult:
-    """One result from a run and its continuation (``second`` starts where ``first`` ends)."""
+    """One result from a run and its continuation.
+
+    Parameters
+    ----------
+    first : SimulationResult
+        The earlier run.
+    second : SimulationResult
+        Its continuation, started from ``first``'s last state at its last time
+        (``simulate(..., state0=first.state[-1], t0=first.t[-1])``).
+
+    Returns
+    -------
+    SimulationResult
+        The joined time series (the shared point once), walls, steps and evaluations added.
+    """
     start = 1 if second.t[0] <= first.t[-1] else 0
     return SimulationResult(t=np.concatenate([first.t, second.t[start:]]),
                             state=np.vstack([first.state, second.state[start:]]),
