@@ -20,7 +20,7 @@ import pytest
 from numpydoc.docscrape import FunctionDoc, NumpyDocString
 
 from pecfin import _public
-from pecfin.model.docfields import describe
+from pecfin.model.docfields import LEADS, describe
 
 
 def _unique():
@@ -159,9 +159,11 @@ def test_config_parameter_states_its_field(qualname, func, arg):
     fields = _public.PARAMETER_FIELDS[arg]
     text = " ".join(documented.get(arg, "").split())
     for dotted in (fields,) if isinstance(fields, str) else fields:
-        want = " ".join(describe(dotted, sets=not inspect.isclass(func)).split())
-        assert want in text, (f"{qualname}({arg}): the description should contain the field's "
-                              f"own: {{field:{dotted}}} -> {want!r}; it is {text!r}")
+        leads = [False] if inspect.isclass(func) else list(LEADS.values())
+        wants = [" ".join(describe(dotted, sets=lead).split()) for lead in leads]
+        assert any(w in text for w in wants), (
+            f"{qualname}({arg}): the description should contain the field's own text, "
+            f"{{field:{dotted}}} -> {wants[0]!r}; it is {text!r}")
 
 
 def test_field_parameters_exist():

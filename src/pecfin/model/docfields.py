@@ -26,8 +26,10 @@ from typing import Any, TypeVar
 from pecfin.model.config import field_info
 
 _T = TypeVar("_T")
-_PLACEHOLDER = re.compile(r"^(?P<indent>[ \t]*)(?P<text>.*)\{field:(?P<name>[\w.]+)\}(?P<rest>.*)$",
-                          re.M)
+_PLACEHOLDER = re.compile(r"^(?P<indent>[ \t]*)(?P<text>.*)\{(?P<kind>field|value):(?P<name>[\w.]+)\}"
+                          r"(?P<rest>.*)$", re.M)
+#: how each placeholder kind starts its sentence
+LEADS = {"field": "Sets", "value": "A value of"}
 #: width of the filled-in lines (the docstrings' own width)
 WIDTH = 92
 
@@ -62,16 +64,17 @@ def allowed(meta: dict[str, Any]) -> str:
             f"{')' if meta['hi_open'] else ']'}")
 
 
-def describe(dotted: str, *, sets: bool = True) -> str:
+def describe(dotted: str, *, sets: bool | str = True) -> str:
     """One sentence on a config field: its unit, what it accepts and its source note.
 
     Parameters
     ----------
     dotted : str
         A dotted field name, ``"actuation.frequency"``.
-    sets : bool, default True
-        Start with "Sets ``dotted``" (for a function's parameter that overrides the field);
-        False gives the unit, range and note only (for the field itself).
+    sets : bool or str, default True
+        Start with "Sets ``dotted``" (for a function's parameter that overrides the field),
+        or with the given words instead of "Sets" ("A value of": a parameter that takes one
+        of the field's values); False gives the unit, range and note only (the field itself).
 
     Returns
     -------
@@ -85,7 +88,8 @@ def describe(dotted: str, *, sets: bool = True) -> str:
         If there is no such field.
     """
     meta = field_info(dotted)
-    head = f"Sets ``{dotted}``" if sets else ""
+    lead = sets if isinstance(sets, str) else "Sets"
+    head = f"{lead} ``{dotted}``" if sets else ""
     unit = "" if meta["unit"] == "-" else f"[{meta['unit']}]"
     rule = allowed(meta)
     parts = [p for p in (head, unit) if p]
@@ -97,8 +101,8 @@ def describe(dotted: str, *, sets: bool = True) -> str:
 
 
 def fill(doc: str | None) -> str | None:
-    """``doc`` with every ``{field:NAME}`` line replaced by :func:`describe` (wrapped at the
-    line's indentation, the rest of the line kept after it).
+    """``doc`` with every ``{field:NAME}`` (or ``{value:NAME}``) line replaced by
+    :func:`describe` (wrapped at the line's indentation, the rest of the line kept after it).
 
     Parameters
     ----------
@@ -115,7 +119,7 @@ def fill(doc: str | None) -> str | None:
 
     def one(m: re.Match[str]) -> str:
         indent = m["indent"]
-        text = f"{m['text']}{describe(m['name'])}{m['rest']}"
+        text = f"{m['text']}{describe(m['name'], sets=LEADS[m['kind']])}{m['rest']}"
         return textwrap.fill(text, WIDTH, initial_indent=indent, subsequent_indent=indent,
                              break_on_hyphens=False, break_long_words=False)
     return _PLACEHOLDER.sub(one, doc)

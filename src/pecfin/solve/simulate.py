@@ -24,6 +24,7 @@ from pecfin.solve.radau import RUNNING, Integrator, solve as _radau_solve
 from pecfin.solve.radau.integrator import first_chunk, next_chunk
 from pecfin.errors import ConfigError, SimulationError
 from pecfin.model.build import Model, build_model
+from pecfin.model.docfields import fill_fields
 from pecfin.solve.result import SimulationResult
 
 #: a fin segment may not turn further than this from the outward lateral direction [rad]:
@@ -59,6 +60,7 @@ def _diverged(t: float, y: np.ndarray, layout: StateLayout) -> str | None:
     return None
 
 
+@fill_fields
 def simulate(config: Config | None = None, *, mode: str | None = None,
              frequency: float | None = None, duration: float | None = None,
              formulation: str | None = None, solver: str | None = None,
@@ -69,19 +71,80 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
              t_eval: Sequence[float] | np.ndarray | None = None,
              state0: Sequence[float] | np.ndarray | None = None, t0: float = 0.0,
              max_wall: float | None = None) -> SimulationResult:
-    """Simulate the robot described by ``config`` (default: the ``aim2013`` preset).
+    """Simulate the robot described by ``config`` from rest (or from ``state0``).
 
-    Keyword arguments override the config's actuation and simulation fields. ``profile``
-    replaces the strokes: a :class:`~pecfin.physics.actuation.SampledProfile` or a callable
-    ``fn(t) -> (theta_left, theta_right)`` in radians. ``energy`` (default) appends the
-    energy integrals of :mod:`pecfin.layout` to the state. ``state0`` and ``t0`` continue an
-    earlier run (the strokes' phase is absolute time); ``duration`` then counts from ``t0``.
-    ``t_eval``: output times (starting at ``t0``) instead of the config's grid.
-    ``max_wall``: a wall-time budget [s]; a run still unfinished after it stops with a
-    SimulationError saying how far it got and why it is slow. A run predicted to take more than
-    PROGRESS_AFTER seconds shows its progress on stderr; Ctrl-C (KeyboardInterrupt) stops any
-    run within about CHUNK_WALL seconds (the compiled integrator returns to Python that often).
-    Raises SimulationError if the run diverges.
+    Integrates the equations of motion of docs/model.md (§3 the body, §4 blade elements,
+    §5 the fin chains) with a stiff-capable integrator. Keyword arguments override the
+    config's actuation and simulation fields for this run.
+
+    Parameters
+    ----------
+    config : Config, optional
+        The robot and experiment (default: the ``aim2013`` preset).
+    mode : str, optional
+        {field:actuation.mode}
+    frequency : float, optional
+        {field:actuation.frequency}
+    duration : float, optional
+        {field:simulation.duration} Counted from ``t0``.
+    formulation : str, optional
+        {field:simulation.formulation}
+    solver : str, optional
+        {field:simulation.solver}
+    rtol : float, optional
+        {field:simulation.rtol}
+    atol : float, optional
+        {field:simulation.atol}
+    profile : str, path-like, SampledProfile or callable, optional
+        Servo angles of the two pectoral fins instead of the strokes: a CSV file (columns
+        ``time_s, left_deg, right_deg``, interpolated shape-preserving), a
+        :class:`~pecfin.physics.actuation.SampledProfile`, or ``fn(t) -> (theta_left,
+        theta_right)`` in radians (run by scipy's integrators). The samples must cover the
+        run and stay within ``actuation.servo_max_rate``.
+    initial_velocity : sequence of 3 float, default (0, 0, 0)
+        Body velocity at the start: surge u [m/s], sway v [m/s], yaw rate r [rad/s].
+    energy : bool, default True
+        Carry the energy integrals in the state (servo work, dissipation, water work [J],
+        docs/model.md §5.5), which the power metrics need.
+    t_eval : sequence of float, optional
+        Output times [s], increasing, starting at ``t0``, instead of the config's grid
+        (``simulation.output_rate`` plus every cycle start).
+    state0 : sequence of float, optional
+        Initial state (a row of an earlier run's ``state``), to continue that run.
+    t0 : float, default 0
+        Initial time [s]; the strokes' phase is absolute time.
+    max_wall : float, optional
+        Wall-time budget [s]: a run still unfinished after it stops with a SimulationError
+        saying how far it got and why it is slow. None: no budget.
+
+    Returns
+    -------
+    SimulationResult
+        The time series and the model behind them; ``res.metrics()`` for the steady values.
+
+    Raises
+    ------
+    ConfigError
+        For an invalid override, profile, initial state or output grid, or a run too long
+        to store (lower ``simulation.output_rate``).
+    SimulationError
+        If the run diverges (non-finite state, body speed above 50 m/s, a fin segment
+        folding into the hull, a collapsing step), with the time, the state and the cause;
+        never NaN results.
+
+    Notes
+    -----
+    A run predicted to take more than 5 s of wall time shows a progress bar on stderr;
+    Ctrl-C (KeyboardInterrupt) stops any run within about 0.1 s. On a cold compilation
+    cache the first run in a process compiles first (docs/getting-started.md).
+
+    Examples
+    --------
+    >>> import pecfin
+    >>> res = pecfin.simulate(pecfin.preset("aim2013"), mode="forward", frequency=1.5,
+    ...                       duration=30.0)
+    >>> round(res.metrics()["speed_m_s"], 3) > 0
+    True
     """
     if config is None:
         from pecfin.model.presets import preset
