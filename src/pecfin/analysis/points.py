@@ -12,6 +12,7 @@ import numpy as np
 
 from pecfin.model.build import Model, build_model
 from pecfin.model.config import Config
+from pecfin.model.docfields import fill_fields
 from pecfin.solve.batch import integrate_cycles
 from pecfin.solve.metrics import summary
 from pecfin.solve.result import SimulationResult, concatenate
@@ -19,15 +20,51 @@ from pecfin.solve.simulate import simulate
 from pecfin.solve import steady
 
 
+@fill_fields
 def run_point(config: Config, mode: str, frequency: float, formulation: str | None = None,
               *, min_cycles: int = 15, max_cycles: int = 120,
               **kw: Any) -> tuple[dict[str, Any], SimulationResult]:
-    """Steady metrics of one experiment and the run behind them: ``(metrics, result)``.
+    """Steady metrics of one experiment, and the run behind them: simulate from rest until
+    the metrics of ``mode`` are steady (docs/model.md §8, :mod:`pecfin.solve.steady`).
 
-    Runs until steady (:mod:`pecfin.solve.steady`): ``min_cycles`` stroke cycles (at least
-    60 s), extended by as much again until the metrics are steady or ``max_cycles`` is
-    reached; the notes of ``metrics`` then say what did not settle. Extra keywords go to
-    :func:`pecfin.simulate`.
+    Runs ``min_cycles`` stroke cycles (at least 60 s), extended by as much again until the
+    metrics are steady or ``max_cycles`` is reached; the notes of ``metrics`` then say what
+    did not settle.
+
+    Parameters
+    ----------
+    config : Config
+        The robot.
+    mode : str
+        {field:actuation.mode}
+    frequency : float
+        {field:actuation.frequency}
+    formulation : str, optional
+        {field:simulation.formulation} Default: the config's.
+    min_cycles : int, default 15
+        Stroke cycles of the first run (at least 60 s of simulated time).
+    max_cycles : int, default 120
+        Most stroke cycles before giving up on steadiness.
+    **kw
+        Further keywords of :func:`pecfin.simulate` (``rtol``, ``profile``, ...).
+
+    Returns
+    -------
+    metrics : dict
+        As :meth:`SimulationResult.metrics <pecfin.solve.result.SimulationResult.metrics>`.
+    result : SimulationResult
+        The whole run, every extension joined.
+
+    Raises
+    ------
+    ConfigError, SimulationError
+        As :func:`pecfin.simulate`.
+
+    Examples
+    --------
+    >>> import pecfin
+    >>> metrics, res = pecfin.run_point(pecfin.preset(), "turn-left", 1.5)  # doctest: +SKIP
+    >>> metrics["turn_period_s"], metrics["turn_radius_m"]  # doctest: +SKIP
     """
     cfg = config.replace({"actuation.mode": mode, "actuation.frequency": frequency,
                           **({"simulation.formulation": formulation} if formulation else {})})
@@ -47,17 +84,47 @@ def run_point(config: Config, mode: str, frequency: float, formulation: str | No
     return metrics[0], results[0]
 
 
+@fill_fields
 def run_batch(configs: Iterable[Config], *, duration: float | None = None, chunk: int = 256,
               until_steady: bool = True, min_cycles: int = 15, max_cycles: int = 120,
               output_rate: float | None = None) -> list[dict[str, Any]]:
-    """Steady metrics of many configurations (each with its own mode and frequency).
+    """Steady metrics of many configurations, each with its own mode and frequency, in one
+    compiled parallel batch (all cores; :mod:`pecfin.solve.batch`).
 
-    Like :func:`run_point` for each, through the compiled batch kernel: from rest,
-    ``max(60 s, min_cycles)`` cycles, extended by the same again while the metrics are not
-    steady (``until_steady``), up to ``max_cycles``. With ``duration`` every run has that
-    fixed length. Only the cycle starts are kept, unless ``output_rate`` [Hz] asks for a grid
-    (then forward runs also get ``time_to_0_5m_s``, as single runs do). Returns one metrics
-    dict per config, in order (``error`` set where the run failed).
+    Like :func:`run_point` for each: from rest, ``max(60 s, min_cycles)`` cycles, extended by
+    the same again while the metrics are not steady, up to ``max_cycles``. Only the states
+    at the cycle starts are kept, so memory stays flat in the number of configurations.
+
+    Parameters
+    ----------
+    configs : iterable of Config
+        The configurations (mode and frequency from their ``actuation`` section).
+    duration : float, optional
+        {field:simulation.duration} Every run then has this fixed length (not until steady).
+    chunk : int, default 256
+        Configurations integrated per batch call (bounds the memory).
+    until_steady : bool, default True
+        Extend the runs whose metrics are not steady yet; False: one run of ``min_cycles``.
+    min_cycles : int, default 15
+        Stroke cycles of the first run (at least 60 s).
+    max_cycles : int, default 120
+        Most stroke cycles before giving up on steadiness.
+    output_rate : float, optional
+        {field:simulation.output_rate} Keeps a grid as well as the cycle starts, so forward
+        runs also get ``time_to_0_5m_s``. None: the cycle starts only.
+
+    Returns
+    -------
+    list of dict
+        One metrics dict per config, in order (as :func:`run_point`'s, without
+        ``time_to_0_5m_s`` unless ``output_rate``); where a run failed, ``error`` says why.
+
+    Examples
+    --------
+    >>> import pecfin
+    >>> from pecfin.analysis.points import configs_for
+    >>> cfgs = configs_for(pecfin.preset(), "forward", [1.0, 2.0])
+    >>> [m["speed_m_s"] for m in pecfin.run_batch(cfgs)]  # doctest: +SKIP
     """
     configs = list(configs)
     policy = steady.SteadyPolicy(min_cycles, max_cycles if until_steady else 0,
@@ -116,9 +183,27 @@ def _result(model: Model, t: np.ndarray, state: np.ndarray, status: int) -> _Cyc
     return r
 
 
+@fill_fields
 def configs_for(base: Config, mode: str, frequencies: Iterable[float],
                 formulation: str | None = None) -> list[Config]:
-    """The config of each frequency, for one mode (and formulation)."""
+    """One config per frequency, for one mode (and formulation): the inputs of
+    :func:`run_batch` for a frequency scan.
+
+    Parameters
+    ----------
+    base : Config
+        The robot.
+    mode : str
+        {field:actuation.mode}
+    frequencies : iterable of float
+        Power-stroke frequencies [Hz], each set as ``actuation.frequency``.
+    formulation : str, optional
+        {field:simulation.formulation} Default: the base config's.
+
+    Returns
+    -------
+    list of Config
+    """
     extra = {"simulation.formulation": formulation} if formulation else {}
     return [base.replace({"actuation.mode": mode, "actuation.frequency": float(f), **extra})
             for f in frequencies]
