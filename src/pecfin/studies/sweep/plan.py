@@ -125,9 +125,33 @@ def is_int_field(name: str) -> bool:
 
 
 def parse_set(text: str) -> tuple[str, list]:
-    """Parse one ``--set`` option: ``FIELD=START:STOP:COUNT[:log]`` (linear or logarithmic
-    spacing, both ends included) or ``FIELD=V1,V2,...``. Returns ``(field, values)``;
-    bad syntax or an unknown field raise :class:`ConfigError` naming ``--set``."""
+    """Parse one ``--set`` option of ``pecfin sweep``.
+
+    Parameters
+    ----------
+    text : str
+        ``FIELD=START:STOP:COUNT[:log]`` (COUNT values, linear or logarithmic spacing, both
+        ends included) or ``FIELD=V1,V2,...``; FIELD a dotted numeric config field, the
+        values in its unit.
+
+    Returns
+    -------
+    field : str
+        The dotted field name.
+    values : list of float
+        The values.
+
+    Raises
+    ------
+    ConfigError
+        For bad syntax or an unknown field, naming ``--set``.
+
+    Examples
+    --------
+    >>> from pecfin.studies.sweep import parse_set
+    >>> parse_set("actuation.frequency=0.5:2:4")
+    ('actuation.frequency', [0.5, 1.0, 1.5, 2.0])
+    """
     import numpy as np
     option = "--set"
     if not isinstance(text, str) or "=" not in text:
@@ -167,8 +191,25 @@ def parse_set(text: str) -> tuple[str, list]:
 
 
 def read_points(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
-    """Configurations from a CSV file: a header of dotted field names, one row per point.
-    Blank lines and lines starting with '#' are skipped."""
+    """The points of a ``--points`` sweep, from a CSV file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A CSV file: a header of dotted field names, then one row of values per point
+        (in the fields' units). Blank lines and lines starting with ``#`` are skipped.
+
+    Returns
+    -------
+    list of dict
+        One ``{field: value}`` per row, in order.
+
+    Raises
+    ------
+    ConfigError
+        If the file is missing, malformed, names an unknown field or has more than
+        ``MAX_POINTS`` rows.
+    """
     option = "--points"
     check_regular_file(path, option, "CSV file")
     try:

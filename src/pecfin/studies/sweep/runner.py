@@ -16,6 +16,7 @@ if TYPE_CHECKING:
 
 from pecfin.errors import ConfigError, PecfinError
 from pecfin.model.config import Config
+from pecfin.model.docfields import fill_fields
 from pecfin.studies.sweep.dataset import (build_dataset, check_out, csv_bytes, csv_path,
                                           dataset_attrs, has_data, load_finished,
                                           out_errors, refuse_overwrite, same_sweep, save)
@@ -26,9 +27,23 @@ from pecfin.studies.sweep.plan import Plan
 
 
 class SweepInterrupted(KeyboardInterrupt):
-    """The sweep was stopped by Ctrl-C or SIGTERM. The journal holds every finished point;
-    ``str(exc)`` says how to resume. ``done``/``total`` count points, ``journal`` is its path
-    (None without ``out``), ``signum`` the signal."""
+    """The sweep was stopped by Ctrl-C or SIGTERM (a :class:`KeyboardInterrupt`).
+
+    The journal holds every finished point; ``str(exc)`` says how to resume.
+
+    Parameters
+    ----------
+    message : str
+        What happened and how to resume.
+    done : int, default 0
+        Points finished.
+    total : int, default 0
+        Points in the sweep.
+    journal : path-like, optional
+        The journal's path (None without ``out``).
+    signum : int, default signal.SIGINT
+        The signal that stopped it.
+    """
 
     def __init__(self, message: str, done: int = 0, total: int = 0, journal: Any = None,
                  signum: int = signal.SIGINT) -> None:
@@ -37,6 +52,7 @@ class SweepInterrupted(KeyboardInterrupt):
 
     @property
     def exit_code(self) -> int:
+        """The shell's exit status for the signal: 128 + signum (130 for Ctrl-C)."""
         return 128 + int(self.signum)
 
     def __str__(self) -> str:
@@ -45,13 +61,25 @@ class SweepInterrupted(KeyboardInterrupt):
 
 class SweepIncomplete(PecfinError):
     """Some points could not be run at all (a worker process died, the cluster lost them).
-    They are not in the journal, so ``resume=True`` runs them again."""
+
+    They are not in the journal, so ``resume=True`` runs them again.
+
+    Parameters
+    ----------
+    message : str
+        What was lost and how to resume.
+    lost : iterable, default ()
+        The lost points (index and reason).
+    journal : path-like, optional
+        The journal's path.
+    """
 
     def __init__(self, message: str, lost: Iterable[Any] = (), journal: Any = None) -> None:
         super().__init__(message)
         self.lost, self.journal = list(lost), journal
 
 
+@fill_fields
 def sweep(config: Config, mode: str | None = None,
           grid: dict[str, Sequence[float]] | None = None,
           points: list[dict[str, Any]] | None = None, *,
@@ -61,25 +89,69 @@ def sweep(config: Config, mode: str | None = None,
           command: str | None = None, overwrite: bool = False) -> xarray.Dataset:
     """Run every point of a sweep and return the results as an :class:`xarray.Dataset`.
 
-    ``grid`` maps dotted numeric fields to values (a full factorial: one dimension per field,
-    in the given order; at most :data:`~.plan.MAX_POINTS` points); ``points`` is instead a
-    list of ``{field: value}`` dicts (one ``point`` dimension, the fields as coordinates).
-    ``mode`` defaults to the config's ``actuation.mode``, ``formulation`` to its
-    ``simulation.formulation``. ``duration=None`` simulates each point until its metrics are
-    steady (:func:`pecfin.analysis.points.run_point`); a number runs for that many seconds.
+    Each point is one configuration simulated until steady (as
+    :func:`pecfin.run_point`), in parallel on local processes or on a Dask cluster. A point
+    that fails (invalid parameters, a diverged run) is recorded in ``error`` and the sweep
+    goes on.
 
-    ``workers``: local processes (default: the number of cores; 1 runs in this process).
-    ``scheduler``: a Dask scheduler address (``tcp://host:8786``), ``distributed.Client`` or
-    cluster, instead of local processes. ``out``: the NetCDF file to write (with its journal
-    ``out + '.journal.jsonl'`` while the sweep runs), ``csv`` also writes ``out`` with suffix
-    ``.csv``; ``resume`` continues the sweep of that journal. An existing ``out`` (or CSV)
-    that holds results is replaced only with ``overwrite=True`` (or, with ``resume``, when it
-    holds this same sweep). ``progress`` shows a tqdm bar on stderr. ``command`` is stored
-    in the attributes (the CLI passes its command line).
+    Parameters
+    ----------
+    config : Config
+        The base configuration; the swept fields replace its values.
+    mode : str, optional
+        {field:actuation.mode} Default: the config's.
+    grid : dict of str to sequence of float, optional
+        Dotted numeric fields -> values: a full factorial, one dimension per field in the
+        given order, at most ``MAX_POINTS`` (10^7) points.
+    points : list of dict, optional
+        Instead of ``grid``: one ``{field: value}`` per point (one ``point`` dimension, the
+        fields as coordinates).
+    out : str or path-like, optional
+        The NetCDF file to write, checkpointed while the sweep runs by a journal
+        ``out + '.journal.jsonl'``. An existing file with results is replaced only with
+        ``overwrite=True``.
+    workers : int, optional
+        Local processes (default: the number of cores; 1 runs in this process).
+    scheduler : str, distributed.Client or cluster, optional
+        A Dask scheduler (``"tcp://host:8786"``) to run on instead of local processes.
+    resume : bool, default False
+        Continue the sweep of ``out``'s journal: only the missing points run.
+    duration : float, optional
+        {field:simulation.duration} Every point then runs for this long; None (default):
+        until steady.
+    formulation : str, optional
+        {field:simulation.formulation} Default: the config's.
+    progress : bool, default True
+        Show a progress bar on stderr.
+    csv : bool, default False
+        Also write ``out`` with the suffix ``.csv``.
+    command : str, optional
+        Stored in the dataset's attributes (the CLI passes its command line).
+    overwrite : bool, default False
+        Replace an existing ``out`` (or CSV) that holds results.
 
-    Raises :class:`ConfigError` for an invalid sweep, :class:`SweepInterrupted` (a
-    KeyboardInterrupt) on Ctrl-C/SIGTERM and :class:`SweepIncomplete` if points were lost
-    to dying workers; failing points are recorded in ``error``, never raised.
+    Returns
+    -------
+    xarray.Dataset
+        A dimension per swept field (or ``point``), a variable per numeric metric of the
+        mode (``speed_m_s``, ``turn_period_s``, ...), and ``notes``, ``error``, ``wall_s``.
+
+    Raises
+    ------
+    ConfigError
+        For an invalid sweep (unknown field, bad values, too many points, bad ``out``).
+    SweepInterrupted
+        On Ctrl-C or SIGTERM (every finished point journaled).
+    SweepIncomplete
+        If points were lost to dying workers.
+
+    Examples
+    --------
+    >>> import pecfin
+    >>> from pecfin.studies.sweep import sweep
+    >>> ds = sweep(pecfin.preset(), "forward", {"actuation.frequency": [1.0, 1.5]},
+    ...            workers=1, progress=False)  # doctest: +SKIP
+    >>> ds["speed_m_s"].to_series()  # doctest: +SKIP
     """
     plan = Plan(config, mode, grid, points, duration, formulation)
     if command is None:
