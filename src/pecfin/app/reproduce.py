@@ -20,16 +20,56 @@ from pecfin.vocabulary import FORMULATIONS
 
 
 def reproduce(config: Config, out_dir: str | os.PathLike[str] | None = None,
-              frequencies: Sequence[float] | None = None,
+              frequencies: Sequence[float] | str | None = None,
               formulations: Sequence[str] = FORMULATIONS,
               data: str | os.PathLike[str] | Sequence[Any] | None = None,
-              progress: bool = True, sensitivity: bool = True, printed: bool = True,
+              progress: bool = True, sensitivity: bool | Sequence[str] = True,
+              printed: bool | Sequence[float] = True,
               *, command: str = "") -> ReproduceResult:
-    """Run the paper's three experiments (Figs. 6-8) over ``frequencies`` (default 0.5 to 2.0 Hz
-    in steps of 0.25 Hz) for each formulation, check the paper's claims, and - with ``out_dir``
-    - write the figures, results.csv and report.md there (``res.paths``).
+    """Run the paper's three experiments (Figs. 6-8) for each formulation, check the paper's
+    claims, and - with ``out_dir`` - write the figures, results.csv and report.md there.
 
-    The other arguments are those of :func:`pecfin.studies.reproduce.reproduce`.
+    The computation is :func:`pecfin.studies.reproduce.reproduce`'s (the same arguments);
+    ``pecfin reproduce`` is this function's command line.
+
+    Parameters
+    ----------
+    config : Config
+        The robot (e.g. ``pecfin.preset("aim2013")``).
+    out_dir : str or path-like, optional
+        The folder to write ``fig6_forward_speed.png``, ``fig7_turning_period.png``,
+        ``fig8_turning_radius.png``, ``results.csv`` and ``report.md`` to (created). None:
+        nothing is written.
+    frequencies : sequence of float or str, optional
+        Power-stroke frequencies [Hz] (each set as ``actuation.frequency``), or
+        ``"START:STOP:STEP"`` / ``"f1,f2,..."``; default 0.5 to 2.0 Hz in steps of 0.25 Hz.
+    formulations : sequence of str, default ("coupled", "paper")
+        Each a value of ``simulation.formulation``: 'coupled' (docs/model.md D7) or
+        'paper' (D8).
+    data : str, path-like or sequence, optional
+        Measured points drawn beside the model: a CSV file (columns ``mode, frequency_hz,
+        quantity, value, std``) or its rows.
+    progress : bool, default True
+        Show a progress bar on stderr.
+    sensitivity : bool or sequence of str, default True
+        The table of local sensitivities at 1.5 Hz: True (every parameter of
+        ``SENSITIVITY_PARAMETERS``), False, or the dotted fields to include.
+    printed : bool or sequence of float, default True
+        Also run the paper's printed C_D, C_L, C_M (docs/model.md D10): True (over the same
+        frequencies), False, or the frequencies [Hz].
+    command : str, default ""
+        The command line, quoted in the report.
+
+    Returns
+    -------
+    ReproduceResult
+        Rows, claims, sensitivities, the printed-coefficient check; ``res.paths`` names the written files.
+
+    Examples
+    --------
+    >>> import pecfin
+    >>> res = pecfin.reproduce(pecfin.preset(), out_dir="reproduce")  # doctest: +SKIP
+    >>> res.claim("speed_rises", "coupled").holds  # doctest: +SKIP
     """
     res = study.reproduce(config, frequencies, formulations, data, progress, sensitivity,
                           printed, command=command)

@@ -131,7 +131,7 @@ def fill_fields(obj: _T) -> _T:
     Parameters
     ----------
     obj : function or class
-        Its ``__doc__`` is replaced.
+        Its ``__doc__`` is replaced (a class's, and its methods').
 
     Returns
     -------
@@ -139,6 +139,11 @@ def fill_fields(obj: _T) -> _T:
         ``obj`` itself.
     """
     obj.__doc__ = fill(obj.__doc__)
+    if inspect.isclass(obj):                  # and its methods'
+        for value in vars(obj).values():
+            func = getattr(value, "__func__", value)
+            if inspect.isfunction(func):
+                func.__doc__ = fill(func.__doc__)
     return obj
 
 

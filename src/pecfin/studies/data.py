@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Sequence
 
 from pecfin.errors import ConfigError
+from pecfin.model.docfields import fill_fields
 from pecfin.inputs import read_user_file
 from pecfin.vocabulary import MODE_NAMES, QUANTITIES, modes_of
 
@@ -20,9 +21,26 @@ from pecfin.vocabulary import MODE_NAMES, QUANTITIES, modes_of
 COLUMNS = ("mode", "frequency_hz", "quantity", "value", "std")
 
 
+@fill_fields
 @dataclass(frozen=True)
 class DataRow:
-    """One measurement: ``value`` +- ``std`` of ``quantity`` in ``mode`` at ``frequency_hz``."""
+    """One measurement: ``value`` +- ``std`` of ``quantity`` in ``mode`` at ``frequency_hz``.
+
+    Parameters
+    ----------
+    mode : str
+        {value:actuation.mode}
+    frequency_hz : float
+        Power-stroke frequency [Hz].
+    quantity : str
+        ``"speed_m_s"``, ``"turn_period_s"`` or ``"turn_radius_m"`` (docs/model.md §8).
+    value : float
+        The measured value, in the quantity's SI unit (:attr:`unit`).
+    std : float
+        Its standard deviation (> 0), same unit.
+    source : str, default ""
+        Where it came from, for messages (``"file.csv row 3 (line 5)"``).
+    """
     mode: str
     frequency_hz: float
     quantity: str
@@ -32,10 +50,17 @@ class DataRow:
 
     @property
     def unit(self) -> str:
+        """The SI unit of :attr:`quantity` (``"m/s"``, ``"s"``, ``"m"``)."""
         return QUANTITIES[self.quantity]
 
     def as_dict(self) -> dict:
-        """The row as a dict with the CSV's columns."""
+        """The row as a dict with the CSV's columns.
+
+        Returns
+        -------
+        dict
+            ``mode, frequency_hz, quantity, value, std``.
+        """
         return {"mode": self.mode, "frequency_hz": float(self.frequency_hz),
                 "quantity": self.quantity, "value": float(self.value), "std": float(self.std)}
 
@@ -83,8 +108,22 @@ def make_row(mode, frequency_hz, quantity, value, std, where="data") -> DataRow:
 def load_data(path: str | os.PathLike[str]) -> list[DataRow]:
     """Read a data CSV (columns ``mode, frequency_hz, quantity, value, std``; docs/fit.md).
 
-    Lines starting with ``#`` and blank lines are skipped; other columns are ignored. Raises
-    :class:`~pecfin.ConfigError` naming the file, row and column of the first problem.
+    Lines starting with ``#`` and blank lines are skipped; other columns are ignored.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The CSV file.
+
+    Returns
+    -------
+    list of DataRow
+        In file order.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file, row and column of the first problem.
     """
     path = str(path)
     lines = read_user_file(path, "data", "CSV file").splitlines()
@@ -123,7 +162,17 @@ def load_data(path: str | os.PathLike[str]) -> list[DataRow]:
 
 
 def write_data(path: str | os.PathLike[str], rows: Sequence[DataRow], comment: str | None = None) -> None:
-    """Write rows in the format :func:`load_data` reads (``comment`` lines first)."""
+    """Write rows in the format :func:`load_data` reads.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The CSV file to write.
+    rows : sequence of DataRow
+        The measurements.
+    comment : str, optional
+        Lines written first, each as a ``#`` comment (where the data come from).
+    """
     with open(path, "w", encoding="utf-8", newline="") as fh:
         for line in (comment or "").splitlines():
             fh.write(f"# {line}\n")

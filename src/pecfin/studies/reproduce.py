@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pecfin.errors import ConfigError
 from pecfin.model.build import build_model
 from pecfin.model.config import Config
+from pecfin.model.docfields import fill_fields
 from pecfin.model.presets import PRESETS
 from pecfin.studies.claims import Claim, check_claims
 from pecfin.studies.data import load_records
@@ -71,15 +72,46 @@ def drag_check(config: Config, default_row: dict, printed_row: dict | None = Non
     return out
 
 
+@fill_fields
 @dataclass
 class ReproduceResult:
     """What :func:`reproduce` computed (and :func:`pecfin.app.reproduce.reproduce` wrote).
 
-    ``rows``: one dict per point (see :func:`measure`); ``claims``: :class:`Claim` per claim and
-    formulation; ``paths``: name -> written file (empty until written);
-    ``sensitivity``: :class:`SensitivityTable` or None; ``printed``: dict with ``rows``,
-    ``config`` and ``drag`` (see :func:`drag_check`) or None; ``mirror``: the turn-right check;
-    ``inertia``: :func:`paper_inertia_readings` (when the paper formulation is run).
+    Attributes
+    ----------
+    config : Config
+        The configuration of the run.
+    frequencies : tuple of float
+        Power-stroke frequencies [Hz].
+    formulations : tuple of str
+        Formulations run ('coupled', 'paper').
+    rows : list of dict
+        One per point: ``mode``, ``frequency_hz``, ``formulation``, ``speed_m_s``,
+        ``turn_period_s``, ``turn_radius_m`` (None where not applicable or not steady),
+        notes and forces.
+    claims : list of Claim
+        The paper's claims checked per formulation (:meth:`claim`).
+    paths : dict of str to str
+        Written file name -> path (empty until written).
+    sensitivity : SensitivityTable or None
+        Local sensitivities at 1.5 Hz.
+    printed : dict or None
+        The printed C_D, C_L, C_M run: ``rows``, ``config`` and ``drag`` (why the drag
+        differs, :func:`drag_check`).
+    mirror : dict or None
+        The turn-right mirror check of turn-left.
+    inertia : list of dict or None
+        The paper formulation's two segment-inertia readings (docs/model.md D8).
+    data : list of DataRow or None
+        Measured points drawn beside the model.
+    data_loader : str
+        What read ``data``.
+    notes : list of str
+        What did not settle or failed.
+    wall_s : float
+        Wall time of the whole run [s].
+    command : str
+        The command line, quoted in the report.
     """
     config: Config
     frequencies: tuple
@@ -98,7 +130,26 @@ class ReproduceResult:
     command: str = ""
 
     def claim(self, key: str, formulation: str) -> Claim:
-        """The :class:`Claim` checked for ``key`` and ``formulation`` (KeyError if absent)."""
+        """The check of one of the paper's claims on one formulation.
+
+        Parameters
+        ----------
+        key : str
+            The claim (a key of ``pecfin.studies.claims.CLAIMS``, e.g. ``"speed_rises"``).
+        formulation : str
+            {value:simulation.formulation}
+
+        Returns
+        -------
+        Claim
+            Its verdict ('holds', 'partly', 'does not hold', 'undetermined'), detail and
+            numbers.
+
+        Raises
+        ------
+        KeyError
+            If that claim was not checked for that formulation.
+        """
         for c in self.claims:
             if c.key == key and c.formulation == formulation:
                 return c
@@ -144,20 +195,52 @@ def paper_inertia_readings(config: Config, frequency: float, bar) -> list[dict]:
     return out
 
 
-def reproduce(config: Config, frequencies: Sequence[float] | None = None,
+def reproduce(config: Config, frequencies: Sequence[float] | str | None = None,
               formulations: Sequence[str] = FORMULATIONS,
               data: str | os.PathLike[str] | Sequence[Any] | None = None,
-              progress: bool = True, sensitivity: bool = True, printed: bool = True,
+              progress: bool = True, sensitivity: bool | Sequence[str] = True,
+              printed: bool | Sequence[float] = True,
               *, command: str = "") -> ReproduceResult:
-    """Run the paper's three experiments (Figs. 6-8) over ``frequencies`` (default 0.5 to 2.0 Hz
-    in steps of 0.25 Hz) for each formulation and check the paper's claims; nothing is written.
+    """Run the paper's three experiments (Figs. 6-8) for each formulation and check the
+    paper's claims with numbers; nothing is written (:func:`pecfin.reproduce` writes).
 
-    ``data``: a CSV file (or rows of :func:`pecfin.studies.data.load_records`) of measured
-    points drawn beside the model. ``sensitivity``: True (all of :data:`SENSITIVITY_PARAMETERS` at
-    1.5 Hz with the first formulation), False, or a sequence of parameter names. ``printed``:
-    True (the printed triple over the same grid), False, or a sequence of frequencies.
-    Every point is :func:`run_point` from rest until steady; a failed or unsteady point is
-    recorded with an empty value and a note, and the rest goes on.
+    Every point is simulated from rest until steady (docs/model.md §8); a failed or unsteady
+    point is recorded with an empty value and a note, and the rest goes on.
+
+    Parameters
+    ----------
+    config : Config
+        The robot (e.g. ``pecfin.preset("aim2013")``).
+    frequencies : sequence of float or str, optional
+        Power-stroke frequencies [Hz] (each set as ``actuation.frequency``), or
+        ``"START:STOP:STEP"`` / ``"f1,f2,..."``; default 0.5 to 2.0 Hz in steps of 0.25 Hz.
+    formulations : sequence of str, default ("coupled", "paper")
+        Each a value of ``simulation.formulation``: 'coupled' (docs/model.md D7) or
+        'paper' (D8).
+    data : str, path-like or sequence, optional
+        Measured points drawn beside the model: a CSV file (columns ``mode, frequency_hz,
+        quantity, value, std``) or its rows.
+    progress : bool, default True
+        Show a progress bar on stderr.
+    sensitivity : bool or sequence of str, default True
+        The table of local sensitivities at 1.5 Hz: True (every parameter of
+        ``SENSITIVITY_PARAMETERS``), False, or the dotted fields to include.
+    printed : bool or sequence of float, default True
+        Also run the paper's printed C_D, C_L, C_M (docs/model.md D10): True (over the same
+        frequencies), False, or the frequencies [Hz].
+    command : str, default ""
+        The command line, quoted in the report.
+
+    Returns
+    -------
+    ReproduceResult
+        Rows, claims, sensitivities, the printed-coefficient check.
+
+    Examples
+    --------
+    >>> import pecfin
+    >>> res = pecfin.reproduce(pecfin.preset(), out_dir="reproduce")  # doctest: +SKIP
+    >>> res.claim("speed_rises", "coupled").holds  # doctest: +SKIP
     """
     start = time.perf_counter()
     frequencies = parse_frequencies(frequencies)

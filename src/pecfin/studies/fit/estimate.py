@@ -13,6 +13,7 @@ import numpy as np
 
 from pecfin.errors import ConfigError
 from pecfin.model.config import Config
+from pecfin.model.docfields import fill_fields
 from pecfin.studies.data import DataRow, as_rows
 from pecfin.studies.fit.model import PecfinModel
 from pecfin.studies.fit.params import ALIASES, direction, label, parse_params, short, space_of
@@ -41,6 +42,7 @@ class _Stopped:
     active_mask: np.ndarray
 
 
+@fill_fields
 def fit(config: Config, data: str | os.PathLike[str] | Sequence[Any],
         params: str | Sequence[str] = ("C_D", "C_L", "C_M"), *,
         formulation: str | None = None,
@@ -50,23 +52,74 @@ def fit(config: Config, data: str | os.PathLike[str] | Sequence[Any],
         step_tol: float = STEP_TOL, rse_limit: float = RSE_LIMIT, rank_rtol: float = RANK_RTOL,
         model_noise: float | None = None, progress: Callable[[str], None] | None = None,
         **run_kwargs: Any) -> FitResult:
-    """Fit ``params`` of ``config`` to ``data`` by weighted nonlinear least squares.
+    """Fit ``params`` of ``config`` to measured steady metrics by weighted nonlinear least
+    squares, as the paper fitted C_D, C_L, C_M (docs/model.md §8, docs/fit.md).
 
-    ``data``: a CSV path (:func:`load_data`) or a sequence of :class:`DataRow` (or dicts /
-    tuples with the CSV's columns). ``params``: dotted field names or aliases C_D, C_L,
-    C_M, as a list or ``"C_D,C_M"``. Starting values are the config's, or ``start``
-    (name -> value). ``formulation`` ('coupled' or 'paper') is set in the config before
-    fitting. ``model(config, rows) -> predictions`` replaces the simulations (default:
-    :class:`PecfinModel`, with ``run_kwargs`` passed to ``run_point``).
+    Minimises sum_i ((observed_i - model_i(p)) / std_i)^2 with scipy's ``least_squares``
+    (trust-region reflective, within each field's allowed range) and reports estimates with
+    standard errors, confidence intervals, residuals and the parameters the data cannot
+    determine. See :mod:`pecfin.studies.fit` for the fit variables (log space for
+    non-negative fields), the finite-difference step and the identifiability limits.
 
-    ``covariance``: 'known' (default, from the stated std) or 'scaled' (by chi^2/dof; needs
-    more points than parameters). ``model_noise``: relative noise of the model's outputs
-    (default: the model's ``noise`` attribute, else measured by one extra evaluation).
-    The optimiser stops when the Gauss-Newton step still to go is below ``step_tol``
-    standard errors for every parameter, by scipy's tolerances, or after ``max_nfev``
-    evaluations (not counting those of the Jacobian). ``progress(message)`` is called after
-    every model evaluation. See :mod:`pecfin.studies.fit` for the fit variables, the
-    finite-difference step and the identifiability limits.
+    Parameters
+    ----------
+    config : Config
+        The base configuration; its values are the starting values.
+    data : str, path-like or sequence
+        A CSV file (columns ``mode, frequency_hz, quantity, value, std``; :func:`load_data`)
+        or a sequence of :class:`DataRow` (or dicts or tuples with those columns).
+    params : str or sequence of str, default ("C_D", "C_L", "C_M")
+        Dotted numeric fields, or the aliases C_D, C_L, C_M (``ALIASES``); a list or a
+        comma-separated string.
+    formulation : str, optional
+        {field:simulation.formulation} Set before fitting.
+    model : callable, optional
+        ``model(config, rows) -> predictions`` instead of the simulations (default:
+        :class:`~pecfin.studies.fit.PecfinModel`, which runs :func:`pecfin.run_point`).
+    start : dict of str to float, optional
+        Starting values (name -> value) instead of the config's.
+    covariance : {"known", "scaled"}, default "known"
+        "known": from the stated std (the only choice with as many points as parameters);
+        "scaled": by chi^2 / (m - n), with Student's t intervals.
+    confidence : float, default 0.95
+        Level of the intervals, in (0, 1).
+    diff_step : float, default 1e-2
+        Forward-difference step in the fit variables, in (0, 1).
+    max_nfev : int, default 30
+        Most model evaluations of the optimiser (the Jacobian's not counted).
+    step_tol : float, default 0.05
+        Stop when the Gauss-Newton step still to go is below this many standard errors for
+        every parameter.
+    rse_limit : float, default 0.5
+        Relative standard error beyond which a parameter is reported POORLY DETERMINED.
+    rank_rtol : float, default 1e-6
+        Singular values below this times the largest mark undetermined directions.
+    model_noise : float, optional
+        Relative noise of the model's outputs, in [0, 1) (default: the model's ``noise``
+        attribute, else measured by one extra evaluation).
+    progress : callable, optional
+        ``progress(message)``, called after every model evaluation.
+    **run_kwargs
+        Options of :func:`pecfin.run_point` for the default model (``rtol``, ...).
+
+    Returns
+    -------
+    FitResult
+        Estimates, uncertainties, diagnostics; ``res.report()`` as text.
+
+    Raises
+    ------
+    ConfigError
+        For an invalid argument (all are checked before the first model run).
+    FitError
+        If the model fails at the starting values.
+
+    Examples
+    --------
+    >>> import pecfin
+    >>> res = pecfin.fit.fit(pecfin.preset(), "examples/data/synthetic_tank.csv",
+    ...                      ["C_D", "C_M"])  # doctest: +SKIP
+    >>> print(res.report())  # doctest: +SKIP
     """
     from scipy.optimize import least_squares
     from scipy.stats import norm, t as student_t

@@ -21,14 +21,72 @@ def chi2_sf(x, dof):
 
 @dataclass
 class FitResult:
-    """Estimates, uncertainties and diagnostics of one fit (all dicts keyed by dotted name).
+    """Estimates, uncertainties and diagnostics of one fit (returned by
+    :func:`~pecfin.studies.fit.fit`; all dicts keyed by dotted field name).
 
-    ``covariance`` is in the parameters' own units (delta method for log-space ones);
-    ``covariance_fit_space`` in the fit variables (log p or p). ``jacobian`` is
-    d(prediction)/d(fit variable), unweighted, at the estimate; ``singular_values`` and
-    ``singular_vectors`` (columns: right singular vectors, over ``params``) belong to the
-    weighted Jacobian per relative parameter change; directions with singular values up to
-    ``threshold`` count as undetermined. ``residuals`` = observed - fitted.
+    Attributes
+    ----------
+    params : list of str
+        The fitted fields (dotted names), in order.
+    log_space : list of bool
+        Per parameter: fitted as log(value) (non-negative fields with a positive start).
+    start, estimates : dict of str to float
+        Starting and fitted values, in the fields' units.
+    stderr, rel_stderr : dict of str to float
+        Standard errors (fields' units; inf where not identifiable) and relative ones.
+    ci_low, ci_high : dict of str to float
+        Bounds of the ``confidence`` intervals (asymmetric for log-space parameters).
+    confidence : float
+        Level of the intervals (0.95).
+    covariance : numpy.ndarray
+        (n, n), in the parameters' own units (delta method for log-space ones).
+    covariance_fit_space : numpy.ndarray
+        (n, n), in the fit variables (log p or p).
+    covariance_kind : str
+        ``"known-sigma"`` (from the stated std) or ``"scaled"`` (by chi^2 / dof).
+    data : list of DataRow
+        The measurements, in order.
+    observed, std : numpy.ndarray
+        (m,) measured values and their standard deviations (SI units of each quantity).
+    predicted, initial_predicted : numpy.ndarray
+        (m,) the model at the estimate and at the start.
+    residuals, normalised_residuals : numpy.ndarray
+        (m,) observed - predicted, and divided by std.
+    jacobian : numpy.ndarray
+        (m, n) d(prediction)/d(fit variable), unweighted, at the estimate.
+    weighted_jacobian : numpy.ndarray
+        (m, n) the Jacobian divided by std, per relative parameter change.
+    singular_values, singular_vectors : numpy.ndarray
+        Of the weighted Jacobian: (n,) and (n, n), columns the right singular vectors
+        over ``params``.
+    condition : float
+        Largest over smallest singular value.
+    threshold : float
+        Singular values up to this count as undetermined directions.
+    model_noise : float
+        Relative noise of the model's outputs used for the threshold.
+    model_noise_source : str
+        ``"measured"`` or ``"declared"``.
+    chi2 : float
+        Sum of the squared normalised residuals.
+    dof : int
+        Residual degrees of freedom, m - n.
+    warnings : list of str
+        What the report warns about (too few points, poorly determined parameters, ...).
+    unidentifiable, poorly_determined : list of str
+        Parameters the data cannot determine, and those with ``rel_stderr`` above the limit.
+    fitted_config : Config
+        The base configuration with the estimates.
+    n_model_runs, n_failed_runs : int
+        Model evaluations, and those that failed (the optimiser rejected the trial point).
+    n_simulations : int or None
+        Simulations run (None for a model that does not count them).
+    success : bool
+        Whether the optimiser converged.
+    message : str
+        Why it stopped.
+    failures : list of str
+        The messages of the failed evaluations.
     """
     params: list
     log_space: list
@@ -71,6 +129,13 @@ class FitResult:
     failures: list = field(default_factory=list)
 
     def correlation(self) -> np.ndarray:
+        """The parameters' correlation matrix, from ``covariance_fit_space``.
+
+        Returns
+        -------
+        numpy.ndarray
+            (n, n), NaN where a standard error is infinite or zero.
+        """
         c = self.covariance_fit_space
         d = np.sqrt(np.diag(c))
         with np.errstate(invalid="ignore", divide="ignore"):
@@ -79,7 +144,14 @@ class FitResult:
         return r
 
     def report(self) -> str:
-        """Plain-text report: estimates, data and residuals, condition, warnings."""
+        """The fit as plain text (``pecfin fit`` prints it and writes ``report.txt``).
+
+        Returns
+        -------
+        str
+            Estimates with standard errors and intervals, data and residuals, the condition
+            of the problem and the warnings.
+        """
         n, m = len(self.params), len(self.data)
         pct = f"{100 * self.confidence:g} %"
         L = [f"pecfin fit of {n} parameter{'s' * (n != 1)} to {m} data point"
@@ -140,7 +212,13 @@ class FitResult:
         return "\n".join(L) + "\n"
 
     def to_dict(self) -> dict:
-        """Plain numbers for JSON."""
+        """The fit as plain numbers, for JSON (``fit.json``).
+
+        Returns
+        -------
+        dict
+            The attributes above as lists, dicts and floats (None for inf or NaN).
+        """
         def f(x):
             return None if x is None or not math.isfinite(x) else float(x)
         return {
