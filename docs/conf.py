@@ -16,6 +16,8 @@ DOCS = Path(__file__).resolve().parent
 ROOT = DOCS.parent
 sys.path.insert(0, str(ROOT / "src"))
 os.environ.setdefault("MPLBACKEND", "Agg")
+# the docs need pecfin's docstrings, not its compiled kernels: no half-minute compilation
+os.environ["NUMBA_DISABLE_JIT"] = "1"
 
 import pecfin  # noqa: E402
 from pecfin import _public  # noqa: E402
@@ -133,18 +135,30 @@ def _html_anchors(app: object, docname: str, source: list[str]) -> None:
     source[0] = re.sub(r'^<a id="([\w-]+)"></a>\s*$', r"(\1)=", source[0], flags=re.M)
 
 
-def _public_module(name: str) -> bool:
-    return any(name == m or name.startswith(m + ".") for m in _public.MODULES if m != "pecfin")
+#: qualified names of everything the reference documents (pecfin._public.walk)
+PUBLIC = {q for q, _, _ in _public.walk()}
+PUBLIC |= {f"{obj.__module__}.{obj.__qualname__}" for _, obj, _ in _public.walk()
+           if hasattr(obj, "__qualname__") and hasattr(obj, "__module__")}
 
 
 def _internal_reference(app: object, env: object, node: dict[str, str],
                         contnode: object) -> object:
-    """A reference to a name of an internal module renders as the name, without a link (the
-    internals are not part of the site); any other unresolved reference stays a warning."""
-    target = node.get("reftarget", "")
-    if node.get("refdomain") != "py" or not target.startswith("pecfin."):
+    """A reference to a pecfin name the reference does not document (an internal module or
+    helper) renders as the name, without a link; a reference to a documented name that does
+    not resolve stays a warning (an error, with -W)."""
+    if node.get("refdomain") != "py":
         return None
-    return None if _public_module(target) else contnode
+    target = node.get("reftarget", "").lstrip(".~")
+    module, cls = node.get("py:module") or "", node.get("py:class") or ""
+    if target.startswith("pecfin."):
+        candidates = [target]
+    else:
+        candidates = [f"{module}.{cls}.{target}" if cls else "", f"{module}.{target}"]
+        if not module.startswith("pecfin"):
+            return None
+    if any(c in PUBLIC for c in candidates if c):
+        return None
+    return contnode
 
 
 def setup(app: object) -> None:

@@ -51,6 +51,8 @@ NOT_RUN = {
     "python -m pip install -e . && ": "CI installs the package; the rest of the line runs",
     'python -m pip install -e ".[test]" && python -m pytest -q':
         "CI installs the test extras and runs the suite, this test included",
+    'python -m pip install -e ".[docs]" && python -m sphinx -W -b html docs docs/_build/html':
+        "tests/test_docs.py runs this build (the work folder holds no docs/)",
 }
 
 #: Shorter sizes for long runs: (exact README text, replacement, why). Only sizes change; the
@@ -122,6 +124,8 @@ INLINE = {
 
 #: Inline spans that look runnable but are not commands to run: span -> why
 INLINE_NOT_RUN = {
+    "pecfin compile": "the command's name in prose (the command-line block runs it)",
+    "help(pecfin.simulate)": "interactive help; tests/test_docstrings.py checks what it shows",
     'python -m pip install -e ".[dask]"': "installing is CI's job (the test extras include dask)",
     "pecfin reproduce": "the command's name in prose (its blocks run)",
     "pecfin sweep": "the command's name in prose (its blocks run)",

@@ -35,7 +35,7 @@ MODULES: dict[str, tuple[str, ...] | None] = {
                              "read_points", "MAX_POINTS"),
     "pecfin.studies.fit": ("fit", "FitResult", "FitError", "DataRow", "load_data",
                            "write_data", "ALIASES"),
-    "pecfin.studies.reproduce": ("ReproduceResult",),
+    "pecfin.studies.reproduce": ("reproduce", "ReproduceResult"),
     "pecfin.app.reproduce": ("reproduce",),
 }
 

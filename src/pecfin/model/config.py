@@ -243,16 +243,16 @@ SECTIONS: dict[str, Any] = {"fluid": Fluid, "body": Body, "added_mass": AddedMas
 class Config:
     """One robot and one experiment: the sections of the TOML file, validated on creation.
 
-    Immutable; :meth:`replace` makes a changed copy. Every field's unit, source and range is
-    in its section's docstring (:class:`Fins`, :class:`Actuation`, ...) and in
-    :func:`field_info`. Angles are in degrees and frequencies in Hz here (the edges of the
+    Immutable; :meth:`~pecfin.model.config.Config.replace` makes a changed copy. Every field's unit, source and range is
+    in its section's docstring (:class:`~pecfin.model.config.Fins`, :class:`~pecfin.model.config.Actuation`, ...) and in
+    :func:`~pecfin.model.config.field_info`. Angles are in degrees and frequencies in Hz here (the edges of the
     program); :func:`pecfin.build_model` converts them to SI.
 
     Parameters
     ----------
     fluid, body, added_mass, fins, coefficients, actuation, simulation : section
-        The sections (:class:`Fluid`, :class:`Body`, :class:`AddedMass`, :class:`Fins`,
-        :class:`Coefficients`, :class:`Actuation`, :class:`Simulation`); defaults: the
+        The sections (:class:`~pecfin.model.config.Fluid`, :class:`~pecfin.model.config.Body`, :class:`~pecfin.model.config.AddedMass`, :class:`~pecfin.model.config.Fins`,
+        :class:`~pecfin.model.config.Coefficients`, :class:`~pecfin.model.config.Actuation`, :class:`~pecfin.model.config.Simulation`); defaults: the
         ``aim2013`` values.
     appendages : tuple of Appendage, default ()
         Further chains beyond the two pectoral fins, in order (docs/model.md §5.3).
@@ -297,7 +297,7 @@ class Config:
         Returns
         -------
         object
-            The value, in the field's unit (:func:`field_info`).
+            The value, in the field's unit (:func:`~pecfin.model.config.field_info`).
 
         Raises
         ------
@@ -314,7 +314,8 @@ class Config:
         ----------
         updates : dict of str to object, optional
             Dotted field name -> new value, e.g. ``{"fins.segments": 6}``; ``"appendages"``
-            takes a list of tables or :class:`Appendage`, ``"name"`` the label.
+            takes a list of tables or :class:`~pecfin.model.config.Appendage`, ``"name"``
+            the label.
         **kw
             More updates, for names that are identifiers (``name="stiff"``).
 
