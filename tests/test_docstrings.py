@@ -168,3 +168,29 @@ def test_config_parameter_states_its_field(qualname, func, arg):
 
 def test_field_parameters_exist():
     assert len(list(_field_parameters())) >= 10
+
+
+def _examples():
+    import doctest
+    finder = doctest.DocTestFinder(exclude_empty=True)
+    seen = set()
+    for qualname, obj, owner in OBJECTS:
+        f = _function(obj)
+        if not (inspect.isfunction(f) or inspect.isclass(f)) or id(f) in seen:
+            continue
+        seen.add(id(f))
+        for test in finder.find(f, qualname, globs={}):
+            if test.examples and test.name == qualname:
+                yield qualname, test
+
+
+@pytest.mark.parametrize("qualname,test", list(_examples()), ids=lambda x: x
+                         if isinstance(x, str) else "")
+def test_docstring_example_runs(qualname, test, tmp_path, monkeypatch):
+    """The Examples sections run as written (those marked +SKIP are long studies)."""
+    import doctest
+    monkeypatch.chdir(tmp_path)
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    runner.run(test, out=lambda s: None)
+    result = runner.summarize(verbose=False)
+    assert result.failed == 0, f"{qualname}: {result.failed} example(s) failed"

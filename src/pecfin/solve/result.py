@@ -60,8 +60,8 @@ class SimulationResult:
     --------
     >>> import pecfin
     >>> res = pecfin.simulate(duration=2.0)
-    >>> res.t[0], res.u.shape == res.t.shape
-    (0.0, True)
+    >>> float(res.t[-1]), res.u.shape == res.t.shape
+    (2.0, True)
     """
     t: np.ndarray
     state: np.ndarray
