@@ -30,7 +30,8 @@ def _files() -> list[str]:
     return sorted({_file(m) for m in (*_public.STRICT, *_public.MODULES)})
 
 
-def test_mypy_passes():
+def test_mypy_passes(monkeypatch):
+    monkeypatch.chdir(ROOT)                   # mypy_path and the files are relative to it
     out, err, status = mypy_api.run(["--config-file", str(ROOT / "pyproject.toml"),
                                      "--cache-dir", str(ROOT / ".mypy_cache"), *_files()])
     assert status == 0, out + err

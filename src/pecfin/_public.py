@@ -57,6 +57,7 @@ STRICT: tuple[str, ...] = (
     "pecfin", "pecfin._jit", "pecfin._public", "pecfin.errors", "pecfin.model.config",
     "pecfin.model.presets", "pecfin.model.build", "pecfin.solve.simulate",
     "pecfin.solve.result", "pecfin.solve.warmup", "pecfin.analysis.points",
+    "pecfin.model.docfields",
 )
 
 

@@ -109,11 +109,12 @@ def _compile() -> int:
     """``pecfin compile``: every compiled stage into the cache (announced on stderr when cold)."""
     import numba
 
+    from pecfin import __version__
     from pecfin.solve.warmup import compile_all
     compile_all()
     where = numba.config.CACHE_DIR or "numba's default location"
-    print(f"pecfin {__import__('pecfin').__version__}: the model and the batch integrator "
-          f"are compiled for this machine; cache: {where}")
+    print(f"pecfin {__version__}: the model and the batch integrator are compiled for this "
+          f"machine; cache: {where}")
     return 0
 
 

@@ -57,9 +57,9 @@ def allowed(meta: dict[str, Any]) -> str:
     if lo is None and hi is None:
         return ""
     if hi is None:
-        return (">" if meta["lo_open"] else ">=") + f" {_number(lo)}"
+        return (">" if meta["lo_open"] else ">=") + f" {_number(float(lo))}"
     if lo is None:
-        return ("<" if meta["hi_open"] else "<=") + f" {_number(hi)}"
+        return ("<" if meta["hi_open"] else "<=") + f" {_number(float(hi))}"
     return (f"in {'(' if meta['lo_open'] else '['}{_number(lo)}, {_number(hi)}"
             f"{')' if meta['hi_open'] else ']'}")
 
