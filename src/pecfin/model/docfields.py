@@ -53,13 +53,14 @@ def allowed(meta: dict[str, Any]) -> str:
     """
     if meta.get("choices"):
         return "one of " + ", ".join(f"'{c}'" for c in meta["choices"])
-    lo, hi = meta.get("lo"), meta.get("hi")
+    lo: Any = meta.get("lo")
+    hi: Any = meta.get("hi")
     if lo is None and hi is None:
         return ""
-    if hi is None:
-        return (">" if meta["lo_open"] else ">=") + f" {_number(float(lo))}"
-    if lo is None:
-        return ("<" if meta["hi_open"] else "<=") + f" {_number(float(hi))}"
+    if lo is not None and hi is None:
+        return (">" if meta["lo_open"] else ">=") + f" {_number(lo)}"
+    if lo is None and hi is not None:
+        return ("<" if meta["hi_open"] else "<=") + f" {_number(hi)}"
     return (f"in {'(' if meta['lo_open'] else '['}{_number(lo)}, {_number(hi)}"
             f"{')' if meta['hi_open'] else ']'}")
 
