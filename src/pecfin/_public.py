@@ -20,7 +20,7 @@ from typing import Any, Iterator
 #: public module -> its public names (None: the module's ``__all__``)
 MODULES: dict[str, tuple[str, ...] | None] = {
     "pecfin": None,
-    "pecfin.errors": ("PecfinError", "ConfigError", "SimulationError"),
+    "pecfin.errors": ("PecfinError", "ConfigError", "SimulationError", "Interrupted"),
     "pecfin.model.config": ("Config", "Fluid", "Body", "AddedMass", "Fins", "Coefficients",
                             "Actuation", "Simulation", "Appendage", "SECTIONS", "field_info",
                             "numeric_fields", "from_dict", "load_config", "loads_config",

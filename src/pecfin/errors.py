@@ -58,3 +58,22 @@ class SimulationError(PecfinError, RuntimeError):
                  cause: str | None = None) -> None:
         self.t, self.state, self.cause = t, state, cause
         super().__init__(message)
+
+
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C (SIGINT) stopped a computation of many parts; ``partial`` holds what finished.
+
+    A ``KeyboardInterrupt``, so code that stops on Ctrl-C still does; code that wants the
+    finished part catches this class.
+
+    Parameters
+    ----------
+    message : str
+        What was stopped and how much had finished.
+    partial : list, optional
+        The results in the order of the request, ``None`` where not finished.
+    """
+
+    def __init__(self, message: str, partial: list[Any] | None = None) -> None:
+        self.partial = partial
+        super().__init__(message)

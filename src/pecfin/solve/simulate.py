@@ -70,7 +70,7 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
              initial_velocity: Sequence[float] = (0.0, 0.0, 0.0), energy: bool = True,
              t_eval: Sequence[float] | np.ndarray | None = None,
              state0: Sequence[float] | np.ndarray | None = None, t0: float = 0.0,
-             max_wall: float | None = None) -> SimulationResult:
+             max_wall: float | None = None, progress: bool = True) -> SimulationResult:
     """Simulate the robot described by ``config`` from rest (or from ``state0``).
 
     Integrates the equations of motion of docs/model.md (§3 the body, §4 blade elements,
@@ -116,6 +116,9 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
     max_wall : float, optional
         Wall-time budget [s]: a run still unfinished after it stops with a SimulationError
         saying how far it got and why it is slow. None: no budget.
+    progress : bool, default True
+        Show a progress bar on stderr for a run predicted to take more than 5 s of wall
+        time (False: the points of a sweep or batch, which have their own).
 
     Returns
     -------
@@ -134,7 +137,6 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
 
     Notes
     -----
-    A run predicted to take more than 5 s of wall time shows a progress bar on stderr;
     Ctrl-C (KeyboardInterrupt) stops any run within about 0.1 s. On a cold compilation
     cache the first run in a process compiles first (docs/getting-started.md).
 
@@ -183,7 +185,7 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
                    config.actuation.servo_max_rate)
     try:
         if sim.solver == "radau5" and not isinstance(model.profile, CallableProfile):
-            return _integrate_compiled(model, y0, t_out, sim, max_wall)
+            return _integrate_compiled(model, y0, t_out, sim, max_wall, progress)
         return _integrate_scipy(model, y0, t_out, sim, max_wall)
     except SimulationError as exc:
         if model.profile is None:
@@ -247,8 +249,9 @@ def stroke_switch_times(model: Model, t0: float, t1: float) -> np.ndarray:
 
 
 #: the compiled solver's status codes (pecfin.solve.radau.solve)
-_STATUS = {1: "too many steps (the run is stiffer than its tolerances allow)",
-           2: "step size collapsed", 3: "non-finite state or derivative"}
+STATUS_CAUSES = {1: "too many steps (the run is stiffer than its tolerances allow)",
+                 2: "step size collapsed", 3: "non-finite state or derivative",
+                 4: "stopped by its wall-time budget"}
 MAX_STEPS = 50_000_000           # batch kernel's cap; single runs use max_steps_for(duration)
 
 
@@ -278,7 +281,8 @@ def _first_divergence(t: np.ndarray, y: np.ndarray, layout: StateLayout) -> int 
 
 
 def _integrate_compiled(model: Model, y0: np.ndarray, t_out: np.ndarray, sim: Simulation,
-                        max_wall: float | None = None) -> SimulationResult:
+                        max_wall: float | None = None, progress: bool = True
+                        ) -> SimulationResult:
     """The compiled Radau IIA solver on the compiled right-hand side, advanced in chunks of
     about CHUNK_WALL seconds (:class:`~pecfin.solve.radau.Integrator`: bitwise one call)."""
     stops = stroke_switch_times(model, float(t_out[0]), float(t_out[-1]))
@@ -290,7 +294,8 @@ def _integrate_compiled(model: Model, y0: np.ndarray, t_out: np.ndarray, sim: Si
     start = time.perf_counter()
     run = Integrator(rhs, float(t_out[0]), y0, t_out, model.p, sim.rtol, atol, 0.0,
                      max_steps_for(float(t_out[-1] - t_out[0])), stops, struct)
-    _drive(run, float(t_out[0]), float(t_out[-1]), start, max_wall, model.layout)
+    _drive(run, float(t_out[0]), float(t_out[-1]), start, max_wall, model.layout,
+           PROGRESS_AFTER if progress else math.inf)
     status, out, stats, t_last, y_last = run.result()
     wall = time.perf_counter() - start
     lay = model.layout
@@ -298,16 +303,16 @@ def _integrate_compiled(model: Model, y0: np.ndarray, t_out: np.ndarray, sim: Si
     if i is not None and np.all(np.isfinite(out[i])):
         raise _fail(t_out[i], out[i], _diverged(t_out[i], out[i], lay), lay)
     if status != 0:
-        raise _fail(t_last, y_last, _STATUS.get(int(status), f"solver status {status}"), lay)
+        raise _fail(t_last, y_last, STATUS_CAUSES.get(int(status), f"solver status {status}"), lay)
     return SimulationResult(t=t_out.copy(), state=out, model=model, wall_s=wall, solver="radau5",
                             n_steps=int(stats[0]), n_rhs=int(stats[2]))
 
 
 def _drive(run: Integrator, t0: float, t1: float, start: float, max_wall: float | None,
-           layout: StateLayout) -> None:
+           layout: StateLayout, progress_after: float = PROGRESS_AFTER) -> None:
     """Advance ``run`` to its end in chunks of about CHUNK_WALL seconds; between chunks Python
     handles signals, shows progress once the run is predicted to take more than
-    PROGRESS_AFTER s, and enforces ``max_wall`` (SimulationError)."""
+    ``progress_after`` s, and enforces ``max_wall`` (SimulationError)."""
     bar = None
     steps = first_chunk(run.y.shape[0])
     try:
@@ -321,7 +326,7 @@ def _drive(run: Integrator, t0: float, t1: float, start: float, max_wall: float 
             elapsed = now - start
             frac = max((run.t - t0) / (t1 - t0), 1e-12)
             predicted = elapsed / frac
-            if bar is None and predicted > PROGRESS_AFTER:
+            if bar is None and predicted > progress_after:
                 from tqdm import tqdm
                 bar = tqdm(total=round(t1 - t0, 6), unit="s", desc="simulating",
                            file=sys.stderr, leave=False, dynamic_ncols=True,

@@ -10,7 +10,7 @@ import time
 from typing import Any, Sequence
 from dataclasses import dataclass, field
 
-from pecfin.errors import ConfigError
+from pecfin.errors import ConfigError, Interrupted
 from pecfin.model.build import build_model
 from pecfin.model.config import Config
 from pecfin.model.docfields import fill_fields
@@ -236,6 +236,11 @@ def reproduce(config: Config, frequencies: Sequence[float] | str | None = None,
     ReproduceResult
         Rows, claims, sensitivities, the printed-coefficient check.
 
+    Raises
+    ------
+    Interrupted
+        On Ctrl-C, with the rows of the main grid finished by then in ``.partial``.
+
     Examples
     --------
     >>> import pecfin
@@ -264,6 +269,7 @@ def reproduce(config: Config, frequencies: Sequence[float] | str | None = None,
                 if "paper" in formulations else 0))
     bar = progress_bar(progress, total, "pecfin reproduce")
     notes = []
+    rows: list[dict] = []
     try:
         rows = run_grid(config, frequencies, formulations, forces_at=(ref,), bar=bar)
         left = next(r for r in rows if r["mode"] == "turn-left" and r["formulation"] == formulations[0]
@@ -296,6 +302,10 @@ def reproduce(config: Config, frequencies: Sequence[float] | str | None = None,
         if sens_params:
             sens = sensitivities(config, REFERENCE_FREQUENCY, formulations[0],
                                  parameters=sens_params, bar=bar)
+    except KeyboardInterrupt as exc:
+        done = rows or getattr(exc, "partial", None) or []
+        raise Interrupted(f"reproduce interrupted: {len(done)} points of the main grid "
+                          f"finished", partial=done) from None
     finally:
         bar.close()
     claims = check_claims(rows, config.body.length, formulations)
