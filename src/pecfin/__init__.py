@@ -12,10 +12,15 @@ names below are the public interface; the studies (``run_point``, ``run_batch``,
 __version__ = "0.1.0"
 
 import importlib as _importlib
+from typing import Any as _Any
 import os as _os
 import sys as _sys
 
+#: first contact: on a cold numba cache, says so on stderr before the imports below compile
+_first_contact: _Any = None
 try:    # loading compiles the model on a cold cache (~30 s): Ctrl-C may come here
+    from pecfin._jit import Compilation as _Compilation
+    _first_contact = _Compilation("model")
     from pecfin import _compat  # noqa: F401  (old module paths, deprecated)
     from pecfin.errors import ConfigError, PecfinError, SimulationError
     from pecfin.model.config import Config, field_info, load_config, loads_config, numeric_fields
@@ -23,7 +28,16 @@ try:    # loading compiles the model on a cold cache (~30 s): Ctrl-C may come he
     from pecfin.model.build import Model, build_model
     from pecfin.solve.result import SimulationResult
     from pecfin.solve.simulate import simulate
+    if _first_contact.cold:     # compile the first run's part now too: one burst, then its time
+        try:
+            from pecfin.solve.warmup import warm_model as _warm_model
+            _warm_model()
+            _first_contact.done()
+        except Exception:       # noqa: BLE001  the user's own first run reports the error
+            _first_contact.abandon()
 except KeyboardInterrupt:
+    if _first_contact is not None:
+        _first_contact.abandon()
     # the command line (``pecfin``, ``python -m pecfin``) ends as after any Ctrl-C: exit 130,
     # one line, no traceback; in Python, the KeyboardInterrupt goes on as usual
     if _sys.argv[:1] == ["-m"] or _os.path.basename(_sys.argv[0]) == "pecfin":
@@ -41,7 +55,7 @@ _LAZY = {
 }
 
 
-def __getattr__(name):
+def __getattr__(name: str) -> _Any:
     if name in _LAZY:
         module, attr = _LAZY[name]
         mod = _importlib.import_module(module)

@@ -1,4 +1,4 @@
-"""Command line: ``pecfin simulate | presets | config show | reproduce | fit | sweep``.
+"""Command line: ``pecfin simulate | presets | config show | compile | reproduce | fit | sweep``.
 
 Errors a user can cause print as one line on stderr with a non-zero exit, never a traceback.
 """
@@ -64,6 +64,9 @@ def _parser():
     show = csub.add_parser("show", help="print a preset as TOML, with units and sources")
     show.add_argument("name", nargs="?", default="aim2013")
 
+    sub.add_parser("compile", help="compile the model for this machine now (once; a cold "
+                   "cache otherwise compiles on first use, ~30 s)")
+
     for name, (module, help_) in EXTERNAL.items():
         p = sub.add_parser(name, help=help_)
         _add_config_args(p)
@@ -102,6 +105,19 @@ def _simulate(args) -> int:
     return 0
 
 
+def _compile() -> int:
+    """``pecfin compile``: every compiled stage into the cache (announced on stderr when cold)."""
+    import numba
+
+    from pecfin import __version__
+    from pecfin.solve.warmup import compile_all
+    compile_all()
+    where = numba.config.CACHE_DIR or "numba's default location"
+    print(f"pecfin {__version__}: the model and the batch integrator are compiled for this "
+          f"machine; cache: {where}")
+    return 0
+
+
 def main(argv=None) -> int:
     args = _parser().parse_args(argv)
     try:
@@ -112,6 +128,8 @@ def main(argv=None) -> int:
             for name, (desc, _) in PRESETS.items():
                 print(f"{name:18s} {desc}")
             return 0
+        if args.command == "compile":
+            return _compile()
         if args.command == "config":
             from pecfin.model.presets import preset
             sys.stdout.write(preset(args.name).to_toml())
@@ -127,6 +145,23 @@ def main(argv=None) -> int:
     except OSError as exc:
         print(f"pecfin: error: {exc}", file=sys.stderr)
         return 2
+    except Exception as exc:
+        if not _interrupted(exc):
+            raise
+        print("pecfin: interrupted", file=sys.stderr)
+        return 130
+
+
+def _interrupted(exc: BaseException) -> bool:
+    """Whether Ctrl-C caused ``exc``: a library that catches the KeyboardInterrupt and raises
+    its own error in its place (numba, loading a kernel from its cache, raises SystemError)."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 if __name__ == "__main__":
