@@ -9,7 +9,7 @@ The package is layered (docs/architecture.md): ``physics`` -> ``model`` -> ``sol
 names below are the public interface; the studies (``run_point``, ``run_batch``, the modules
 ``pecfin.sweep`` and ``pecfin.fit``) load on first use, so ``import pecfin`` stays light.
 """
-__version__ = "0.1.0"
+from pecfin._version import __version__
 
 import importlib as _importlib
 
@@ -18,8 +18,31 @@ from pecfin.errors import ConfigError, PecfinError, SimulationError
 from pecfin.model.config import Config, field_info, load_config, loads_config, numeric_fields
 from pecfin.model.presets import PRESETS, preset
 from pecfin.model.build import Model, build_model
-from pecfin.solve.result import SimulationResult
+from pecfin.solve.result import SimulationResult, register_viewer as _register_viewer
 from pecfin.solve.simulate import simulate
+
+
+# The composition root: a result draws itself through the app layer, which the solve layer
+# may not import. The app (and matplotlib) load on the first drawing (docs/architecture.md,
+# "Results that draw themselves").
+def _animate(result, path=None, **options):
+    from pecfin.app import animate
+    return animate.animate(result, path, **options)
+
+
+def _plot_run(result, path=None, **options):
+    from pecfin.app import plotting
+    return plotting.plot_run(result, path, **options)
+
+
+def _plot_fin_shapes(result, path=None, **options):
+    from pecfin.app import plotting
+    return plotting.plot_fin_shapes(result, path, **options)
+
+
+_register_viewer("animate", _animate)
+_register_viewer("plot_run", _plot_run)
+_register_viewer("plot_fin_shapes", _plot_fin_shapes)
 
 #: public names loaded on first use: name -> (module, attribute or None for the module)
 _LAZY = {

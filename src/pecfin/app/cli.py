@@ -38,7 +38,7 @@ def _resolve_config(args):
 def _parser():
     ap = argparse.ArgumentParser(prog="pecfin", description="Robotic fish with flexible pectoral "
                                  "fins: the dynamic model of Behbahani, Wang & Tan (AIM 2013).")
-    from pecfin import __version__
+    from pecfin._version import __version__
     ap.add_argument("--version", action="version", version=f"pecfin {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
 

@@ -12,7 +12,7 @@ import os
 
 import numpy as np
 
-from pecfin import __version__
+from pecfin._version import __version__
 from pecfin.model.build import build_model
 from pecfin.studies.claims import CLAIMS, FLAT_RADIUS_CV, SMALL_RADIUS_BODY_LENGTHS
 from pecfin.studies.experiments import REFERENCE_FREQUENCY

@@ -109,6 +109,20 @@ ENERGY_STATE = (
     Field("W_servo_positive", "J", "servo work counting positive power only"),
 )
 
+#: each part's share of the state, one entry per segment (:meth:`StateLayout.angles`,
+#: :meth:`StateLayout.rates`)
+CHAIN_STATE = (
+    Field("theta", "rad", "segment angle in body axes from the mount's direction, positive "
+          "with the tip moving aft (docs/model.md D3)", "n"),
+    Field("omega", "rad/s", "segment angle rate", "n"),
+)
+
+#: what each part's servo gives at a time t, in part order (physics.actuation.servo_angles)
+SERVO_OUTPUT = (
+    Field("theta0", "rad", "servo arm angle theta_0 (docs/model.md D2)"),
+    Field("thetadot0", "rad/s", "servo arm rate"),
+)
+
 #: outputs of :func:`pecfin.physics.dynamics.evaluate` besides the state derivative
 DIAGNOSTIC_FIELDS = (
     Field("fin_fx", "N", "fins' hydrodynamic force on the robot, body x"),
@@ -230,7 +244,8 @@ class StateLayout:
     def _start(self, i: int) -> int:
         return sum(self.segments[:i])
 
-    def _index(self, part) -> int:
+    def index(self, part) -> int:
+        """Position of a part (by name, or an index passed through) among the parts."""
         if isinstance(part, str):
             if part not in self.names:
                 raise KeyError(f"no part {part!r}; parts: {', '.join(self.names)}")
@@ -241,7 +256,7 @@ class StateLayout:
         """Slice of the segment angles of one part (by name or index), or of all parts."""
         if part is None:
             return slice(N_BODY, N_BODY + self.n_coords)
-        i = self._index(part)
+        i = self.index(part)
         s = N_BODY + self._start(i)
         return slice(s, s + self.segments[i])
 
@@ -249,7 +264,7 @@ class StateLayout:
         """Slice of the segment angle rates of one part, or of all parts."""
         if part is None:
             return slice(N_BODY + self.n_coords, N_BODY + 2 * self.n_coords)
-        i = self._index(part)
+        i = self.index(part)
         s = N_BODY + self.n_coords + self._start(i)
         return slice(s, s + self.segments[i])
 

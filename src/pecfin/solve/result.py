@@ -5,6 +5,7 @@ One object, as SciPy's ``solve_ivp`` returns one; the state's layout is
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -15,11 +16,12 @@ from pecfin.physics.dynamics import evaluate
 from pecfin.physics.layout import DIAGNOSTICS
 from pecfin.model.build import Model
 from pecfin.model.config import Config
+from pecfin.solve import geometry
 from pecfin.solve.metrics import summary
 
 
 def _version():
-    from pecfin import __version__
+    from pecfin._version import __version__
     return __version__
 
 
@@ -113,23 +115,191 @@ class SimulationResult:
         """The metrics of the run's mode (:func:`pecfin.solve.metrics.summary`)."""
         return summary(self)
 
-    def to_csv(self, path) -> None:
-        """Time series as CSV: t, body state, fin angles, servo angles, forces."""
-        cols = {"t_s": self.t, "X_m": self.X, "Y_m": self.Y, "psi_rad": self.psi,
-                "u_m_s": self.u, "v_m_s": self.v, "r_rad_s": self.r}
-        for side in self.parts:
-            for i, th in enumerate(self.fin_angles(side).T):
-                cols[f"theta_{side}_{i + 1}_rad"] = th
+    def fin_points(self, side: str, frame: str = "body") -> np.ndarray:
+        """Root, pivots and tip of a part at every output time [m], shape (len(t), n + 1, 2):
+        in body axes from C (``frame="body"``) or in the inertial frame (``"world"``); see
+        :mod:`pecfin.solve.geometry`."""
+        pts = geometry.chain_points(self.model, self.state, side)
+        if frame == "body":
+            return pts
+        if frame == "world":
+            return geometry.to_world(pts, self.X[:, None], self.Y[:, None], self.psi[:, None])
+        raise ValueError(f"frame {frame!r}: 'body' or 'world'")
+
+    # the time series in the ecosystem's shapes ------------------------------------------------
+    def _series(self):
+        """Every series once: (name, (part, dimension) or None, values, unit, long name); the
+        units and meanings are the layout's tables (:mod:`pecfin.physics.layout`)."""
+        for f in L.BODY_STATE:
+            yield f.name, None, getattr(self, f.name), f.unit, f.doc
+        for f, pick in zip(L.CHAIN_STATE, (self.fin_angles, self.fin_rates)):
+            for side in self.parts:
+                values = pick(side)
+                if values.shape[1]:
+                    yield f"{f.name}_{side}", side, values, f.unit, f"{f.doc}, part {side}"
         for i, side in enumerate(self.parts):
-            cols[f"servo_{side}_rad"] = self.servo[:, 2 * i]
-        for name, val in self.diagnostics.items():
-            cols[f"{name}_{L.DIAGNOSTIC_UNITS[name].replace(' ', '_')}"] = val
-        header = ",".join(cols)
-        data = np.column_stack(list(cols.values()))
-        with open(path, "w", encoding="utf-8") as fh:
-            fh.write(f"# pecfin {self.version}, formulation {self.formulation}, mode {self.mode}, "
-                     f"frequency {self.frequency} Hz, config {self.config.name}\n")
-            np.savetxt(fh, data, delimiter=",", header=header, comments="", fmt="%.10g")
+            for j, f in enumerate(L.SERVO_OUTPUT):
+                yield (f"{f.name}_{side}", None, self.servo[:, len(L.SERVO_OUTPUT) * i + j],
+                       f.unit, f"{f.doc}, part {side}")
+        energy = self.energy or {}
+        for f in L.ENERGY_STATE:
+            if f.name in energy:
+                yield f.name, None, energy[f.name], f.unit, f.doc
+        for f in L.DIAGNOSTIC_FIELDS:
+            yield f.name, None, self.diagnostics[f.name], f.unit, f.doc
+
+    def metadata(self) -> dict:
+        """What the run was: pecfin's version, formulation, mode, frequency, solver, the
+        config's name and its TOML (strings and numbers only, as NetCDF attributes take)."""
+        return {"pecfin_version": self.version, "formulation": self.formulation,
+                "mode": self.mode, "frequency_hz": float(self.frequency),
+                "config_name": self.config.name, "solver": self.solver,
+                "wall_s": float(self.wall_s), "n_steps": int(self.n_steps),
+                "n_rhs": int(self.n_rhs), "config_toml": self.config.to_toml()}
+
+    def to_xarray(self):
+        """The run as an :class:`xarray.Dataset`: coordinate ``t`` [s]; the body state
+        (``X`` ... ``r``), per part the segment angles and rates (``theta_left`` on the
+        dimension ``left_segment``, ...), the servo angles and rates, the energy integrals and
+        the diagnostics, each with ``units`` and ``long_name``; the run's :meth:`metadata` in
+        the attributes. ``ds.to_netcdf(path)`` saves it."""
+        import xarray as xr
+        data = {}
+        coords = {"t": ("t", self.t, {"units": "s", "long_name": "time"})}
+        for name, part, values, unit, doc in self._series():
+            attrs = {"units": unit, "long_name": doc}
+            if part is None:
+                data[name] = (("t",), values, attrs)
+            else:
+                dim = f"{part}_segment"
+                coords.setdefault(dim, (dim, np.arange(1, values.shape[1] + 1),
+                                        {"long_name": f"segment of part {part}, from the root"}))
+                data[name] = (("t", dim), values, attrs)
+        return xr.Dataset(data, coords=coords, attrs=self.metadata())
+
+    def columns(self) -> dict:
+        """The flat table of :meth:`to_dataframe` and :meth:`to_csv`: column name ->
+        {"unit", "long_name"}. Names carry their unit (``X_m``, ``theta_left_1_rad``,
+        ``fin_fx_N``)."""
+        return {name: {"unit": unit, "long_name": doc}
+                for name, _, _, unit, doc in self._flat()}
+
+    def _flat(self):
+        yield "t_s", None, self.t, "s", "time"
+        for name, part, values, unit, doc in self._series():
+            if part is None:
+                yield _column(name, unit), None, values, unit, doc
+            else:
+                for j, col in enumerate(values.T):
+                    yield (_column(f"{name}_{j + 1}", unit), None, col, unit,
+                           f"{doc}, segment {j + 1}")
+
+    def to_dataframe(self):
+        """The run as a :class:`pandas.DataFrame`, one row per output time, indexed by
+        ``t_s``; the columns of :meth:`columns` (units in ``df.attrs["units"]``, the run's
+        :meth:`metadata` in ``df.attrs["metadata"]``)."""
+        import pandas as pd
+        cols = list(self._flat())
+        df = pd.DataFrame({name: values for name, _, values, _, _ in cols[1:]},
+                          index=pd.Index(self.t, name="t_s"))
+        df.attrs["units"] = {name: unit for name, _, _, unit, _ in cols}
+        df.attrs["metadata"] = self.metadata()
+        return df
+
+    def to_csv(self, path) -> str:
+        """Write the time series as CSV (``pandas.read_csv(path)`` reads it as it is: one
+        header line of the :meth:`columns`, then one row per output time, full precision)
+        and its metadata as JSON next to it (same name, suffix ``.json``: the run's
+        :meth:`metadata`, and each column's unit and meaning). Returns the JSON's path.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The CSV file to write.
+        """
+        import json
+        import os
+        path = os.fspath(path)
+        self.to_dataframe().to_csv(path, index=True)
+        side = sidecar_path(path)
+        with open(side, "w", encoding="utf-8") as fh:
+            json.dump({**self.metadata(), "csv": os.path.basename(path),
+                       "columns": self.columns()}, fh, indent=1)
+        return side
+
+    # drawing (the app layer's; see _VIEWERS) --------------------------------------------------
+    def animate(self, path=None, **options):
+        """The top view of the run as an animation (:func:`pecfin.app.animate.animate`):
+        written to ``path`` (``.mp4`` with ffmpeg, else ``.gif``; ``.html``; ``.png`` one
+        frame) or, without a path, returned as an object that notebooks display.
+
+        Parameters
+        ----------
+        path : str or os.PathLike, optional
+            Where to write it.
+        **options
+            ``fps``, ``speed``, ``start``, ``end``, ... of :func:`pecfin.app.animate.animate`.
+        """
+        return _viewer("animate")(self, path, **options)
+
+    def plot(self, kind: str = "run", path=None, **options):
+        """A figure of the run (a :class:`matplotlib.figure.Figure`; the backend is left as
+        it is): ``kind="run"`` trajectory, speed, fin angles and bending
+        (:func:`pecfin.app.plotting.plot_run`), ``"fin_shapes"`` the fin's shape through one
+        stroke (:func:`pecfin.app.plotting.plot_fin_shapes`).
+
+        Parameters
+        ----------
+        kind : str
+            "run" or "fin_shapes".
+        path : str or os.PathLike, optional
+            Also save the figure there.
+        **options
+            Passed to the plotting function.
+        """
+        return _viewer(f"plot_{kind}")(self, path, **options)
+
+
+#: Drawing a result is the app layer's business, which this layer may not import. The package
+#: root (pecfin/__init__.py), which composes the layers, registers the app's functions here by
+#: name ("animate", "plot_run", "plot_fin_shapes"); docs/architecture.md, "Results that draw
+#: themselves".
+_VIEWERS: dict = {}
+
+
+def register_viewer(name: str, function) -> None:
+    """Make ``function(result, path, **options)`` what ``SimulationResult.animate`` (name
+    "animate") or ``SimulationResult.plot(kind)`` (name "plot_<kind>") call.
+
+    Parameters
+    ----------
+    name : str
+        "animate" or "plot_<kind>".
+    function : callable
+        ``function(result, path=None, **options)``.
+    """
+    _VIEWERS[name] = function
+
+
+def _viewer(name: str):
+    if name not in _VIEWERS:
+        kinds = sorted(k[5:] for k in _VIEWERS if k.startswith("plot_"))
+        raise ValueError(f"no viewer {name!r}; registered: animate, plot kinds "
+                         f"{', '.join(kinds) or 'none'}")
+    return _VIEWERS[name]
+
+
+def _column(name: str, unit: str) -> str:
+    """A column name with its unit: 'X' 'm' -> 'X_m', 'u' 'm/s' -> 'u_m_s', unitless as is."""
+    suffix = re.sub(r"[^0-9A-Za-z]+", "_", unit).strip("_")
+    return f"{name}_{suffix}" if suffix else name
+
+
+def sidecar_path(csv_path) -> str:
+    """The metadata JSON written next to a time-series CSV: same name, suffix ``.json``."""
+    import os
+    root, ext = os.path.splitext(os.fspath(csv_path))
+    return (root if ext.lower() == ".csv" else os.fspath(csv_path)) + ".json"
 
 
 def concatenate(first: SimulationResult, second: SimulationResult) -> SimulationResult:

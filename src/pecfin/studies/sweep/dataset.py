@@ -84,7 +84,7 @@ def build_dataset(plan: Plan, records: dict, attrs: dict):
 
 def dataset_attrs(plan: Plan, command: str, resumed: int) -> dict:
     """The attributes of a sweep Dataset: provenance, base config, definition and hash."""
-    from pecfin import __version__
+    from pecfin._version import __version__
     return {"title": "pecfin sweep", "pecfin_version": __version__,
             "base_config": plan.config.to_toml(), "base_config_name": plan.config.name,
             "sweep_mode": plan.mode, "formulation": plan.formulation,

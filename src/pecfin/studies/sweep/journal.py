@@ -109,7 +109,7 @@ class Journal:
         appeared there meanwhile. The file appears at once, whole and locked: it is written
         and locked under a temporary name, then hard-linked to ``path`` (which fails if
         ``path`` exists), so two sweeps starting together cannot both take it."""
-        from pecfin import __version__
+        from pecfin._version import __version__
         header = {"pecfin_sweep_journal": JOURNAL_FORMAT, "pid": os.getpid(), "hash": plan.hash,
                   "pecfin_version": __version__, "created": now(), "command": command,
                   "points": plan.n, "definition": plan.definition}

@@ -224,7 +224,7 @@ def _existing(plan, out: Path, resume: bool, overwrite: bool, csv: bool):
 def _notes(journal, header) -> None:
     """Tell about a journal of another pecfin version and about damaged journal lines."""
     if header and header.get("pecfin_version"):
-        from pecfin import __version__
+        from pecfin._version import __version__
         if header["pecfin_version"] != __version__:
             print(f"pecfin sweep: note: the journal was started by pecfin "
                   f"{header['pecfin_version']}, this is {__version__}; the results mix both",

@@ -1,0 +1,2 @@
+def animate(result, path=None, **o):
+    pass

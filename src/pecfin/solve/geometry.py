@@ -1,0 +1,159 @@
+"""Where the robot is: the hull outline, every segment's pivots and tip, the servo arms.
+
+Pure numbers for drawing and for measuring shapes (the app layer draws them; a renderer of a
+controller's environment reads them). One state or many at once: every function takes
+arrays whose leading axes are time. The segment directions come from the dynamics' own
+kernel, :func:`pecfin.physics.chain.segment_frame` (docs/model.md D3), and the pivots from
+docs/model.md §1: A_1 is the mount, A_{i+1} = A_i + l s_i.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from pecfin.physics import layout as L
+from pecfin.physics.chain import segment_frame
+from pecfin.physics.layout import PART, part_offsets
+
+#: the compiled kernel's Python source, which is elementwise and so takes arrays
+_frame = getattr(segment_frame, "py_func", segment_frame)
+
+
+def _block(model, part) -> int:
+    """Offset in ``model.p`` of a part's block (by name or index)."""
+    return part_offsets(model.p)[model.layout.index(part)]
+
+
+def span_axis(model, part, theta):
+    """Span unit vector e1 (body axes) of a part at angle(s) ``theta`` [rad], D3.
+
+    Parameters
+    ----------
+    model : Model
+    part : str or int
+        The part's name ('left', 'right', an appendage) or index.
+    theta : float or ndarray
+        Angles [rad] from the mount's direction, in the part's sense.
+
+    Returns
+    -------
+    (ex, ey) : arrays shaped like ``theta``.
+    """
+    a = _block(model, part)
+    theta = np.asarray(theta, dtype=float)
+    e1x, e1y, _, _ = _frame(np.sin(theta), np.cos(theta), model.p[a + PART.mount_cos],
+                            model.p[a + PART.mount_sin], model.p[a + PART.sigma])
+    return e1x, e1y
+
+
+def chain_points(model, state, part) -> np.ndarray:
+    """The root, the pivots and the tip of one part, in body axes [m], from C.
+
+    Parameters
+    ----------
+    model : Model
+    state : ndarray, shape (..., n_state)
+        One state or a time series of them (laid out by ``model.layout``).
+    part : str or int
+        The part's name or index.
+
+    Returns
+    -------
+    ndarray, shape (..., n + 1, 2): A_1 (the mount), A_2, ..., A_n, the tip.
+    """
+    a = _block(model, part)
+    state = np.asarray(state, dtype=float)
+    theta = state[..., model.layout.angles(part)]
+    e1x, e1y = span_axis(model, part, theta)
+    l = model.p[a + PART.seg_len]
+    pts = np.zeros(theta.shape[:-1] + (theta.shape[-1] + 1, 2))
+    pts[..., 0] = model.p[a + PART.mount_x]
+    pts[..., 1] = model.p[a + PART.mount_y]
+    pts[..., 1:, 0] += l * np.cumsum(e1x, axis=-1)
+    pts[..., 1:, 1] += l * np.cumsum(e1y, axis=-1)
+    return pts
+
+
+def mount(model, part) -> tuple[float, float]:
+    """A part's root (joint 1) in body axes [m]."""
+    a = _block(model, part)
+    return float(model.p[a + PART.mount_x]), float(model.p[a + PART.mount_y])
+
+
+def span_length(model, part) -> float:
+    """A part's span n l [m]."""
+    a = _block(model, part)
+    return float(model.p[a + PART.seg_len] * model.p[a + PART.n])
+
+
+def hull_outline(config, points: int = 73) -> np.ndarray:
+    """The hull seen from above, for drawing: an ellipse of the body's length and width
+    centred on C [m], body axes, closed (first point repeated).
+
+    Parameters
+    ----------
+    config : Config
+    points : int
+        Points on the outline.
+
+    Returns
+    -------
+    ndarray, shape (points, 2).
+    """
+    s = np.linspace(0.0, 2.0 * np.pi, points)
+    return np.column_stack([0.5 * config.body.length * np.cos(s),
+                            0.5 * config.body.width * np.sin(s)])
+
+
+def to_world(points, X, Y, psi) -> np.ndarray:
+    """Body-axes points [m] to the inertial frame, at position (X, Y) [m] and heading psi
+    [rad] (docs/model.md §1); X, Y, psi broadcast against the points' leading axes.
+
+    Parameters
+    ----------
+    points : ndarray, shape (..., 2)
+    X, Y, psi : float or ndarray, shape of the points' leading axes (without the last two)
+
+    Returns
+    -------
+    ndarray, shape of ``points``.
+    """
+    points = np.asarray(points, dtype=float)
+    X, Y, psi = (np.asarray(v, dtype=float)[..., None] for v in (X, Y, psi))
+    c, s = np.cos(psi), np.sin(psi)
+    x, y = points[..., 0], points[..., 1]
+    return np.stack([X + c * x - s * y, Y + s * x + c * y], axis=-1)
+
+
+def body_pose(state):
+    """(X, Y, psi) of one state or a time series of states."""
+    state = np.asarray(state, dtype=float)
+    return state[..., L.X], state[..., L.Y], state[..., L.PSI]
+
+
+def bending(model, state, servo, part) -> np.ndarray:
+    """Deflection of a part from its servo arm [m]: each point of :func:`chain_points` in the
+    arm's axes (s along the arm, w across it, positive in the theta sense), i.e. the fin's
+    shape relative to a rigid fin at the servo angle.
+
+    Parameters
+    ----------
+    model : Model
+    state : ndarray, shape (..., n_state)
+    servo : ndarray, shape (..., 2 n_parts)
+        Servo angles and rates (:meth:`Model.servo`, ``SimulationResult.servo``).
+    part : str or int
+
+    Returns
+    -------
+    ndarray, shape (..., n + 1, 2): (s, w) of the root, the pivots and the tip.
+    """
+    i = model.layout.index(part)
+    a = _block(model, part)
+    th0 = np.asarray(servo, dtype=float)[..., 2 * i]
+    ax_, ay_ = span_axis(model, part, th0)
+    sigma = model.p[a + PART.sigma]
+    rel = chain_points(model, state, part) - np.array(mount(model, part))
+    ax_, ay_ = ax_[..., None], ay_[..., None]
+    s = rel[..., 0] * ax_ + rel[..., 1] * ay_
+    w = sigma * (rel[..., 1] * ax_ - rel[..., 0] * ay_)     # sigma (z x e1) . r: +theta sense
+    return np.stack([s, w], axis=-1)
