@@ -56,7 +56,8 @@ def _parser():
     s.add_argument("--formulation", choices=FORMULATIONS, default=None)
     s.add_argument("--profile", default=None, metavar="CSV",
                    help="sampled servo angles: columns time_s, left_deg, right_deg")
-    s.add_argument("--out", default=None, metavar="DIR", help="write timeseries.csv and run.png")
+    s.add_argument("--out", default=None, metavar="DIR",
+                   help="write timeseries.csv (metadata in timeseries.json) and run.png")
     s.add_argument("--json", action="store_true", help="print one JSON object")
 
     sub.add_parser("presets", help="list the shipped presets")
@@ -99,7 +100,8 @@ def _simulate(args) -> int:
         for note in m["notes"]:
             print(f"  note: {note}")
         if args.out:
-            print(f"  wrote {args.out}/timeseries.csv and {args.out}/run.png")
+            print(f"  wrote {args.out}/timeseries.csv, {args.out}/timeseries.json and "
+                  f"{args.out}/run.png")
     return 0
 
 

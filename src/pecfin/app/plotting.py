@@ -1,9 +1,10 @@
-"""Figures (matplotlib, Agg): one run, a fit against its data, and Figs. 6-8 of ``pecfin
-reproduce``. They only draw what the studies computed."""
+"""Figures: one run, a fin's shapes through a stroke, a fit against its data, and Figs. 6-8 of
+``pecfin reproduce``. They only draw what the studies computed, return
+:class:`matplotlib.figure.Figure` objects (saved too when given a path) and never touch
+pyplot or the user's backend."""
 from __future__ import annotations
 
 import os
-import sys
 
 import numpy as np
 
@@ -23,45 +24,165 @@ LABEL = {"coupled": "model, coupled formulation (docs/model.md D7)",
          "paper": "model, paper formulation (docs/model.md D8)"}
 
 
-def _pyplot(keep_backend=False):
-    """pyplot on the Agg backend (``keep_backend``: unless pyplot is already in use)."""
-    import matplotlib
-    if not keep_backend or "matplotlib.pyplot" not in sys.modules:
-        matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    return plt
+def _figure(**kwargs):
+    """A :class:`matplotlib.figure.Figure` with its own Agg canvas: no pyplot, and the user's
+    backend left as it is (in Jupyter too)."""
+    from pecfin.app.animate import agg_figure
+    return agg_figure(**kwargs)
 
 
-def plot_run(result, path) -> None:
-    """Three panels: the path of C [m], the speed |(u, v)| [m/s], the fin angles [deg]."""
-    plt = _pyplot()
-    fig, ax = plt.subplots(1, 3, figsize=(13, 4), constrained_layout=True)
+def _save(fig, path, dpi=120):
+    if path is not None:
+        fig.savefig(path, dpi=dpi)
+    return fig
+
+
+def plot_run(result, path=None):
+    """Four panels: the path of C [m], the speed |(u, v)| [m/s], the segment angles [deg] and
+    the bending, each fin's tip angle minus its servo angle [deg], over the last cycles.
+
+    Parameters
+    ----------
+    result : SimulationResult
+    path : str or os.PathLike, optional
+        Also save the figure there (PNG).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig = _figure(figsize=(12, 7.5), layout="constrained")
+    ax = fig.subplots(2, 2).ravel()
     ax[0].plot(result.X, result.Y, lw=1)
     ax[0].set_aspect("equal", adjustable="datalim")
     ax[0].set(xlabel="X [m]", ylabel="Y [m]", title="trajectory of C")
     ax[1].plot(result.t, np.hypot(result.u, result.v), lw=1)
     ax[1].set(xlabel="t [s]", ylabel="speed [m/s]", title="body speed")
-    for side, style in (("left", "-"), ("right", "--")):
+    span = min(result.t[-1] - result.t[0], 3 * result.cycle)
+    styles = {"left": "-", "right": "--"}
+    for k, side in enumerate(result.parts):
         th = np.degrees(result.fin_angles(side))
+        if not th.shape[1]:
+            continue
+        style = styles.get(side, ":")
+        colour = f"C{k}"
         for i in range(th.shape[1]):
-            ax[2].plot(result.t, th[:, i], style, lw=0.8, label=f"{side} {i + 1}")
-    span = min(result.t[-1], 3 * result.cycle)
-    ax[2].set_xlim(result.t[-1] - span, result.t[-1])
+            ax[2].plot(result.t, th[:, i], style, color=colour, lw=0.8,
+                       alpha=0.4 + 0.6 * (i + 1) / th.shape[1], label=f"{side} {i + 1}")
+        servo = np.degrees(result.servo[:, 2 * k])
+        ax[3].plot(result.t, th[:, -1] - servo, style, color=colour, lw=1,
+                   label=f"{side}: tip - servo")
+        ax[3].plot(result.t, th[:, 0] - servo, style, color=colour, lw=0.6, alpha=0.5,
+                   label=f"{side}: root segment - servo")
+    for a in ax[2:]:
+        a.set_xlim(result.t[-1] - span, result.t[-1])
+        if result.parts:
+            a.legend(fontsize=7, ncol=2)
     ax[2].set(xlabel="t [s]", ylabel="segment angle [deg]", title="fin angles (last cycles)")
-    if result.model.fins:
-        ax[2].legend(fontsize=7, ncol=2)
+    ax[3].axhline(0.0, color="0.5", lw=0.5)
+    ax[3].set(xlabel="t [s]", ylabel="angle relative to the servo arm [deg]",
+              title="bending: segment angle minus servo angle")
     fig.suptitle(f"pecfin {result.version}: {result.mode}, {result.frequency:g} Hz, "
                  f"{result.formulation}")
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    return _save(fig, path)
 
 
-def plot_fit(result, path) -> None:
-    """PNG of a :class:`~pecfin.studies.fit.FitResult`: data (+- std) versus the model at the
-    start and at the estimate, one panel per measured quantity."""
-    plt = _pyplot(keep_backend=True)
+def plot_fin_shapes(result, path=None, *, part=None, snapshots: int = 12, cycle: float = None):
+    """The shape of one fin through its last whole stroke cycle: snapshots in the body frame
+    around its root (left), and the same shapes in the servo arm's axes (right: the
+    deflection from a rigid fin at the servo angle, which the left panel's scale hides).
+
+    Parameters
+    ----------
+    result : SimulationResult
+    path : str or os.PathLike, optional
+        Also save the figure there (PNG).
+    part : str, optional
+        Which part (default: the one whose servo moves most).
+    snapshots : int
+        Shapes drawn, evenly spaced over the cycle.
+    cycle : float, optional
+        Length of the cycle shown [s] (default: the stroke cycle T_c).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from pecfin.solve import geometry
+    from pecfin.errors import ConfigError
+    if not result.parts:
+        raise ConfigError("part", part, "a robot with at least one fin or appendage")
+    if part is None:
+        moves = [np.ptp(result.servo[:, 2 * i]) for i in range(len(result.parts))]
+        part = result.parts[int(np.argmax(moves))]
+    if part not in result.parts:
+        raise ConfigError("part", part, f"one of {', '.join(result.parts)}")
+    if not (isinstance(snapshots, (int, np.integer)) and 2 <= snapshots <= 200):
+        raise ConfigError("snapshots", snapshots, "a whole number from 2 to 200")
+    k = result.parts.index(part)
+    T = float(result.cycle if cycle is None else cycle)
+    t1 = float(result.t[-1])
+    t0 = max(float(result.t[0]), t1 - T)
+    times = np.linspace(t0, t1, snapshots, endpoint=False)
+    state = np.column_stack([np.interp(times, result.t, c) for c in result.state.T])
+    servo = np.column_stack([np.interp(times, result.t, c) for c in result.servo.T])
+    pts = geometry.chain_points(result.model, state, part)            # (snapshots, n+1, 2)
+    sw = geometry.bending(result.model, state, servo, part)
+    root = np.array(geometry.mount(result.model, part))
+    span = geometry.span_length(result.model, part)
+    from matplotlib import colormaps
+    cmap = colormaps["viridis"]
+    fig = _figure(figsize=(11, 4.8), layout="constrained")
+    ax = fig.subplots(1, 2)
+    phase = (times - t0) / T
+    for j in range(snapshots):            # body axes drawn with y to the left, x up
+        c = cmap(phase[j])
+        rigid = root + span * np.outer([0.0, 1.0], geometry.span_axis(result.model, part,
+                                                                       servo[j, 2 * k]))
+        ax[0].plot(rigid[:, 1], rigid[:, 0], ":", color=c, lw=0.8)
+        ax[0].plot(pts[j, :, 1], pts[j, :, 0], "-o", color=c, lw=1.5, ms=3)
+        ax[1].plot(sw[j, :, 0] * 1000.0, sw[j, :, 1] * 1000.0, "-o", color=c, lw=1.5, ms=3)
+    hull = geometry.hull_outline(result.config)
+    ax[0].fill(hull[:, 1], hull[:, 0], facecolor="0.9", edgecolor="0.4", lw=0.8, zorder=0)
+    ax[0].set_xlim(root[1] + 1.25 * span, root[1] - 1.25 * span)
+    ax[0].set_ylim(root[0] - 1.25 * span, root[0] + 1.25 * span)
+    ax[0].set_aspect("equal", adjustable="box")
+    ax[0].set(xlabel="y [m] (body axes; port on the left)", ylabel="x [m] (forward)",
+              title=f"fin '{part}' in the body frame (dotted: rigid fin at the servo angle)")
+    ax[1].axhline(0.0, color="0.5", lw=0.5)
+    ax[1].set(xlabel="distance along the servo arm [mm]",
+              ylabel="deflection from the servo arm [mm] (+: tip aft)",
+              title="the same shapes relative to the servo arm")
+    sm = _scalar_mappable(cmap)
+    fig.colorbar(sm, ax=ax, label=f"phase in the cycle from t = {t0:.3g} s (T = {T:.3g} s)")
+    fig.suptitle(f"pecfin {result.version}: {result.mode}, {result.frequency:g} Hz, "
+                 f"{result.formulation}: fin shapes through one stroke cycle")
+    return _save(fig, path)
+
+
+def _scalar_mappable(cmap):
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import Normalize
+    return ScalarMappable(norm=Normalize(0.0, 1.0), cmap=cmap)
+
+
+def plot_fit(result, path=None):
+    """A :class:`~pecfin.studies.fit.FitResult`'s data (+- std) versus the model at the
+    start and at the estimate, one panel per measured quantity.
+
+    Parameters
+    ----------
+    result : FitResult
+    path : str or os.PathLike, optional
+        Also save the figure there (PNG).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
     qs = [q for q in QUANTITIES if any(r.quantity == q for r in result.data)]
-    fig, axes = plt.subplots(1, len(qs), figsize=(4.6 * len(qs), 3.8), squeeze=False)
+    fig = _figure(figsize=(4.6 * len(qs), 3.8))
+    axes = fig.subplots(1, len(qs), squeeze=False)
     colours = {mode: f"C{i}" for i, mode in enumerate(MODE_NAMES)}
     for ax, q in zip(axes[0], qs):
         for mode in MODE_NAMES:
@@ -85,19 +206,26 @@ def plot_fit(result, path) -> None:
     est = ", ".join(f"{short(k)} = {v:.4g}" for k, v in result.estimates.items())
     fig.suptitle(f"pecfin fit: {est}", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    return _save(fig, path)
 
 
-def plot_figures(res, out_dir) -> dict:
+def reproduce_figures(res) -> dict:
     """Figs. 6-8 of a :class:`~pecfin.studies.reproduce.ReproduceResult`: each formulation
-    on the same axes against frequency, measured points (if any) with error bars. Returns
-    quantity -> path."""
-    plt = _pyplot()
-    paths = {}
+    on the same axes against frequency, measured points (if any) with error bars.
+
+    Parameters
+    ----------
+    res : ReproduceResult
+
+    Returns
+    -------
+    dict: quantity -> matplotlib.figure.Figure (keys of :data:`FIGURES`).
+    """
+    figs = {}
     L = res.config.body.length
     for q, (fname, mode, ylabel, scale, title) in FIGURES.items():
-        fig, ax = plt.subplots(figsize=(6.4, 4.4), constrained_layout=True)
+        fig = _figure(figsize=(6.4, 4.4), layout="constrained")
+        ax = fig.subplots()
         for form in res.formulations:
             pts = sorted((r["frequency_hz"], r[q]) for r in res.rows
                          if r["formulation"] == form and r["mode"] == mode)
@@ -122,8 +250,24 @@ def plot_figures(res, out_dir) -> dict:
                title=f"{title}\nconfig '{res.config.name}'")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-        path = os.path.join(out_dir, fname)
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        paths[q] = path
+        figs[q] = fig
+    return figs
+
+
+def plot_figures(res, out_dir) -> dict:
+    """Write :func:`reproduce_figures` into ``out_dir`` under the names of :data:`FIGURES`.
+
+    Parameters
+    ----------
+    res : ReproduceResult
+    out_dir : str or os.PathLike
+
+    Returns
+    -------
+    dict: quantity -> path.
+    """
+    paths = {}
+    for q, fig in reproduce_figures(res).items():
+        paths[q] = os.path.join(out_dir, FIGURES[q][0])
+        _save(fig, paths[q])
     return paths
