@@ -123,7 +123,7 @@ class SimulationResult:
         if frame == "body":
             return pts
         if frame == "world":
-            return geometry.to_world(pts, self.X[:, None], self.Y[:, None], self.psi[:, None])
+            return geometry.to_world(pts, self.X, self.Y, self.psi)
         raise ValueError(f"frame {frame!r}: 'body' or 'world'")
 
     # the time series in the ecosystem's shapes ------------------------------------------------
@@ -149,13 +149,15 @@ class SimulationResult:
             yield f.name, None, self.diagnostics[f.name], f.unit, f.doc
 
     def metadata(self) -> dict:
-        """What the run was: pecfin's version, formulation, mode, frequency, solver, the
-        config's name and its TOML (strings and numbers only, as NetCDF attributes take)."""
+        """What the run was: pecfin's version, formulation, experiment mode ("mode" is a
+        reserved name in NetCDF files written by scipy), frequency, solver, the
+        config's name and its values as TOML (strings and numbers only, as NetCDF attributes
+        take; :func:`pecfin.loads_config` reads the TOML back)."""
         return {"pecfin_version": self.version, "formulation": self.formulation,
-                "mode": self.mode, "frequency_hz": float(self.frequency),
+                "experiment_mode": self.mode, "frequency_hz": float(self.frequency),
                 "config_name": self.config.name, "solver": self.solver,
                 "wall_s": float(self.wall_s), "n_steps": int(self.n_steps),
-                "n_rhs": int(self.n_rhs), "config_toml": self.config.to_toml()}
+                "n_rhs": int(self.n_rhs), "config_toml": self.config.to_toml(comments=False)}
 
     def to_xarray(self):
         """The run as an :class:`xarray.Dataset`: coordinate ``t`` [s]; the body state
