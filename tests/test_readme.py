@@ -450,6 +450,12 @@ OUTPUTS = {
     "map.csv": "--out map.nc --csv",
     "frequency.nc": 'out="frequency.nc"',
     "stiffness_map_quick.png": "--quick for a 3 x 3 grid",
+    "docs/img/turn_left.gif": "--out docs/img/turn_left.gif",
+    "docs/img/fin_shapes.png": 'res.plot("fin_shapes", "docs/img/fin_shapes.png")',
+    "run.png": 'res.plot("run", "run.png")',
+    "forward.gif": 'anim.save("forward.gif")',
+    "timeseries.csv": 'res.to_csv("timeseries.csv")',
+    "timeseries.json": "metadata in timeseries.json",
 }
 
 
