@@ -57,7 +57,8 @@ def test_chain_points_are_the_chain(turn):
             n = pts.shape[0] - 1
             m_seg = model.p[geometry._block(model, part) + geometry.PART.m_seg]
             mid = 0.5 * (pts[1:] + pts[:-1])
-            cx, cy, mass = cx + m_seg * mid[:, 0].sum(), cy + m_seg * mid[:, 1].sum(), mass + n * m_seg
+            cx, cy = cx + m_seg * mid[:, 0].sum(), cy + m_seg * mid[:, 1].sum()
+            mass += n * m_seg
         world = geometry.to_world(np.array([[cx / mass, cy / mass]]), turn.X[i], turn.Y[i],
                                   turn.psi[i])[0]
         assert np.allclose(world, center_of_mass(turn.state[i], model.p), rtol=0, atol=1e-15)
@@ -270,3 +271,11 @@ def test_no_module_sets_a_backend():
     hits = [str(p.relative_to(ROOT)) for p in (ROOT / "src").rglob("*.py")
             if "matplotlib.use(" in p.read_text() or "import matplotlib.pyplot" in p.read_text()]
     assert not hits, hits
+
+
+def test_layers_below_the_app_reach_the_renderer_through_the_seam(run):
+    from pecfin.solve.result import viewer
+    r = viewer("renderer")(run.model, width=64, height=48, trail=0)
+    assert isinstance(r, A.Renderer) and r.render(run.state[-1], run.t[-1]).shape == (48, 64, 3)
+    with pytest.raises(ValueError, match="registered: animate"):
+        viewer("nonsense")

@@ -35,7 +35,8 @@ def test_xarray_has_every_series_with_the_layouts_units(res):
         assert omega.attrs["units"] == L.CHAIN_STATE[1].unit
         assert np.array_equal(theta, res.fin_angles(part))
         assert np.array_equal(omega, res.fin_rates(part))
-        assert list(ds[f"{part}_segment"].values) == list(range(1, res.fin_angles(part).shape[1] + 1))
+        n = res.fin_angles(part).shape[1]
+        assert list(ds[f"{part}_segment"].values) == list(range(1, n + 1))
     assert ds.sizes["tail_segment"] == 4
     for i, part in enumerate(res.parts):
         assert np.array_equal(ds[f"theta0_{part}"], res.servo[:, 2 * i])

@@ -40,7 +40,13 @@ def _plot_fin_shapes(result, path=None, **options):
     return plotting.plot_fin_shapes(result, path, **options)
 
 
+def _renderer(model, **options):
+    from pecfin.app import animate
+    return animate.Renderer(model, **options)
+
+
 _register_viewer("animate", _animate)
+_register_viewer("renderer", _renderer)
 _register_viewer("plot_run", _plot_run)
 _register_viewer("plot_fin_shapes", _plot_fin_shapes)
 

@@ -262,33 +262,43 @@ class SimulationResult:
         return _viewer(f"plot_{kind}")(self, path, **options)
 
 
-#: Drawing a result is the app layer's business, which this layer may not import. The package
-#: root (pecfin/__init__.py), which composes the layers, registers the app's functions here by
-#: name ("animate", "plot_run", "plot_fin_shapes"); docs/architecture.md, "Results that draw
-#: themselves".
+#: Drawing is the app layer's business, which this layer may not import. The package root
+#: (pecfin/__init__.py), which composes the layers, registers the app's functions here by name:
+#: "animate", "plot_run", "plot_fin_shapes" (called as ``function(result, path, **options)``)
+#: and "renderer" (``function(model, **options)``: an object whose ``render(state, t, servo)``
+#: returns an RGB array); docs/architecture.md, "Results that draw themselves".
 _VIEWERS: dict = {}
 
 
 def register_viewer(name: str, function) -> None:
-    """Make ``function(result, path, **options)`` what ``SimulationResult.animate`` (name
-    "animate") or ``SimulationResult.plot(kind)`` (name "plot_<kind>") call.
+    """Register a drawing function under ``name`` (see :data:`_VIEWERS` for the names the
+    package uses; registering again replaces it).
 
     Parameters
     ----------
     name : str
-        "animate" or "plot_<kind>".
+        "animate", "plot_<kind>" (:meth:`SimulationResult.plot`), "renderer", or a new name.
     function : callable
-        ``function(result, path=None, **options)``.
+        What :func:`viewer` returns for that name.
     """
     _VIEWERS[name] = function
 
 
-def _viewer(name: str):
+def viewer(name: str):
+    """The drawing function registered under ``name``, for layers that may not import the app
+    (an environment's ``render`` takes ``viewer("renderer")(model, width=..., height=...)``).
+
+    Parameters
+    ----------
+    name : str
+        A registered name.
+    """
     if name not in _VIEWERS:
-        kinds = sorted(k[5:] for k in _VIEWERS if k.startswith("plot_"))
-        raise ValueError(f"no viewer {name!r}; registered: animate, plot kinds "
-                         f"{', '.join(kinds) or 'none'}")
+        raise ValueError(f"no viewer {name!r}; registered: {', '.join(sorted(_VIEWERS)) or 'none'}")
     return _VIEWERS[name]
+
+
+_viewer = viewer
 
 
 def _column(name: str, unit: str) -> str:
