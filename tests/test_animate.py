@@ -15,6 +15,7 @@ import pecfin
 from pecfin.app import animate as A
 from pecfin.app.cli import main
 from pecfin.errors import ConfigError
+from pecfin.physics.layout import PART, part_offsets
 from pecfin.physics.reference import center_of_mass
 from pecfin.solve import geometry
 
@@ -55,7 +56,7 @@ def test_chain_points_are_the_chain(turn):
         for part in turn.parts:
             pts = geometry.chain_points(model, turn.state[i], part)
             n = pts.shape[0] - 1
-            m_seg = model.p[geometry._block(model, part) + geometry.PART.m_seg]
+            m_seg = model.p[part_offsets(model.p)[model.layout.index(part)] + PART.m_seg]
             mid = 0.5 * (pts[1:] + pts[:-1])
             cx, cy = cx + m_seg * mid[:, 0].sum(), cy + m_seg * mid[:, 1].sum()
             mass += n * m_seg

@@ -405,14 +405,17 @@ class Animation:
         for _ in range(3):                  # constrained layout settles over a few draws
             self.fig.canvas.draw()
         background = np.asarray(self.fig.canvas.buffer_rgba()).copy()
-        self.fig.set_layout_engine("none")           # keep the positions found
+        import matplotlib
+        with matplotlib.rc_context({"figure.autolayout": False,
+                                    "figure.constrained_layout.use": False}):
+            self.fig.set_layout_engine(None)  # keep the positions found, no layout pass
         for ax in self.fig.axes:
             ax.set_axis_off()
         for a in self._static:
             a.set_visible(False)
         for a in dynamic:
             a.set_visible(True)
-        self.fig.figimage(background, zorder=-1, origin="upper")
+        self.fig.add_artist(_Background(background))
 
     def __len__(self) -> int:
         return self.times.size
@@ -481,6 +484,32 @@ class Animation:
                                                     default_mode="loop")}[ext]()
         self._write(writer, path)
         return path
+
+
+def _background_artist():
+    from matplotlib.artist import Artist
+
+    class Background(Artist):
+        """A figure-sized RGBA image drawn as it is, pixel for pixel, under everything else
+        (no resampling: the renderer's ``draw_image``)."""
+
+        def __init__(self, rgba):
+            super().__init__()
+            self.rgba = np.ascontiguousarray(rgba[::-1])     # draw_image: rows bottom up
+            self.set_zorder(-10)
+
+        def draw(self, renderer):
+            if not self.get_visible():
+                return
+            gc = renderer.new_gc()
+            renderer.draw_image(gc, 0, 0, self.rgba)
+            gc.restore()
+
+    return Background
+
+
+def _Background(rgba):
+    return _background_artist()(rgba)
 
 
 def _interp(times, t, values) -> np.ndarray:
