@@ -39,7 +39,13 @@ FPS, DPI = 15, 80
 def agg_figure(**kwargs):
     """A :class:`matplotlib.figure.Figure` with an Agg canvas of its own: drawn and saved
     without pyplot, whatever the user's backend (matplotlib is imported here, on first use,
-    so that the command line starts fast)."""
+    so that the command line starts fast).
+
+    Parameters
+    ----------
+    **kwargs
+        :class:`~matplotlib.figure.Figure`'s (``figsize``, ``dpi``, ``layout``, ...).
+    """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     fig = Figure(**kwargs)
@@ -52,7 +58,12 @@ def _color(name: str, i: int) -> str:
 
 
 def reach(model) -> float:
-    """Radius [m] around C that holds the hull and every part at any angle."""
+    """Radius [m] around C that holds the hull and every part at any angle.
+
+    Parameters
+    ----------
+    model : Model
+    """
     cfg = model.config
     r = 0.5 * max(cfg.body.length, cfg.body.width)
     for name in model.parts:
@@ -167,14 +178,28 @@ class TopView:
         return changed
 
     def limits_body(self, margin: float = 0.08):
-        """Fixed limits of the body frame that hold the robot at any fin angle."""
+        """Fixed limits of the body frame that hold the robot at any fin angle.
+
+        Parameters
+        ----------
+        margin : float
+            Extra room, as a fraction of :func:`reach`.
+        """
         r = reach(self.model) * (1.0 + margin)
         self.ax.set_xlim(r, -r)                 # y to the left: port on the left, seen from above
         self.ax.set_ylim(-r, r)
 
     def limits_around(self, x, y, margin: float = 0.1):
         """World limits holding the points (x, y) [m] and the robot about any of them, as a
-        square (the axes keep the aspect ratio 1)."""
+        square (the axes keep the aspect ratio 1).
+
+        Parameters
+        ----------
+        x, y : float or ndarray
+            Positions of C [m].
+        margin : float
+            Extra room, as a fraction of :func:`reach`.
+        """
         r = reach(self.model) * (1.0 + margin)
         x, y = np.atleast_1d(x), np.atleast_1d(y)
         cx, cy = 0.5 * (np.min(x) + np.max(x)), 0.5 * (np.min(y) + np.max(y))
@@ -421,7 +446,13 @@ class Animation:
         return self.times.size
 
     def draw(self, i: int) -> list:
-        """Draw frame ``i``; returns the artists changed."""
+        """Draw frame ``i``; returns the artists changed.
+
+        Parameters
+        ----------
+        i : int
+            Frame number, 0 to ``len(self) - 1``.
+        """
         y, sv, t = self.states[i], self.servo[i], float(self.times[i])
         k = np.searchsorted(self.result.t, t, side="right")
         trail = np.vstack([np.column_stack([self.result.X[:k], self.result.Y[:k]]), y[:2]])
@@ -545,7 +576,12 @@ def animate(result, path=None, **options):
 # --- the command ---------------------------------------------------------------------------
 
 def add_cli_arguments(parser) -> None:
-    """Options of ``pecfin animate`` (``--preset``/``--config`` are the CLI's)."""
+    """Options of ``pecfin animate`` (``--preset``/``--config`` are the CLI's).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
     parser.add_argument("--mode", choices=MODE_NAMES, default=None)
     parser.add_argument("--frequency", type=float, default=None, metavar="HZ")
     parser.add_argument("--duration", type=float, default=None, metavar="S",
@@ -564,7 +600,15 @@ def add_cli_arguments(parser) -> None:
 
 
 def cli_main(args, config) -> int:
-    """Run ``pecfin animate``: simulate, then write the animation."""
+    """Run ``pecfin animate``: simulate, then write the animation; 0 on success.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed options of :func:`add_cli_arguments`.
+    config : Config
+        The robot (``--preset`` or ``--config``).
+    """
     from pecfin.solve.simulate import simulate
     res = simulate(config, mode=args.mode, frequency=args.frequency, duration=args.duration,
                    formulation=args.formulation)

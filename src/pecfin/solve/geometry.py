@@ -74,13 +74,27 @@ def chain_points(model, state, part) -> np.ndarray:
 
 
 def mount(model, part) -> tuple[float, float]:
-    """A part's root (joint 1) in body axes [m]."""
+    """A part's root (joint 1) in body axes [m].
+
+    Parameters
+    ----------
+    model : Model
+    part : str or int
+        The part's name or index.
+    """
     a = _block(model, part)
     return float(model.p[a + PART.mount_x]), float(model.p[a + PART.mount_y])
 
 
 def span_length(model, part) -> float:
-    """A part's span n l [m]."""
+    """A part's span n l [m].
+
+    Parameters
+    ----------
+    model : Model
+    part : str or int
+        The part's name or index.
+    """
     a = _block(model, part)
     return float(model.p[a + PART.seg_len] * model.p[a + PART.n])
 
@@ -125,7 +139,12 @@ def to_world(points, X, Y, psi) -> np.ndarray:
 
 
 def body_pose(state):
-    """(X, Y, psi) of one state or a time series of states."""
+    """(X, Y, psi) [m, m, rad] of one state or a time series of states.
+
+    Parameters
+    ----------
+    state : ndarray, shape (..., n_state)
+    """
     state = np.asarray(state, dtype=float)
     return state[..., L.X], state[..., L.Y], state[..., L.PSI]
 

@@ -116,9 +116,16 @@ class SimulationResult:
         return summary(self)
 
     def fin_points(self, side: str, frame: str = "body") -> np.ndarray:
-        """Root, pivots and tip of a part at every output time [m], shape (len(t), n + 1, 2):
-        in body axes from C (``frame="body"``) or in the inertial frame (``"world"``); see
-        :mod:`pecfin.solve.geometry`."""
+        """Root, pivots and tip of a part at every output time [m], shape (len(t), n + 1, 2).
+
+        Parameters
+        ----------
+        side : str
+            The part: 'left', 'right' or an appendage's name.
+        frame : str
+            "body": body axes from C; "world": the inertial frame
+            (:mod:`pecfin.solve.geometry`).
+        """
         pts = geometry.chain_points(self.model, self.state, side)
         if frame == "body":
             return pts
@@ -308,7 +315,12 @@ def _column(name: str, unit: str) -> str:
 
 
 def sidecar_path(csv_path) -> str:
-    """The metadata JSON written next to a time-series CSV: same name, suffix ``.json``."""
+    """The metadata JSON written next to a time-series CSV: same name, suffix ``.json``.
+
+    Parameters
+    ----------
+    csv_path : str or os.PathLike
+    """
     import os
     root, ext = os.path.splitext(os.fspath(csv_path))
     return (root if ext.lower() == ".csv" else os.fspath(csv_path)) + ".json"
