@@ -6,6 +6,7 @@ import os
 import subprocess
 import sys
 import textwrap
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -182,10 +183,19 @@ def test_animation_frame_times(run):
 def test_mp4_without_ffmpeg_writes_a_gif(run, tmp_path, monkeypatch):
     from matplotlib import animation as manim
     monkeypatch.setattr(manim.writers, "is_available", lambda name: False)
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)       # not installed
     with pytest.warns(UserWarning, match="ffmpeg"):
         out = run.animate(tmp_path / "a.mp4", fps=2, dpi=30)
     assert out.endswith("a.gif") and Path(out).is_file()
     assert A.default_out() == "animation.gif"
+
+
+def test_mp4(run, tmp_path):
+    if A.ffmpeg_path() is None:
+        pytest.skip("no ffmpeg: install it or imageio-ffmpeg (the test extra has it)")
+    out = run.animate(tmp_path / "a.mp4", fps=5, dpi=30)
+    assert out.endswith("a.mp4") and Path(out).read_bytes()[4:8] == b"ftyp"
+    assert A.default_out() == "animation.mp4"
 
 
 @pytest.mark.parametrize("options, field", [
@@ -280,3 +290,15 @@ def test_layers_below_the_app_reach_the_renderer_through_the_seam(run):
     assert isinstance(r, A.Renderer) and r.render(run.state[-1], run.t[-1]).shape == (48, 64, 3)
     with pytest.raises(ValueError, match="registered: animate"):
         viewer("nonsense")
+
+
+def test_a_robot_without_fins_draws(tmp_path):
+    cfg = pecfin.preset("aim2013").replace({"fins.present": False})
+    r = pecfin.simulate(cfg, duration=0.5, initial_velocity=(0.02, 0.0, 0.0))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        r.plot("run")
+        assert Path(r.animate(tmp_path / "a.gif", fps=4, dpi=30)).is_file()
+        assert A.Renderer(r.model, 40, 40)(r.state[-1], r.t[-1]).shape == (40, 40, 3)
+    with pytest.raises(ConfigError, match="at least one fin"):
+        r.plot("fin_shapes")

@@ -3,7 +3,8 @@
 ``pecfin animate`` and ``SimulationResult.animate()`` (registered by the package root,
 docs/architecture.md) draw, frame by frame, the hull, every segment of every fin as it
 bends, each servo arm with a dotted line where a rigid fin at the servo angle would be, the
-trajectory trail, the time and the speed, and write MP4 (when ffmpeg is installed), GIF
+trajectory trail, the time and the speed, and write MP4 (when ffmpeg is installed, or the
+``imageio-ffmpeg`` package: ``pip install "pecfin[video]"``), GIF
 (Pillow, always) or an HTML/JS player for notebooks. :class:`TopView` draws one frame on a
 given Axes; :class:`Renderer` returns an RGB array for a state (what a Gymnasium
 environment's ``render_mode="rgb_array"`` calls), reusing its figure and artists.
@@ -383,8 +384,8 @@ class Animation:
         self.result, self.fps, self.dpi = result, float(fps), int(dpi)
         n = max(1, int(math.floor((end - start) * fps / speed + 1e-9)) + 1)
         self.times = start + np.arange(n) * speed / fps
-        self.states = _interp(self.times, t, result.state)
-        self.servo = _interp(self.times, t, result.servo)
+        self.states = interpolate(self.times, t, result.state)
+        self.servo = interpolate(self.times, t, result.servo)
         self.fig = agg_figure(figsize=(10.0, 5.0) if close_up else (5.6, 5.0), dpi=dpi,
                               layout="constrained")
         axes = self.fig.subplots(1, 2 if close_up else 1, squeeze=False)[0]
@@ -399,13 +400,14 @@ class Animation:
             self.body.limits_body()
             axes[1].set(xlabel="y [m] (body axes; port on the left)", ylabel="x [m] (forward)",
                         title="body frame: fins and servo arms (dotted: rigid fin)")
-            axes[1].legend(loc="lower right", fontsize=7)
+            if model.parts:
+                axes[1].legend(loc="lower right", fontsize=7)
         from matplotlib.ticker import MaxNLocator
         for ax in axes:
             ax.xaxis.set_major_locator(MaxNLocator(5))
             ax.yaxis.set_major_locator(MaxNLocator(5))
-        self._static = [axes[0].title] + ([axes[1].title, axes[1].get_legend()]
-                                          if close_up else [])
+        self._static = [ax.title for ax in axes] + [ax.get_legend() for ax in axes
+                                                    if ax.get_legend() is not None]
         self._static.append(self.fig.suptitle(
             f"pecfin {result.version}: {result.mode}, {result.frequency:g} Hz, "
             f"{result.formulation}, config '{result.config.name}'", fontsize=9))
@@ -505,12 +507,17 @@ class Animation:
             self.draw(len(self) - 1)
             self.fig.savefig(path, dpi=self.dpi)
             return path
-        if ext == ".mp4" and not manim.writers.is_available("ffmpeg"):
+        ffmpeg = ffmpeg_path() if ext == ".mp4" else None
+        if ext == ".mp4" and ffmpeg is None:
             warnings.warn(f"ffmpeg is not installed: writing {root}.gif instead of {path}",
                           UserWarning, stacklevel=2)
             path, ext = root + ".gif", ".gif"
-        writer = {".mp4": lambda: manim.FFMpegWriter(fps=self.fps),
-                  ".gif": lambda: manim.PillowWriter(fps=self.fps),
+        if ext == ".mp4":
+            import matplotlib
+            with matplotlib.rc_context({"animation.ffmpeg_path": ffmpeg}):
+                self._write(manim.FFMpegWriter(fps=self.fps), path)
+            return path
+        writer = {".gif": lambda: manim.PillowWriter(fps=self.fps),
                   ".html": lambda: manim.HTMLWriter(fps=self.fps, embed_frames=True,
                                                     default_mode="loop")}[ext]()
         self._write(writer, path)
@@ -543,15 +550,43 @@ def _Background(rgba):
     return _background_artist()(rgba)
 
 
-def _interp(times, t, values) -> np.ndarray:
-    """Columns of ``values`` (rows at ``t``) linearly interpolated at ``times``."""
-    return np.column_stack([np.interp(times, t, col) for col in np.asarray(values).T])
+def interpolate(times, t, values) -> np.ndarray:
+    """Columns of ``values`` (rows at ``t``) linearly interpolated at ``times``.
+
+    Parameters
+    ----------
+    times : ndarray
+        Where [s].
+    t : ndarray
+        The rows' times [s], increasing.
+    values : ndarray, shape (len(t), k)
+    """
+    values = np.asarray(values, dtype=float).reshape(len(t), -1)
+    out = np.empty((len(times), values.shape[1]))
+    for j in range(values.shape[1]):
+        out[:, j] = np.interp(times, t, values[:, j])
+    return out
+
+
+def ffmpeg_path() -> str | None:
+    """The ffmpeg that MP4 files are written with: matplotlib's (``animation.ffmpeg_path``,
+    ``ffmpeg`` on the PATH by default), else the one the ``imageio-ffmpeg`` package ships,
+    else None."""
+    import matplotlib
+    from matplotlib import animation as manim
+    if manim.writers.is_available("ffmpeg"):
+        return matplotlib.rcParams["animation.ffmpeg_path"]
+    try:
+        import imageio_ffmpeg
+        return imageio_ffmpeg.get_ffmpeg_exe()
+    except (ImportError, RuntimeError):
+        return None
 
 
 def default_out() -> str:
-    """``animation.mp4`` if ffmpeg is installed, else ``animation.gif``."""
-    from matplotlib import animation as manim
-    return "animation.mp4" if manim.writers.is_available("ffmpeg") else "animation.gif"
+    """``animation.mp4`` if an ffmpeg is available (:func:`ffmpeg_path`), else
+    ``animation.gif``."""
+    return "animation.mp4" if ffmpeg_path() else "animation.gif"
 
 
 def animate(result, path=None, **options):
@@ -588,8 +623,9 @@ def add_cli_arguments(parser) -> None:
                         help="simulated time (default: the config's)")
     parser.add_argument("--formulation", choices=FORMULATIONS, default=None)
     parser.add_argument("--out", default=None, metavar="FILE",
-                        help=".mp4 (needs ffmpeg), .gif, .html or .png (the last frame); "
-                             "default animation.mp4 with ffmpeg, else animation.gif")
+                        help=".mp4 (needs ffmpeg or imageio-ffmpeg), .gif, .html or .png (the "
+                             "last frame); default animation.mp4 with ffmpeg, else "
+                             "animation.gif")
     parser.add_argument("--fps", type=float, default=FPS, help="frames per second "
                         "(default: %(default)s)")
     parser.add_argument("--speed", type=float, default=1.0,

@@ -76,7 +76,7 @@ def plot_run(result, path=None):
                    label=f"{side}: root segment - servo")
     for a in ax[2:]:
         a.set_xlim(result.t[-1] - span, result.t[-1])
-        if result.parts:
+        if a.get_legend_handles_labels()[0]:
             a.legend(fontsize=7, ncol=2)
     ax[2].set(xlabel="t [s]", ylabel="segment angle [deg]", title="fin angles (last cycles)")
     ax[3].axhline(0.0, color="0.5", lw=0.5)
@@ -124,8 +124,9 @@ def plot_fin_shapes(result, path=None, *, part=None, snapshots: int = 12, cycle:
     t1 = float(result.t[-1])
     t0 = max(float(result.t[0]), t1 - T)
     times = np.linspace(t0, t1, snapshots, endpoint=False)
-    state = np.column_stack([np.interp(times, result.t, c) for c in result.state.T])
-    servo = np.column_stack([np.interp(times, result.t, c) for c in result.servo.T])
+    from pecfin.app.animate import interpolate
+    state = interpolate(times, result.t, result.state)
+    servo = interpolate(times, result.t, result.servo)
     pts = geometry.chain_points(result.model, state, part)            # (snapshots, n+1, 2)
     sw = geometry.bending(result.model, state, servo, part)
     root = np.array(geometry.mount(result.model, part))
