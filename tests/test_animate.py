@@ -200,7 +200,8 @@ def test_mp4(run, tmp_path):
 
 @pytest.mark.parametrize("options, field", [
     ({"fps": 0}, "fps"), ({"fps": float("nan")}, "fps"), ({"speed": -1}, "speed"),
-    ({"start": 5.0}, "start"), ({"start": 1.0, "end": 0.5}, "end"), ({"dpi": 5}, "dpi")])
+    ({"start": 5.0}, "start"), ({"start": 1.0, "end": 0.5}, "end"), ({"dpi": 5}, "dpi"),
+    ({"fps": 1e4}, "frames")])
 def test_bad_animation_options(run, options, field):
     with pytest.raises(ConfigError, match=field):
         A.Animation(run, **options)

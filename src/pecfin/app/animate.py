@@ -35,6 +35,8 @@ OTHER_COLORS = ("tab:green", "tab:purple", "tab:orange", "tab:brown")
 HULL_FACE, HULL_EDGE, TRAIL = "0.85", "0.25", "0.45"
 #: animation defaults: frames per second, and figure resolution [dots per inch]
 FPS, DPI = 15, 80
+#: the most frames an animation may have (a 60 s run at 15 fps has 901)
+MAX_FRAMES = 5000
 
 
 def agg_figure(**kwargs):
@@ -383,6 +385,9 @@ class Animation:
                 raise ConfigError(f"animate: {name}", v, allowed)
         self.result, self.fps, self.dpi = result, float(fps), int(dpi)
         n = max(1, int(math.floor((end - start) * fps / speed + 1e-9)) + 1)
+        if n > MAX_FRAMES:
+            raise ConfigError("animate: frames", n, f"at most {MAX_FRAMES}: a higher speed, a "
+                              "lower fps or a later start")
         self.times = start + np.arange(n) * speed / fps
         self.states = interpolate(self.times, t, result.state)
         self.servo = interpolate(self.times, t, result.servo)
