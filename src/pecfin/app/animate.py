@@ -24,6 +24,7 @@ import warnings
 import numpy as np
 
 from pecfin.errors import ConfigError
+from pecfin.physics.layout import U, V, X, Y
 from pecfin.solve import geometry
 from pecfin.vocabulary import FORMULATIONS, MODE_NAMES
 
@@ -87,8 +88,9 @@ class TopView:
     model : Model
         The robot (``result.model``).
     frame : str
-        "world": inertial axes X, Y [m]; "body": body axes with the nose up the screen and
-        the left (port) fin on the left, the fins' bending close up.
+        "world": inertial axes X, Y [m]; "body": body axes, y across the screen and x (the
+        nose) up, the fins' bending close up (:meth:`limits_body` turns the y axis round so
+        that the left, port, fin is on the left as seen from above).
     trail : bool
         Draw the trajectory of C (world frame only).
     text : bool
@@ -173,7 +175,7 @@ class TopView:
             self.trail.set_data(xy[:, 0], xy[:, 1])
             changed.append(self.trail)
         if self.text is not None:
-            speed = math.hypot(state[3], state[4]) * 100.0   # u, v (layout BODY_STATE)
+            speed = math.hypot(state[U], state[V]) * 100.0
             head = math.degrees(pose[2])
             t_txt = "" if t is None else f"t = {t:6.2f} s  "
             self.text.set_text(f"{t_txt}|v| = {speed:5.2f} cm/s  psi = {head:6.1f} deg")
@@ -238,8 +240,8 @@ def draw_frame(ax, model, state, t=None, servo=None, *, frame: str = "world", tr
         view.limits_body()
     else:
         xy = np.asarray(trail, float) if trail is not None and len(trail) else None
-        x = state[0] if xy is None else np.append(xy[:, 0], state[0])
-        y = state[1] if xy is None else np.append(xy[:, 1], state[1])
+        x = state[X] if xy is None else np.append(xy[:, 0], state[X])
+        y = state[Y] if xy is None else np.append(xy[:, 1], state[Y])
         view.limits_around(x, y)
     return view
 
@@ -266,6 +268,13 @@ class Renderer:
 
     def __init__(self, model, width: int = 480, height: int = 480, *, frame: str = "world",
                  bounds=None, half_width: float | None = None, trail: int = 2000):
+        for name, v in (("width", width), ("height", height)):
+            if not (isinstance(v, (int, np.integer)) and 8 <= v <= 4096):
+                raise ConfigError(f"renderer: {name}", v, "a whole number of pixels, 8 to 4096")
+        if bounds is not None and not (len(bounds) == 4 and np.all(np.isfinite(bounds))
+                                       and bounds[0] < bounds[1] and bounds[2] < bounds[3]):
+            raise ConfigError("renderer: bounds", bounds,
+                              "(x_min, x_max, y_min, y_max) [m], finite, min < max")
         self.model, self.bounds = model, bounds
         self.half_width = half_width or 4.0 * reach(model)
         dpi = 100
@@ -282,8 +291,7 @@ class Renderer:
         elif bounds is not None:
             self.ax.set_xlim(bounds[0], bounds[1])
             self.ax.set_ylim(bounds[2], bounds[3])
-            if self.view.trail is not None:
-                self.ax.add_patch(_tank(self.ax, bounds))
+            self.ax.add_patch(_tank(self.ax, bounds))
 
     def reset(self) -> None:
         """Forget the trail (a new episode)."""
@@ -302,12 +310,12 @@ class Renderer:
         """
         state = np.asarray(state, dtype=float)
         if self.trail_size:
-            self._trail = np.vstack([self._trail, state[:2]])[-self.trail_size:]
+            self._trail = np.vstack([self._trail, state[[X, Y]]])[-self.trail_size:]
         self.view.update(state, t, servo, self._trail if self.trail_size else None)
         if self.view.frame == "world" and self.bounds is None:
             h = self.half_width
-            self.ax.set_xlim(state[0] - h, state[0] + h)
-            self.ax.set_ylim(state[1] - h, state[1] + h)
+            self.ax.set_xlim(state[X] - h, state[X] + h)
+            self.ax.set_ylim(state[Y] - h, state[Y] + h)
         self.canvas.draw()
         return np.asarray(self.canvas.buffer_rgba())[..., :3].copy()
 
@@ -367,7 +375,8 @@ class Animation:
     close_up : bool
         Add the body-frame panel.
     dpi : int
-        Resolution of the written frames.
+        Resolution of the written frames. The figure (``.fig``) draws its axes from one
+        background image made at this resolution, so save it at this dpi only.
     """
 
     def __init__(self, result, *, fps: float = FPS, speed: float = 1.0, start=None, end=None,
@@ -396,7 +405,7 @@ class Animation:
         axes = self.fig.subplots(1, 2 if close_up else 1, squeeze=False)[0]
         model = result.model
         self.world = TopView(axes[0], model, frame="world")
-        self.world.limits_around(self.states[:, 0], self.states[:, 1])
+        self.world.limits_around(self.states[:, X], self.states[:, Y])
         axes[0].set(xlabel="X [m]", ylabel="Y [m]", title="top view")
         axes[0].grid(alpha=0.25)
         self.body = None
