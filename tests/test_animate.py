@@ -303,3 +303,11 @@ def test_a_robot_without_fins_draws(tmp_path):
         assert A.Renderer(r.model, 40, 40)(r.state[-1], r.t[-1]).shape == (40, 40, 3)
     with pytest.raises(ConfigError, match="at least one fin"):
         r.plot("fin_shapes")
+
+
+@pytest.mark.parametrize("options", [{"width": 0}, {"height": 5000}, {"width": 10.5},
+                                     {"bounds": (0.0, -1.0, 0.0, 1.0)},
+                                     {"bounds": (0.0, 1.0, 0.0, float("nan"))}])
+def test_bad_renderer_options(run, options):
+    with pytest.raises(ConfigError, match="renderer"):
+        A.Renderer(run.model, **options)

@@ -471,7 +471,7 @@ class Animation:
         """
         y, sv, t = self.states[i], self.servo[i], float(self.times[i])
         k = np.searchsorted(self.result.t, t, side="right")
-        trail = np.vstack([np.column_stack([self.result.X[:k], self.result.Y[:k]]), y[:2]])
+        trail = np.vstack([np.column_stack([self.result.X[:k], self.result.Y[:k]]), y[[X, Y]]])
         changed = self.world.update(y, t, sv, trail)
         if self.body is not None:
             changed += self.body.update(y, t, sv)
