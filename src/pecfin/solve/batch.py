@@ -13,11 +13,12 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from typing import NamedTuple
+from typing import NamedTuple, Sequence
 
 import numba
 import numpy as np
 
+from pecfin.model.build import Model
 from pecfin.physics.dynamics import rhs
 from pecfin.solve.radau import BatchIntegrator
 from pecfin.solve.radau.workspace import RUNNING
@@ -35,8 +36,11 @@ class CycleRun(NamedTuple):
     cause: str | None = None
 
 
-def integrate_cycles(models, durations, states0=None, t0s=None, rtol=None, atol=None,
-                     output_rate=None) -> list[CycleRun]:
+def integrate_cycles(models: Sequence[Model], durations: Sequence[float],
+                     states0: Sequence[np.ndarray] | None = None,
+                     t0s: Sequence[float] | None = None, rtol: float | None = None,
+                     atol: float | None = None, output_rate: float | None = None,
+                     ) -> list[CycleRun]:
     """Integrate models (all with the same state layout) and return their states at every cycle
     start in [t0, t0 + duration] (and on a grid at ``output_rate`` [Hz] if given).
 

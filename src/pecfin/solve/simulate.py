@@ -11,18 +11,20 @@ import math
 import os
 import sys
 import time
+from typing import Any, Callable, Sequence
 
 import numpy as np
 
 from pecfin.physics import layout as L
 from pecfin.physics.actuation import SERVO_STROKES, CallableProfile, SampledProfile
-from pecfin.physics.layout import PART, part_offsets
-from pecfin.model.config import Config
+from pecfin.physics.layout import PART, StateLayout, part_offsets
+from pecfin.model.config import Config, Simulation
 from pecfin.physics.dynamics import evaluate, jacobian, rhs
 from pecfin.solve.radau import RUNNING, Integrator, solve as _radau_solve
 from pecfin.solve.radau.integrator import first_chunk, next_chunk
 from pecfin.errors import ConfigError, SimulationError
-from pecfin.model.build import build_model
+from pecfin.model.build import Model, build_model
+from pecfin.model.docfields import fill_fields
 from pecfin.solve.result import SimulationResult
 
 #: a fin segment may not turn further than this from the outward lateral direction [rad]:
@@ -43,10 +45,11 @@ def output_times(t0: float, duration: float, rate: float, cycle: float) -> np.nd
     t = np.union1d(np.concatenate([grid, cycles]), [t0, t1])
     keep = np.concatenate([[True], np.diff(t) > 1e-9 * max(t1, 1.0)])
     t = t[keep]
-    return t[(t >= t0) & (t <= t1)]
+    out: np.ndarray = t[(t >= t0) & (t <= t1)]
+    return out
 
 
-def _diverged(t, y, layout):
+def _diverged(t: float, y: np.ndarray, layout: StateLayout) -> str | None:
     """A short cause if the state is non-finite, too fast, or a fin folds; else None."""
     if not np.all(np.isfinite(y)):
         return "non-finite state"
@@ -57,26 +60,93 @@ def _diverged(t, y, layout):
     return None
 
 
+@fill_fields
 def simulate(config: Config | None = None, *, mode: str | None = None,
              frequency: float | None = None, duration: float | None = None,
              formulation: str | None = None, solver: str | None = None,
-             rtol: float | None = None, atol: float | None = None, profile=None,
-             initial_velocity=(0.0, 0.0, 0.0), energy: bool = True,
-             t_eval=None, state0=None, t0: float = 0.0,
-             max_wall: float | None = None) -> SimulationResult:
-    """Simulate the robot described by ``config`` (default: the ``aim2013`` preset).
+             rtol: float | None = None, atol: float | None = None,
+             profile: str | os.PathLike[str] | SampledProfile
+             | Callable[[float], Sequence[float]] | None = None,
+             initial_velocity: Sequence[float] = (0.0, 0.0, 0.0), energy: bool = True,
+             t_eval: Sequence[float] | np.ndarray | None = None,
+             state0: Sequence[float] | np.ndarray | None = None, t0: float = 0.0,
+             max_wall: float | None = None, progress: bool = True) -> SimulationResult:
+    """Simulate the robot described by ``config`` from rest (or from ``state0``).
 
-    Keyword arguments override the config's actuation and simulation fields. ``profile``
-    replaces the strokes: a :class:`~pecfin.physics.actuation.SampledProfile` or a callable
-    ``fn(t) -> (theta_left, theta_right)`` in radians. ``energy`` (default) appends the
-    energy integrals of :mod:`pecfin.layout` to the state. ``state0`` and ``t0`` continue an
-    earlier run (the strokes' phase is absolute time); ``duration`` then counts from ``t0``.
-    ``t_eval``: output times (starting at ``t0``) instead of the config's grid.
-    ``max_wall``: a wall-time budget [s]; a run still unfinished after it stops with a
-    SimulationError saying how far it got and why it is slow. A run predicted to take more than
-    PROGRESS_AFTER seconds shows its progress on stderr; Ctrl-C (KeyboardInterrupt) stops any
-    run within about CHUNK_WALL seconds (the compiled integrator returns to Python that often).
-    Raises SimulationError if the run diverges.
+    Integrates the equations of motion of docs/model.md (§3 the body, §4 blade elements,
+    §5 the fin chains) with a stiff-capable integrator. Keyword arguments override the
+    config's actuation and simulation fields for this run.
+
+    Parameters
+    ----------
+    config : Config, optional
+        The robot and experiment (default: the ``aim2013`` preset).
+    mode : str, optional
+        {field:actuation.mode}
+    frequency : float, optional
+        {field:actuation.frequency}
+    duration : float, optional
+        {field:simulation.duration} Counted from ``t0``.
+    formulation : str, optional
+        {field:simulation.formulation}
+    solver : str, optional
+        {field:simulation.solver}
+    rtol : float, optional
+        {field:simulation.rtol}
+    atol : float, optional
+        {field:simulation.atol}
+    profile : str, path-like, SampledProfile or callable, optional
+        Servo angles of the two pectoral fins instead of the strokes: a CSV file (columns
+        ``time_s, left_deg, right_deg``, interpolated shape-preserving), a
+        :class:`~pecfin.physics.actuation.SampledProfile`, or ``fn(t) -> (theta_left,
+        theta_right)`` in radians (run by scipy's integrators). The samples must cover the
+        run and stay within ``actuation.servo_max_rate``.
+    initial_velocity : sequence of 3 float, default (0, 0, 0)
+        Body velocity at the start: surge u [m/s], sway v [m/s], yaw rate r [rad/s].
+    energy : bool, default True
+        Carry the energy integrals in the state (servo work, dissipation, water work [J],
+        docs/model.md §5.5), which the power metrics need.
+    t_eval : sequence of float, optional
+        Output times [s], increasing, starting at ``t0``, instead of the config's grid
+        (``simulation.output_rate`` plus every cycle start).
+    state0 : sequence of float, optional
+        Initial state (a row of an earlier run's ``state``), to continue that run.
+    t0 : float, default 0
+        Initial time [s]; the strokes' phase is absolute time.
+    max_wall : float, optional
+        Wall-time budget [s]: a run still unfinished after it stops with a SimulationError
+        saying how far it got and why it is slow. None: no budget.
+    progress : bool, default True
+        Show a progress bar on stderr for a run predicted to take more than 5 s of wall
+        time (False: the points of a sweep or batch, which have their own).
+
+    Returns
+    -------
+    SimulationResult
+        The time series and the model behind them; ``res.metrics()`` for the steady values.
+
+    Raises
+    ------
+    ConfigError
+        For an invalid override, profile, initial state or output grid, or a run too long
+        to store (lower ``simulation.output_rate``).
+    SimulationError
+        If the run diverges (non-finite state, body speed above 50 m/s, a fin segment
+        folding into the hull, a collapsing step), with the time, the state and the cause;
+        never NaN results.
+
+    Notes
+    -----
+    Ctrl-C (KeyboardInterrupt) stops any run within about 0.1 s. On a cold compilation
+    cache the first run in a process compiles first (docs/getting-started.md).
+
+    Examples
+    --------
+    >>> import pecfin
+    >>> res = pecfin.simulate(pecfin.preset("aim2013"), mode="forward", frequency=1.5,
+    ...                       duration=30.0)
+    >>> round(res.metrics()["speed_m_s"], 3) > 0
+    True
     """
     if config is None:
         from pecfin.model.presets import preset
@@ -115,7 +185,7 @@ def simulate(config: Config | None = None, *, mode: str | None = None,
                    config.actuation.servo_max_rate)
     try:
         if sim.solver == "radau5" and not isinstance(model.profile, CallableProfile):
-            return _integrate_compiled(model, y0, t_out, sim, max_wall)
+            return _integrate_compiled(model, y0, t_out, sim, max_wall, progress)
         return _integrate_scipy(model, y0, t_out, sim, max_wall)
     except SimulationError as exc:
         if model.profile is None:
@@ -148,7 +218,7 @@ def _check_output_size(duration: float, rate: float, cycle: float, n_state: int)
                           "pecfin.run_batch, which keeps only the cycle starts")
 
 
-def _check_profile(profile, t0: float, t1: float, max_rate: float) -> None:
+def _check_profile(profile: Any, t0: float, t1: float, max_rate: float) -> None:
     """A sampled profile must cover the run (it is not extended silently) and stay within the
     servo's top speed; a callable's first value must be two finite angles."""
     if isinstance(profile, SampledProfile):
@@ -167,7 +237,7 @@ def _check_profile(profile, t0: float, t1: float, max_rate: float) -> None:
         profile.check(t0)
 
 
-def stroke_switch_times(model, t0: float, t1: float) -> np.ndarray:
+def stroke_switch_times(model: Model, t0: float, t1: float) -> np.ndarray:
     """Times in [t0, t1] where a stroke starts or ends: the servo's acceleration jumps there,
     so the integrator steps exactly onto them."""
     if not any(model.p[a + PART.servo] == SERVO_STROKES for a in part_offsets(model.p)):
@@ -185,7 +255,7 @@ STATUS_CAUSES = {1: "too many steps (the run is stiffer than its tolerances allo
 MAX_STEPS = 50_000_000           # batch kernel's cap; single runs use max_steps_for(duration)
 
 
-def absolute_tolerances(sim, layout) -> np.ndarray:
+def absolute_tolerances(sim: Simulation, layout: StateLayout) -> np.ndarray:
     """Per-state absolute tolerances: ``atol`` for every state, and max(atol, rtol Omega) for the
     fin joint rates, Omega = ``fin_rate_scale`` [rad/s] (see the config field)."""
     atol = np.full(layout.n_state, float(sim.atol))
@@ -199,7 +269,7 @@ def max_steps_for(duration: float) -> int:
     return int(100_000 + 20_000 * duration)
 
 
-def _first_divergence(t, y, layout):
+def _first_divergence(t: np.ndarray, y: np.ndarray, layout: StateLayout) -> int | None:
     """Index of the first output row that is non-finite, too fast or folded, else None."""
     bad = ~np.all(np.isfinite(y), axis=1)
     with np.errstate(invalid="ignore"):
@@ -210,7 +280,9 @@ def _first_divergence(t, y, layout):
     return int(i[0]) if i.size else None
 
 
-def _integrate_compiled(model, y0, t_out, sim, max_wall=None):
+def _integrate_compiled(model: Model, y0: np.ndarray, t_out: np.ndarray, sim: Simulation,
+                        max_wall: float | None = None, progress: bool = True
+                        ) -> SimulationResult:
     """The compiled Radau IIA solver on the compiled right-hand side, advanced in chunks of
     about CHUNK_WALL seconds (:class:`~pecfin.solve.radau.Integrator`: bitwise one call)."""
     stops = stroke_switch_times(model, float(t_out[0]), float(t_out[-1]))
@@ -222,7 +294,8 @@ def _integrate_compiled(model, y0, t_out, sim, max_wall=None):
     start = time.perf_counter()
     run = Integrator(rhs, float(t_out[0]), y0, t_out, model.p, sim.rtol, atol, 0.0,
                      max_steps_for(float(t_out[-1] - t_out[0])), stops, struct)
-    _drive(run, float(t_out[0]), float(t_out[-1]), start, max_wall, model.layout)
+    _drive(run, float(t_out[0]), float(t_out[-1]), start, max_wall, model.layout,
+           PROGRESS_AFTER if progress else math.inf)
     status, out, stats, t_last, y_last = run.result()
     wall = time.perf_counter() - start
     lay = model.layout
@@ -235,10 +308,11 @@ def _integrate_compiled(model, y0, t_out, sim, max_wall=None):
                             n_steps=int(stats[0]), n_rhs=int(stats[2]))
 
 
-def _drive(run, t0, t1, start, max_wall, layout):
+def _drive(run: Integrator, t0: float, t1: float, start: float, max_wall: float | None,
+           layout: StateLayout, progress_after: float = PROGRESS_AFTER) -> None:
     """Advance ``run`` to its end in chunks of about CHUNK_WALL seconds; between chunks Python
     handles signals, shows progress once the run is predicted to take more than
-    PROGRESS_AFTER s, and enforces ``max_wall`` (SimulationError)."""
+    ``progress_after`` s, and enforces ``max_wall`` (SimulationError)."""
     bar = None
     steps = first_chunk(run.y.shape[0])
     try:
@@ -252,7 +326,7 @@ def _drive(run, t0, t1, start, max_wall, layout):
             elapsed = now - start
             frac = max((run.t - t0) / (t1 - t0), 1e-12)
             predicted = elapsed / frac
-            if bar is None and predicted > PROGRESS_AFTER:
+            if bar is None and predicted > progress_after:
                 from tqdm import tqdm
                 bar = tqdm(total=round(t1 - t0, 6), unit="s", desc="simulating",
                            file=sys.stderr, leave=False, dynamic_ncols=True,
@@ -275,7 +349,7 @@ def _drive(run, t0, t1, start, max_wall, layout):
             bar.close()
 
 
-def _fail(t, y, cause, layout):
+def _fail(t: float, y: np.ndarray, cause: str | None, layout: StateLayout) -> SimulationError:
     """The SimulationError for a run stopped at (t, y)."""
     msg = (f"simulation stopped at t = {t:.6g} s: {cause}. State: u = {y[L.U]:.4g} m/s, "
            f"v = {y[L.V]:.4g} m/s, r = {y[L.R]:.4g} rad/s")
@@ -284,21 +358,22 @@ def _fail(t, y, cause, layout):
     return SimulationError(msg, t=float(t), state=np.array(y, float), cause=cause)
 
 
-def _integrate_scipy(model, y0, t_out, sim, max_wall=None):
+def _integrate_scipy(model: Model, y0: np.ndarray, t_out: np.ndarray, sim: Simulation,
+                     max_wall: float | None = None) -> SimulationResult:
     """Step scipy's Radau/BDF/LSODA, checking every accepted step for divergence. A Python
     callable profile cannot enter compiled code: 'radau5' then means scipy's Radau."""
     from scipy.integrate import BDF, LSODA, Radau
     p = model.p
     servo = model.servo
     if isinstance(model.profile, CallableProfile):
-        def fun(t, y):
-            return evaluate(t, np.ascontiguousarray(y), p, servo(t))[0]
+        def fun(t: float, y: np.ndarray) -> np.ndarray:
+            return evaluate(t, np.ascontiguousarray(y), p, servo(t))[0]  # type: ignore[no-any-return]
     else:
-        def fun(t, y):
-            return rhs(t, np.ascontiguousarray(y), p)
+        def fun(t: float, y: np.ndarray) -> np.ndarray:
+            return rhs(t, np.ascontiguousarray(y), p)  # type: ignore[no-any-return]
 
-    def jac(t, y):
-        return jacobian(t, np.ascontiguousarray(y), p, servo(t))
+    def jac(t: float, y: np.ndarray) -> np.ndarray:
+        return jacobian(t, np.ascontiguousarray(y), p, servo(t))  # type: ignore[no-any-return]
 
     fun(float(t_out[0]), y0)  # compile before timing
     jac(float(t_out[0]), y0)
@@ -323,9 +398,9 @@ def _integrate_scipy(model, y0, t_out, sim, max_wall=None):
                 t, y = solver.t, solver.y
                 h = max(abs(solver.t - t_out[0]) * 1e-12, 1e-12)
                 ahead = [np.all(np.isfinite(fun(t + f * h, y))) for f in (0.0, 1e3, 1e6, 1e9)]
-                cause = "non-finite derivative (forces or servo input)" if not all(ahead) \
+                failure = "non-finite derivative (forces or servo input)" if not all(ahead) \
                     else f"step size collapsed ({message})"
-                raise _fail(t, y, cause, model.layout)
+                raise _fail(t, y, failure, model.layout)
             cause = _diverged(solver.t, solver.y, model.layout)
             if cause:
                 raise _fail(solver.t, solver.y, cause, model.layout)
