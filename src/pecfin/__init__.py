@@ -49,22 +49,22 @@ except KeyboardInterrupt:
 # The composition root: a result draws itself through the app layer, which the solve layer
 # may not import. The app (and matplotlib) load on the first drawing (docs/architecture.md,
 # "Results that draw themselves").
-def _animate(result, path=None, **options):
+def _animate(result: SimulationResult, path: _Any = None, **options: _Any) -> _Any:
     from pecfin.app import animate
     return animate.animate(result, path, **options)
 
 
-def _plot_run(result, path=None, **options):
+def _plot_run(result: SimulationResult, path: _Any = None, **options: _Any) -> _Any:
     from pecfin.app import plotting
     return plotting.plot_run(result, path, **options)
 
 
-def _plot_fin_shapes(result, path=None, **options):
+def _plot_fin_shapes(result: SimulationResult, path: _Any = None, **options: _Any) -> _Any:
     from pecfin.app import plotting
     return plotting.plot_fin_shapes(result, path, **options)
 
 
-def _renderer(model, **options):
+def _renderer(model: Model, **options: _Any) -> _Any:
     from pecfin.app import animate
     return animate.Renderer(model, **options)
 

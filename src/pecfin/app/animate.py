@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 import os
 import warnings
+from typing import Any
 
 import numpy as np
 
@@ -266,8 +267,8 @@ class Renderer:
         Keep and draw up to this many past positions of C (0: none); :meth:`reset` clears them.
     """
 
-    def __init__(self, model, width: int = 480, height: int = 480, *, frame: str = "world",
-                 bounds=None, half_width: float | None = None, trail: int = 2000):
+    def __init__(self, model: Any, width: int = 480, height: int = 480, *, frame: str = "world",
+                 bounds: Any = None, half_width: float | None = None, trail: int = 2000) -> None:
         for name, v in (("width", width), ("height", height)):
             if not (isinstance(v, (int, np.integer)) and 8 <= v <= 4096):
                 raise ConfigError(f"renderer: {name}", v, "a whole number of pixels, 8 to 4096")
@@ -603,7 +604,7 @@ def default_out() -> str:
     return "animation.mp4" if ffmpeg_path() else "animation.gif"
 
 
-def animate(result, path=None, **options):
+def animate(result: Any, path: Any = None, **options: Any) -> Any:
     """Animate a result's top view (see :class:`Animation`).
 
     Parameters

@@ -5,6 +5,7 @@ pyplot or the user's backend."""
 from __future__ import annotations
 
 import os
+from typing import Any
 
 import numpy as np
 
@@ -37,7 +38,7 @@ def _save(fig, path, dpi=120):
     return fig
 
 
-def plot_run(result, path=None):
+def plot_run(result: Any, path: Any = None) -> Any:
     """Four panels: the path of C [m], the speed |(u, v)| [m/s], the segment angles [deg] and
     the bending, each fin's tip angle minus its servo angle [deg], over the last cycles.
 
@@ -87,7 +88,8 @@ def plot_run(result, path=None):
     return _save(fig, path)
 
 
-def plot_fin_shapes(result, path=None, *, part=None, snapshots: int = 12, cycle: float = None):
+def plot_fin_shapes(result: Any, path: Any = None, *, part: str | None = None,
+                    snapshots: int = 12, cycle: float | None = None) -> Any:
     """The shape of one fin through its last whole stroke cycle: snapshots in the body frame
     around its root (left), and the same shapes in the servo arm's axes (right: the
     deflection from a rigid fin at the servo angle, which the left panel's scale hides).

@@ -9,7 +9,7 @@ import os
 import re
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import Any, Callable, Iterator
 
 import numpy as np
 
@@ -20,6 +20,11 @@ from pecfin.model.build import Model
 from pecfin.model.config import Config
 from pecfin.solve import geometry
 from pecfin.solve.metrics import summary
+
+
+#: one series of a result: name, the part whose segments it runs over (or None), values,
+#: unit, long name
+Series = tuple[str, "str | None", np.ndarray, str, str]
 
 
 def _version() -> str:
@@ -224,6 +229,11 @@ class SimulationResult:
         frame : str
             "body": body axes from C; "world": the inertial frame
             (:mod:`pecfin.solve.geometry`).
+
+        Returns
+        -------
+        numpy.ndarray
+            The root (the mount), the pivots and the tip, in order along the span.
         """
         pts = geometry.chain_points(self.model, self.state, side)
         if frame == "body":
@@ -233,9 +243,10 @@ class SimulationResult:
         raise ValueError(f"frame {frame!r}: 'body' or 'world'")
 
     # the time series in the ecosystem's shapes ------------------------------------------------
-    def _series(self):
-        """Every series once: (name, (part, dimension) or None, values, unit, long name); the
-        units and meanings are the layout's tables (:mod:`pecfin.physics.layout`)."""
+    def _series(self) -> Iterator[Series]:
+        """Every series once: (name, the part whose segments it runs over or None, values,
+        unit, long name); the units and meanings are the layout's tables
+        (:mod:`pecfin.physics.layout`)."""
         for f in L.BODY_STATE:
             yield f.name, None, getattr(self, f.name), f.unit, f.doc
         for f, pick in zip(L.CHAIN_STATE, (self.fin_angles, self.fin_rates)):
@@ -254,26 +265,37 @@ class SimulationResult:
         for f in L.DIAGNOSTIC_FIELDS:
             yield f.name, None, self.diagnostics[f.name], f.unit, f.doc
 
-    def metadata(self) -> dict:
-        """What the run was: pecfin's version, formulation, experiment mode ("mode" is a
-        reserved name in NetCDF files written by scipy), frequency, solver, the
-        config's name and its values as TOML (strings and numbers only, as NetCDF attributes
-        take; :func:`pecfin.loads_config` reads the TOML back)."""
+    def metadata(self) -> dict[str, Any]:
+        """What the run was, in strings and numbers (as NetCDF attributes take them).
+
+        Returns
+        -------
+        dict
+            ``pecfin_version``, ``formulation``, ``experiment_mode`` ("mode" is a reserved
+            name in NetCDF files written by scipy), ``frequency_hz``, ``config_name``,
+            ``solver``, ``wall_s``, ``n_steps``, ``n_rhs`` and ``config_toml`` (the config's
+            values; :func:`pecfin.loads_config` reads it back).
+        """
         return {"pecfin_version": self.version, "formulation": self.formulation,
                 "experiment_mode": self.mode, "frequency_hz": float(self.frequency),
                 "config_name": self.config.name, "solver": self.solver,
                 "wall_s": float(self.wall_s), "n_steps": int(self.n_steps),
                 "n_rhs": int(self.n_rhs), "config_toml": self.config.to_toml(comments=False)}
 
-    def to_xarray(self):
-        """The run as an :class:`xarray.Dataset`: coordinate ``t`` [s]; the body state
-        (``X`` ... ``r``), per part the segment angles and rates (``theta_left`` on the
-        dimension ``left_segment``, ...), the servo angles and rates, the energy integrals and
-        the diagnostics, each with ``units`` and ``long_name``; the run's :meth:`metadata` in
-        the attributes. ``ds.to_netcdf(path)`` saves it."""
+    def to_xarray(self) -> Any:
+        """The run as an xarray Dataset; ``ds.to_netcdf(path)`` saves it.
+
+        Returns
+        -------
+        xarray.Dataset
+            Coordinate ``t`` [s]; the body state (``X`` ... ``r``), per part the segment
+            angles and rates (``theta_left`` on the dimension ``left_segment``, ...), the
+            servo angles and rates, the energy integrals and the diagnostics, each with
+            ``units`` and ``long_name``; the run's :meth:`metadata` as attributes.
+        """
         import xarray as xr
-        data = {}
-        coords = {"t": ("t", self.t, {"units": "s", "long_name": "time"})}
+        data: dict[str, Any] = {}
+        coords: dict[str, Any] = {"t": ("t", self.t, {"units": "s", "long_name": "time"})}
         for name, part, values, unit, doc in self._series():
             attrs = {"units": unit, "long_name": doc}
             if part is None:
@@ -285,14 +307,19 @@ class SimulationResult:
                 data[name] = (("t", dim), values, attrs)
         return xr.Dataset(data, coords=coords, attrs=self.metadata())
 
-    def columns(self) -> dict:
-        """The flat table of :meth:`to_dataframe` and :meth:`to_csv`: column name ->
-        {"unit", "long_name"}. Names carry their unit (``X_m``, ``theta_left_1_rad``,
-        ``fin_fx_N``)."""
+    def columns(self) -> dict[str, dict[str, str]]:
+        """The columns of :meth:`to_dataframe` and :meth:`to_csv`, with units and meanings.
+
+        Returns
+        -------
+        dict
+            Column name (carrying its unit: ``X_m``, ``theta_left_1_rad``, ``fin_fx_N``) ->
+            ``{"unit": ..., "long_name": ...}``, the time ``t_s`` first.
+        """
         return {name: {"unit": unit, "long_name": doc}
                 for name, _, _, unit, doc in self._flat()}
 
-    def _flat(self):
+    def _flat(self) -> Iterator[Series]:
         yield "t_s", None, self.t, "s", "time"
         for name, part, values, unit, doc in self._series():
             if part is None:
@@ -302,10 +329,15 @@ class SimulationResult:
                     yield (_column(f"{name}_{j + 1}", unit), None, col, unit,
                            f"{doc}, segment {j + 1}")
 
-    def to_dataframe(self):
-        """The run as a :class:`pandas.DataFrame`, one row per output time, indexed by
-        ``t_s``; the columns of :meth:`columns` (units in ``df.attrs["units"]``, the run's
-        :meth:`metadata` in ``df.attrs["metadata"]``)."""
+    def to_dataframe(self) -> Any:
+        """The run as a pandas DataFrame, one row per output time.
+
+        Returns
+        -------
+        pandas.DataFrame
+            Indexed by ``t_s``; the columns of :meth:`columns` (units in
+            ``df.attrs["units"]``, the run's :meth:`metadata` in ``df.attrs["metadata"]``).
+        """
         import pandas as pd
         cols = list(self._flat())
         df = pd.DataFrame({name: values for name, _, values, _, _ in cols[1:]},
@@ -314,55 +346,70 @@ class SimulationResult:
         df.attrs["metadata"] = self.metadata()
         return df
 
-    def to_csv(self, path) -> str:
-        """Write the time series as CSV (``pandas.read_csv(path)`` reads it as it is: one
-        header line of the :meth:`columns`, then one row per output time, full precision)
-        and its metadata as JSON next to it (same name, suffix ``.json``: the run's
-        :meth:`metadata`, and each column's unit and meaning). Returns the JSON's path.
+    def to_csv(self, path: str | os.PathLike[str]) -> str:
+        """Write the time series as CSV, and its metadata as JSON next to it.
+
+        ``pandas.read_csv(path)`` reads the CSV as it is: one header line of the
+        :meth:`columns`, then one row per output time, full precision. The JSON (same name,
+        suffix ``.json``) holds the run's :meth:`metadata` and each column's unit and meaning.
 
         Parameters
         ----------
-        path : str or os.PathLike
+        path : str or path-like
             The CSV file to write.
+
+        Returns
+        -------
+        str
+            The JSON file's path.
         """
         import json
-        path = os.fspath(path)
-        self.to_dataframe().to_csv(path, index=True)
-        side = sidecar_path(path)
+        out = os.fspath(path)
+        self.to_dataframe().to_csv(out, index=True)
+        side = sidecar_path(out)
         with open(side, "w", encoding="utf-8") as fh:
-            json.dump({**self.metadata(), "csv": os.path.basename(path),
+            json.dump({**self.metadata(), "csv": os.path.basename(out),
                        "columns": self.columns()}, fh, indent=1)
         return side
 
     # drawing (the app layer's; see _VIEWERS) --------------------------------------------------
-    def animate(self, path=None, **options):
-        """The top view of the run as an animation (:func:`pecfin.app.animate.animate`):
-        written to ``path`` (``.mp4`` with ffmpeg, else ``.gif``; ``.html``; ``.png`` one
-        frame) or, without a path, returned as an object that notebooks display.
+    def animate(self, path: str | os.PathLike[str] | None = None, **options: Any) -> Any:
+        """The top view of the run as an animation (``pecfin.app.animate.animate``).
 
         Parameters
         ----------
-        path : str or os.PathLike, optional
-            Where to write it.
+        path : str or path-like, optional
+            Where to write it: ``.mp4`` (with ffmpeg, else a ``.gif`` beside it), ``.gif``,
+            ``.html`` or ``.png`` (one frame).
         **options
-            ``fps``, ``speed``, ``start``, ``end``, ... of :func:`pecfin.app.animate.animate`.
+            ``fps``, ``speed``, ``start``, ``end``, ``close_up``, ``dpi`` of
+            ``pecfin.app.animate.Animation``.
+
+        Returns
+        -------
+        str or Animation
+            The path written or, without ``path``, the animation (notebooks display it).
         """
         return _viewer("animate")(self, path, **options)
 
-    def plot(self, kind: str = "run", path=None, **options):
-        """A figure of the run (a :class:`matplotlib.figure.Figure`; the backend is left as
-        it is): ``kind="run"`` trajectory, speed, fin angles and bending
-        (:func:`pecfin.app.plotting.plot_run`), ``"fin_shapes"`` the fin's shape through one
-        stroke (:func:`pecfin.app.plotting.plot_fin_shapes`).
+    def plot(self, kind: str = "run", path: str | os.PathLike[str] | None = None,
+             **options: Any) -> Any:
+        """A figure of the run; matplotlib's backend is left as it is.
 
         Parameters
         ----------
         kind : str
-            "run" or "fin_shapes".
-        path : str or os.PathLike, optional
+            "run": trajectory, speed, fin angles and bending (``pecfin.app.plotting.plot_run``);
+            "fin_shapes": a fin's shape through one stroke
+            (``pecfin.app.plotting.plot_fin_shapes``).
+        path : str or path-like, optional
             Also save the figure there.
         **options
             Passed to the plotting function.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
         """
         return _viewer(f"plot_{kind}")(self, path, **options)
 
@@ -372,10 +419,10 @@ class SimulationResult:
 #: "animate", "plot_run", "plot_fin_shapes" (called as ``function(result, path, **options)``)
 #: and "renderer" (``function(model, **options)``: an object whose ``render(state, t, servo)``
 #: returns an RGB array); docs/architecture.md, "Results that draw themselves".
-_VIEWERS: dict = {}
+_VIEWERS: dict[str, Callable[..., Any]] = {}
 
 
-def register_viewer(name: str, function) -> None:
+def register_viewer(name: str, function: Callable[..., Any]) -> None:
     """Register a drawing function under ``name`` (see :data:`_VIEWERS` for the names the
     package uses; registering again replaces it).
 
@@ -389,7 +436,7 @@ def register_viewer(name: str, function) -> None:
     _VIEWERS[name] = function
 
 
-def viewer(name: str):
+def viewer(name: str) -> Callable[..., Any]:
     """The drawing function registered under ``name``, for layers that may not import the app
     (an environment's ``render`` takes ``viewer("renderer")(model, width=..., height=...)``).
 
@@ -397,9 +444,14 @@ def viewer(name: str):
     ----------
     name : str
         A registered name.
+
+    Returns
+    -------
+    callable
     """
     if name not in _VIEWERS:
-        raise ValueError(f"no viewer {name!r}; registered: {', '.join(sorted(_VIEWERS)) or 'none'}")
+        known = ", ".join(sorted(_VIEWERS)) or "none"
+        raise ValueError(f"no viewer {name!r}; registered: {known}")
     return _VIEWERS[name]
 
 
@@ -412,15 +464,20 @@ def _column(name: str, unit: str) -> str:
     return f"{name}_{suffix}" if suffix else name
 
 
-def sidecar_path(csv_path) -> str:
+def sidecar_path(csv_path: str | os.PathLike[str]) -> str:
     """The metadata JSON written next to a time-series CSV: same name, suffix ``.json``.
 
     Parameters
     ----------
-    csv_path : str or os.PathLike
+    csv_path : str or path-like
+
+    Returns
+    -------
+    str
     """
-    root, ext = os.path.splitext(os.fspath(csv_path))
-    return (root if ext.lower() == ".csv" else os.fspath(csv_path)) + ".json"
+    path = os.fspath(csv_path)
+    root, ext = os.path.splitext(path)
+    return (root if ext.lower() == ".csv" else path) + ".json"
 
 
 def concatenate(first: SimulationResult, second: SimulationResult) -> SimulationResult:
