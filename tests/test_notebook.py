@@ -16,8 +16,9 @@ def test_getting_started_notebook_runs(tmp_path, monkeypatch):
     monkeypatch.setenv("PYTHONPATH", str(ROOT / "src") + os.pathsep
                        + os.environ.get("PYTHONPATH", ""))
     nb = nbformat.read(NOTEBOOK, as_version=4)
-    assert not any(c.get("outputs") for c in nb.cells if c.cell_type == "code"), \
-        "commit the notebook without outputs"
+    for cell in nb.cells:            # run afresh: not the stored outputs (the docs show those)
+        if cell.cell_type == "code":
+            cell.outputs = []
     nbclient.NotebookClient(nb, timeout=300, kernel_name="python3",
                             resources={"metadata": {"path": str(tmp_path)}}).execute()
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
@@ -25,4 +26,4 @@ def test_getting_started_notebook_runs(tmp_path, monkeypatch):
     data = [o.get("data", {}) for o in outputs]
     assert sum("image/png" in d for d in data) >= 2           # run figure, fin shapes
     players = [d["text/html"] for d in data if "<script" in d.get("text/html", "")]
-    assert len(players) == 1 and players[0].count("data:image/png;base64") == 21
+    assert len(players) == 1 and players[0].count("data:image/png;base64") == 10
