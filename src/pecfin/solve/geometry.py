@@ -8,22 +8,31 @@ docs/model.md §1: A_1 is the mount, A_{i+1} = A_i + l s_i.
 """
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any, Union
+
 import numpy as np
 
 from pecfin.physics import layout as L
 from pecfin.physics.chain import segment_frame
 from pecfin.physics.layout import PART, part_offsets
 
+if TYPE_CHECKING:
+    from pecfin.model.build import Model
+    from pecfin.model.config import Config
+
+#: a part, by name or by index
+Part = Union[str, int]
+
 #: the compiled kernel's Python source, which is elementwise and so takes arrays
 _frame = getattr(segment_frame, "py_func", segment_frame)
 
 
-def _block(model, part) -> int:
+def _block(model: Model, part: Part) -> int:
     """Offset in ``model.p`` of a part's block (by name or index)."""
     return part_offsets(model.p)[model.layout.index(part)]
 
 
-def span_axis(model, part, theta):
+def span_axis(model: Model, part: Part, theta: Any) -> tuple[np.ndarray, np.ndarray]:
     """Span unit vector e1 (body axes) of a part at angle(s) ``theta`` [rad], D3.
 
     Parameters
@@ -36,7 +45,8 @@ def span_axis(model, part, theta):
 
     Returns
     -------
-    (ex, ey) : arrays shaped like ``theta``.
+    ex, ey : numpy.ndarray
+        The components, shaped like ``theta``.
     """
     a = _block(model, part)
     theta = np.asarray(theta, dtype=float)
@@ -45,7 +55,7 @@ def span_axis(model, part, theta):
     return e1x, e1y
 
 
-def chain_points(model, state, part) -> np.ndarray:
+def chain_points(model: Model, state: Any, part: Part) -> np.ndarray:
     """The root, the pivots and the tip of one part, in body axes [m], from C.
 
     Parameters
@@ -58,7 +68,8 @@ def chain_points(model, state, part) -> np.ndarray:
 
     Returns
     -------
-    ndarray, shape (..., n + 1, 2): A_1 (the mount), A_2, ..., A_n, the tip.
+    numpy.ndarray
+        Shape (..., n + 1, 2): A_1 (the mount), A_2, ..., A_n, the tip.
     """
     a = _block(model, part)
     state = np.asarray(state, dtype=float)
@@ -73,7 +84,7 @@ def chain_points(model, state, part) -> np.ndarray:
     return pts
 
 
-def mount(model, part) -> tuple[float, float]:
+def mount(model: Model, part: Part) -> tuple[float, float]:
     """A part's root (joint 1) in body axes [m].
 
     Parameters
@@ -81,12 +92,16 @@ def mount(model, part) -> tuple[float, float]:
     model : Model
     part : str or int
         The part's name or index.
+
+    Returns
+    -------
+    x, y : float
     """
     a = _block(model, part)
     return float(model.p[a + PART.mount_x]), float(model.p[a + PART.mount_y])
 
 
-def span_length(model, part) -> float:
+def span_length(model: Model, part: Part) -> float:
     """A part's span n l [m].
 
     Parameters
@@ -94,12 +109,16 @@ def span_length(model, part) -> float:
     model : Model
     part : str or int
         The part's name or index.
+
+    Returns
+    -------
+    float
     """
     a = _block(model, part)
     return float(model.p[a + PART.seg_len] * model.p[a + PART.n])
 
 
-def hull_outline(config, points: int = 73) -> np.ndarray:
+def hull_outline(config: Config, points: int = 73) -> np.ndarray:
     """The hull seen from above, for drawing: an ellipse of the body's length and width
     centred on C [m], body axes, closed (first point repeated).
 
@@ -111,14 +130,15 @@ def hull_outline(config, points: int = 73) -> np.ndarray:
 
     Returns
     -------
-    ndarray, shape (points, 2).
+    numpy.ndarray
+        Shape (points, 2).
     """
     s = np.linspace(0.0, 2.0 * np.pi, points)
     return np.column_stack([0.5 * config.body.length * np.cos(s),
                             0.5 * config.body.width * np.sin(s)])
 
 
-def to_world(points, X, Y, psi) -> np.ndarray:
+def to_world(points: Any, X: Any, Y: Any, psi: Any) -> np.ndarray:
     """Body-axes points [m] to the inertial frame, at position (X, Y) [m] and heading psi
     [rad] (docs/model.md §1); X, Y, psi broadcast against the points' leading axes.
 
@@ -129,7 +149,8 @@ def to_world(points, X, Y, psi) -> np.ndarray:
 
     Returns
     -------
-    ndarray, shape of ``points``.
+    numpy.ndarray
+        Shaped like ``points``.
     """
     points = np.asarray(points, dtype=float)
     X, Y, psi = (np.asarray(v, dtype=float)[..., None] for v in (X, Y, psi))
@@ -138,18 +159,22 @@ def to_world(points, X, Y, psi) -> np.ndarray:
     return np.stack([X + c * x - s * y, Y + s * x + c * y], axis=-1)
 
 
-def body_pose(state):
+def body_pose(state: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(X, Y, psi) [m, m, rad] of one state or a time series of states.
 
     Parameters
     ----------
     state : ndarray, shape (..., n_state)
+
+    Returns
+    -------
+    X, Y, psi : numpy.ndarray
     """
     state = np.asarray(state, dtype=float)
     return state[..., L.X], state[..., L.Y], state[..., L.PSI]
 
 
-def bending(model, state, servo, part) -> np.ndarray:
+def bending(model: Model, state: Any, servo: Any, part: Part) -> np.ndarray:
     """Deflection of a part from its servo arm [m]: each point of :func:`chain_points` in the
     arm's axes (s along the arm, w across it, positive in the theta sense), i.e. the fin's
     shape relative to a rigid fin at the servo angle.
@@ -164,7 +189,8 @@ def bending(model, state, servo, part) -> np.ndarray:
 
     Returns
     -------
-    ndarray, shape (..., n + 1, 2): (s, w) of the root, the pivots and the tip.
+    numpy.ndarray
+        Shape (..., n + 1, 2): (s, w) of the root, the pivots and the tip.
     """
     i = model.layout.index(part)
     a = _block(model, part)
