@@ -46,7 +46,7 @@ def main(argv=None):
         np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
     out["rgb_fresh_figure_ms"] = 1e3 * (time.perf_counter() - t0) / idx.size
 
-    fps = args.frames / 4.0
+    fps = max(1, args.frames // 4)
     with tempfile.TemporaryDirectory() as tmp:
         anim = A.Animation(res, fps=fps)
         t0 = time.perf_counter()

@@ -201,7 +201,7 @@ def test_mp4(run, tmp_path):
 @pytest.mark.parametrize("options, field", [
     ({"fps": 0}, "fps"), ({"fps": float("nan")}, "fps"), ({"speed": -1}, "speed"),
     ({"start": 5.0}, "start"), ({"start": 1.0, "end": 0.5}, "end"), ({"dpi": 5}, "dpi"),
-    ({"fps": 1e4}, "frames")])
+    ({"fps": 2.5}, "fps"), ({"fps": 1000, "speed": 0.1}, "frames")])
 def test_bad_animation_options(run, options, field):
     with pytest.raises(ConfigError, match=field):
         A.Animation(run, **options)

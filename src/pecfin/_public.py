@@ -39,6 +39,8 @@ MODULES: dict[str, tuple[str, ...] | None] = {
                            "write_data", "ALIASES"),
     "pecfin.studies.reproduce": ("reproduce", "ReproduceResult"),
     "pecfin.app.reproduce": ("reproduce",),
+    "pecfin.app.animate": ("animate", "Animation", "TopView", "draw_frame", "Renderer",
+                           "render_rgb"),
 }
 
 #: parameter name -> the config field it sets, wherever a public callable takes it: its

@@ -98,8 +98,8 @@ class TopView:
         Draw time, speed and heading in the corner.
     """
 
-    def __init__(self, ax, model, *, frame: str = "world", trail: bool = True,
-                 text: bool = True):
+    def __init__(self, ax: Any, model: Any, *, frame: str = "world", trail: bool = True,
+                 text: bool = True) -> None:
         if frame not in ("world", "body"):
             raise ValueError(f"frame {frame!r}: 'world' or 'body'")
         self.ax, self.model, self.frame = ax, model, frame
@@ -129,7 +129,8 @@ class TopView:
             return np.stack([pts[..., 1], pts[..., 0]], axis=-1)
         return geometry.to_world(pts, *pose)
 
-    def update(self, state, t=None, servo=None, trail=None) -> list:
+    def update(self, state: Any, t: float | None = None, servo: Any = None,
+               trail: Any = None) -> list[Any]:
         """Draw the robot at ``state``.
 
         Parameters
@@ -146,7 +147,8 @@ class TopView:
 
         Returns
         -------
-        list of the artists changed.
+        list
+            The artists changed.
         """
         state = np.asarray(state, dtype=float)
         pose = geometry.body_pose(state)
@@ -183,7 +185,7 @@ class TopView:
             changed.append(self.text)
         return changed
 
-    def limits_body(self, margin: float = 0.08):
+    def limits_body(self, margin: float = 0.08) -> None:
         """Fixed limits of the body frame that hold the robot at any fin angle.
 
         Parameters
@@ -195,7 +197,7 @@ class TopView:
         self.ax.set_xlim(r, -r)                 # y to the left: port on the left, seen from above
         self.ax.set_ylim(-r, r)
 
-    def limits_around(self, x, y, margin: float = 0.1):
+    def limits_around(self, x: Any, y: Any, margin: float = 0.1) -> None:
         """World limits holding the points (x, y) [m] and the robot about any of them, as a
         square (the axes keep the aspect ratio 1).
 
@@ -214,8 +216,8 @@ class TopView:
         self.ax.set_ylim(float(cy - h), float(cy + h))
 
 
-def draw_frame(ax, model, state, t=None, servo=None, *, frame: str = "world", trail=None,
-               text: bool = True) -> TopView:
+def draw_frame(ax: Any, model: Any, state: Any, t: float | None = None, servo: Any = None, *,
+               frame: str = "world", trail: Any = None, text: bool = True) -> TopView:
     """Draw the robot at one state on ``ax`` and set limits around it; returns the
     :class:`TopView` (call its ``update`` to move it).
 
@@ -234,6 +236,10 @@ def draw_frame(ax, model, state, t=None, servo=None, *, frame: str = "world", tr
         Past positions of C [m] (world frame).
     text : bool
         Draw time, speed and heading.
+
+    Returns
+    -------
+    TopView
     """
     view = TopView(ax, model, frame=frame, trail=trail is not None, text=text)
     view.update(state, t, servo, trail)
@@ -298,8 +304,8 @@ class Renderer:
         """Forget the trail (a new episode)."""
         self._trail = np.empty((0, 2))
 
-    def render(self, state, t=None, servo=None) -> np.ndarray:
-        """The image of ``state`` (see :meth:`TopView.update`): uint8, shape (height, width, 3).
+    def render(self, state: Any, t: float | None = None, servo: Any = None) -> np.ndarray:
+        """The image of ``state`` (see :meth:`TopView.update`).
 
         Parameters
         ----------
@@ -308,6 +314,11 @@ class Renderer:
             Time [s].
         servo : ndarray, optional
             Servo angles and rates of every part.
+
+        Returns
+        -------
+        numpy.ndarray
+            uint8, shape (height, width, 3).
         """
         state = np.asarray(state, dtype=float)
         if self.trail_size:
@@ -332,7 +343,8 @@ def _tank(ax, bounds):
 _RENDERERS: dict = {}
 
 
-def render_rgb(model, state, t=None, servo=None, **options) -> np.ndarray:
+def render_rgb(model: Any, state: Any, t: float | None = None, servo: Any = None,
+               **options: Any) -> np.ndarray:
     """An RGB image (uint8, (height, width, 3)) of the robot at ``state``, by a
     :class:`Renderer` kept per model and options (no trail unless ``trail`` is given).
 
@@ -346,6 +358,10 @@ def render_rgb(model, state, t=None, servo=None, **options) -> np.ndarray:
         Servo angles and rates.
     **options
         :class:`Renderer`'s keywords (``width``, ``height``, ``frame``, ``bounds``, ...).
+
+    Returns
+    -------
+    numpy.ndarray
     """
     options.setdefault("trail", 0)
     key = (id(model), tuple(sorted((k, repr(v)) for k, v in options.items())))
@@ -367,7 +383,7 @@ class Animation:
     Parameters
     ----------
     result : SimulationResult
-    fps : float
+    fps : int
         Frames per second of the animation.
     speed : float
         Simulated seconds per second of animation (1: real time).
@@ -380,20 +396,22 @@ class Animation:
         background image made at this resolution, so save it at this dpi only.
     """
 
-    def __init__(self, result, *, fps: float = FPS, speed: float = 1.0, start=None, end=None,
-                 close_up: bool = True, dpi: int = DPI):
+    def __init__(self, result: Any, *, fps: int = FPS, speed: float = 1.0,
+                 start: float | None = None, end: float | None = None, close_up: bool = True,
+                 dpi: int = DPI) -> None:
         t = result.t
         start = float(t[0]) if start is None else float(start)
         end = float(t[-1]) if end is None else float(end)
         for name, v, ok, allowed in (
-                ("fps", fps, np.isfinite(fps) and fps > 0, "a number > 0"),
+                ("fps", fps, isinstance(fps, (int, np.integer)) and 1 <= fps <= 1000,
+                 "a whole number of frames per second, 1 to 1000"),
                 ("speed", speed, np.isfinite(speed) and speed > 0, "a number > 0"),
                 ("start", start, t[0] <= start < t[-1], f"in [{t[0]:g}, {t[-1]:g}) s"),
                 ("end", end, start < end <= t[-1] + 1e-12, f"in ({start:g}, {t[-1]:g}] s"),
                 ("dpi", dpi, 10 <= dpi <= 1000, "10 to 1000")):
             if not ok:
                 raise ConfigError(f"animate: {name}", v, allowed)
-        self.result, self.fps, self.dpi = result, float(fps), int(dpi)
+        self.result, self.fps, self.dpi = result, int(fps), int(dpi)
         n = max(1, int(math.floor((end - start) * fps / speed + 1e-9)) + 1)
         if n > MAX_FRAMES:
             raise ConfigError("animate: frames", n, f"at most {MAX_FRAMES}: a higher speed, a "
@@ -462,13 +480,18 @@ class Animation:
     def __len__(self) -> int:
         return self.times.size
 
-    def draw(self, i: int) -> list:
-        """Draw frame ``i``; returns the artists changed.
+    def draw(self, i: int) -> list[Any]:
+        """Draw frame ``i``.
 
         Parameters
         ----------
         i : int
             Frame number, 0 to ``len(self) - 1``.
+
+        Returns
+        -------
+        list
+            The artists changed.
         """
         y, sv, t = self.states[i], self.servo[i], float(self.times[i])
         k = np.searchsorted(self.result.t, t, side="right")
@@ -487,7 +510,12 @@ class Animation:
 
     def to_jshtml(self) -> str:
         """The animation as an HTML/JS player, frames embedded (matplotlib's HTMLWriter, as
-        ``FuncAnimation.to_jshtml``)."""
+        ``FuncAnimation.to_jshtml``).
+
+        Returns
+        -------
+        str
+        """
         import tempfile
         from matplotlib.animation import HTMLWriter
         with tempfile.TemporaryDirectory() as tmp:
@@ -500,14 +528,19 @@ class Animation:
     def _repr_html_(self) -> str:
         return self.to_jshtml()
 
-    def save(self, path) -> str:
+    def save(self, path: str | os.PathLike[str]) -> str:
         """Write the animation: ``.mp4`` (ffmpeg; without it a ``.gif`` next to the name, with
         a warning), ``.gif`` (Pillow), ``.html`` (the player of :meth:`to_jshtml`) or ``.png``
-        (the last frame). Returns the path written.
+        (the last frame).
 
         Parameters
         ----------
-        path : str or os.PathLike
+        path : str or path-like
+
+        Returns
+        -------
+        str
+            The path written.
         """
         from matplotlib import animation as manim
         path = os.fspath(path)
@@ -592,7 +625,7 @@ def ffmpeg_path() -> str | None:
     if manim.writers.is_available("ffmpeg"):
         return matplotlib.rcParams["animation.ffmpeg_path"]
     try:
-        import imageio_ffmpeg
+        import imageio_ffmpeg  # type: ignore[import-untyped]
         return imageio_ffmpeg.get_ffmpeg_exe()
     except (ImportError, RuntimeError):
         return None
@@ -617,7 +650,8 @@ def animate(result: Any, path: Any = None, **options: Any) -> Any:
 
     Returns
     -------
-    The path written, or without ``path`` the :class:`Animation` (notebooks display it).
+    str or Animation
+        The path written, or without ``path`` the :class:`Animation` (notebooks display it).
     """
     anim = Animation(result, **options)
     return anim if path is None else anim.save(path)
@@ -641,7 +675,7 @@ def add_cli_arguments(parser) -> None:
                         help=".mp4 (needs ffmpeg or imageio-ffmpeg), .gif, .html or .png (the "
                              "last frame); default animation.mp4 with ffmpeg, else "
                              "animation.gif")
-    parser.add_argument("--fps", type=float, default=FPS, help="frames per second "
+    parser.add_argument("--fps", type=int, default=FPS, help="frames per second "
                         "(default: %(default)s)")
     parser.add_argument("--speed", type=float, default=1.0,
                         help="simulated seconds per second of animation (default: 1, real time)")
