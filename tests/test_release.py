@@ -55,7 +55,7 @@ def test_one_version_everywhere():
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())
     assert "version" not in project["project"] and "version" in project["project"]["dynamic"]
     attr = project["tool"]["setuptools"]["dynamic"]["version"]["attr"]
-    assert attr == "pecfin.__version__"
+    assert attr == "pecfin._version.__version__"       # the one place it is written
 
 
 def test_changelog_is_keep_a_changelog():
