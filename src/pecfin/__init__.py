@@ -9,7 +9,7 @@ The package is layered (docs/architecture.md): ``physics`` -> ``model`` -> ``sol
 names below are the public interface; the studies (``run_point``, ``run_batch``, the modules
 ``pecfin.sweep`` and ``pecfin.fit``) load on first use, so ``import pecfin`` stays light.
 """
-__version__ = "0.1.0"
+from pecfin._version import __version__
 
 import importlib as _importlib
 from typing import Any as _Any
@@ -26,7 +26,7 @@ try:    # loading compiles the model on a cold cache (~30 s): Ctrl-C may come he
     from pecfin.model.config import Config, field_info, load_config, loads_config, numeric_fields
     from pecfin.model.presets import PRESETS, preset
     from pecfin.model.build import Model, build_model
-    from pecfin.solve.result import SimulationResult
+    from pecfin.solve.result import SimulationResult, register_viewer as _register_viewer
     from pecfin.solve.simulate import simulate
     if _first_contact.cold:     # compile the first run's part now too: one burst, then its time
         try:
@@ -44,6 +44,35 @@ except KeyboardInterrupt:
         print("pecfin: interrupted", file=_sys.stderr)
         raise SystemExit(130) from None
     raise
+
+
+# The composition root: a result draws itself through the app layer, which the solve layer
+# may not import. The app (and matplotlib) load on the first drawing (docs/architecture.md,
+# "Results that draw themselves").
+def _animate(result: SimulationResult, path: _Any = None, **options: _Any) -> _Any:
+    from pecfin.app import animate
+    return animate.animate(result, path, **options)
+
+
+def _plot_run(result: SimulationResult, path: _Any = None, **options: _Any) -> _Any:
+    from pecfin.app import plotting
+    return plotting.plot_run(result, path, **options)
+
+
+def _plot_fin_shapes(result: SimulationResult, path: _Any = None, **options: _Any) -> _Any:
+    from pecfin.app import plotting
+    return plotting.plot_fin_shapes(result, path, **options)
+
+
+def _renderer(model: Model, **options: _Any) -> _Any:
+    from pecfin.app import animate
+    return animate.Renderer(model, **options)
+
+
+_register_viewer("animate", _animate)
+_register_viewer("renderer", _renderer)
+_register_viewer("plot_run", _plot_run)
+_register_viewer("plot_fin_shapes", _plot_fin_shapes)
 
 #: public names loaded on first use: name -> (module, attribute or None for the module)
 _LAZY = {

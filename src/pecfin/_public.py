@@ -28,7 +28,9 @@ MODULES: dict[str, tuple[str, ...] | None] = {
     "pecfin.model.presets": ("PRESETS", "preset"),
     "pecfin.model.build": ("Model", "build_model"),
     "pecfin.solve.simulate": ("simulate",),
-    "pecfin.solve.result": ("SimulationResult", "concatenate"),
+    "pecfin.solve.result": ("SimulationResult", "concatenate", "register_viewer", "viewer"),
+    "pecfin.solve.geometry": ("chain_points", "span_axis", "mount", "span_length",
+                              "hull_outline", "to_world", "body_pose", "bending"),
     "pecfin.solve.warmup": ("warm_model", "warm_batch", "compile_all"),
     "pecfin.analysis.points": ("run_point", "run_batch", "configs_for"),
     "pecfin.studies.sweep": ("sweep", "SweepInterrupted", "SweepIncomplete", "parse_set",
@@ -37,6 +39,8 @@ MODULES: dict[str, tuple[str, ...] | None] = {
                            "write_data", "ALIASES"),
     "pecfin.studies.reproduce": ("reproduce", "ReproduceResult"),
     "pecfin.app.reproduce": ("reproduce",),
+    "pecfin.app.animate": ("animate", "Animation", "TopView", "draw_frame", "Renderer",
+                           "render_rgb"),
 }
 
 #: parameter name -> the config field it sets, wherever a public callable takes it: its

@@ -1,4 +1,5 @@
-"""Command line: ``pecfin simulate | presets | config show | compile | reproduce | fit | sweep``.
+"""Command line: ``pecfin simulate | presets | config show | compile | reproduce | fit | sweep |
+animate``.
 
 Errors a user can cause print as one line on stderr with a non-zero exit, never a traceback.
 """
@@ -18,6 +19,7 @@ EXTERNAL = {
     "reproduce": ("pecfin.app.reproduce", "run the paper's experiments (Figs. 6-8) and write a report"),
     "fit": ("pecfin.app.fit", "identify parameters (C_D, C_L, C_M, ...) from measured data"),
     "sweep": ("pecfin.app.sweep", "design sweeps over config fields, saved as NetCDF"),
+    "animate": ("pecfin.app.animate", "animate the robot seen from above (MP4, GIF, HTML)"),
 }
 
 
@@ -38,7 +40,7 @@ def _resolve_config(args):
 def _parser():
     ap = argparse.ArgumentParser(prog="pecfin", description="Robotic fish with flexible pectoral "
                                  "fins: the dynamic model of Behbahani, Wang & Tan (AIM 2013).")
-    from pecfin import __version__
+    from pecfin._version import __version__
     ap.add_argument("--version", action="version", version=f"pecfin {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
 
@@ -55,7 +57,8 @@ def _parser():
     s.add_argument("--formulation", choices=FORMULATIONS, default=None)
     s.add_argument("--profile", default=None, metavar="CSV",
                    help="sampled servo angles: columns time_s, left_deg, right_deg")
-    s.add_argument("--out", default=None, metavar="DIR", help="write timeseries.csv and run.png")
+    s.add_argument("--out", default=None, metavar="DIR",
+                   help="write timeseries.csv (metadata in timeseries.json) and run.png")
     s.add_argument("--json", action="store_true", help="print one JSON object")
 
     sub.add_parser("presets", help="list the shipped presets")
@@ -101,7 +104,8 @@ def _simulate(args) -> int:
         for note in m["notes"]:
             print(f"  note: {note}")
         if args.out:
-            print(f"  wrote {args.out}/timeseries.csv and {args.out}/run.png")
+            print(f"  wrote {args.out}/timeseries.csv, {args.out}/timeseries.json and "
+                  f"{args.out}/run.png")
     return 0
 
 
