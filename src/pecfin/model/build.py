@@ -15,9 +15,9 @@ import numpy as np
 from pecfin.physics import layout as L
 from pecfin.physics.actuation import (SERVO_HOLD, SERVO_STROKES, SERVO_TABLE, CallableProfile,
                                       SampledProfile, cycle_period, servo_angles)
-from pecfin.physics.layout import PART, PART_CHAIN, ROBOT, StateLayout, part_offsets
+from pecfin.physics.layout import PART, PART_CHAIN, PART_PLATE, ROBOT, StateLayout, part_offsets
 from pecfin.vocabulary import MODES
-from pecfin.model.config import Config
+from pecfin.model.config import Config, feathering_hinge
 from pecfin.errors import ConfigError
 from pecfin.physics.chain import segment_inertia
 from pecfin.physics.hydro.added_mass import body_added_mass, fin_added_mass_per_segment
@@ -55,8 +55,9 @@ class Model:
     @property
     def dry_mass(self) -> float:
         """Body and every part's structural mass [kg]."""
-        return float(self.p[ROBOT.m_b] + sum(self.p[a + PART.m_seg] * self.p[a + PART.n]
-                                             for a in part_offsets(self.p)))
+        return float(self.p[ROBOT.m_b] + sum(
+            self.p[a + PART.m_seg] * (self.p[a + PART.n] if self.p[a + PART.kind] == PART_CHAIN
+                                      else 1.0) for a in part_offsets(self.p)))
 
     @property
     def cycle(self) -> float:
@@ -68,10 +69,14 @@ class Model:
         """At rest (or at the given body velocity (u, v, r)), every chain straight at its
         servo's angle theta_0(0), energy integrals zero."""
         y = np.zeros(self.n_state)
-        y[L.U:L.R + 1] = velocity
+        tow = self.config.simulation.tow_speed
+        y[L.U:L.R + 1] = velocity if tow is None else (tow, 0.0, 0.0)
         s = self.servo(0.0)
-        for i in range(len(self.parts)):
-            y[self.layout.angles(i)] = s[2 * i]
+        for i, a in enumerate(part_offsets(self.p)):
+            if self.p[a + PART.kind] == PART_CHAIN:
+                y[self.layout.angles(i)] = s[2 * i]
+            else:                      # a feathering plate starts at its stopper (or at 0)
+                y[self.layout.angles(i)] = max(0.0, self.p[a + PART.phi_stop])
         return y
 
     def servo(self, t: float) -> np.ndarray:
@@ -128,6 +133,40 @@ def _part_values(name, fins, chain, mount, servo, cfg, nodes, weights) -> dict:
                 m_seg=m_s, K_S=KS, K_D=KD, nodes=nodes, weights=weights, **servo)
 
 
+def feathering_values(cfg: Config, fins) -> dict:
+    """The layout values of a feathering plate (docs/model.md §10) beyond a chain's mount and
+    servo: K_S, K_D of its joint, hinge, centre of pressure, added mass and inertia,
+    contacts, and the derived values for ``Model.derived``."""
+    fe, rho = cfg.feathering, cfg.fluid.density
+    S, c, m = fins.span, fins.chord, fins.mass
+    hinge = feathering_hinge(fe, c)
+    zmid, zcp = (0.5 - hinge) * c, (fe.pressure_centre - hinge) * c
+    # the flexure strip in bending (docs/model.md §10.3): K = E_j I / L_j, I = w_j t_j^3 / 12
+    K_strip = fe.joint_modulus * fe.joint_width * fe.joint_thickness ** 3 / (12.0 * fe.joint_length)
+    K = fe.stiffness if fe.stiffness is not None else K_strip
+    D = fe.damping if fe.damping is not None else fe.damping_time * K
+    ma = 0.25 * math.pi * rho * c * c * S              # strip added mass (D13), whole span
+    Ia = (ma * zmid * zmid + math.pi * rho * c ** 4 * S / 128.0 if fe.added_inertia is None
+          else fe.added_inertia)
+    I_hinge = m * (zmid * zmid + c * c / 12.0) + Ia    # about the hinge line
+    limit = math.radians(fe.limit)
+    stop = math.radians(fe.stopper_angle) if fe.stopper else -limit
+    c_contact = 2.0 * fe.contact_damping_ratio * math.sqrt(fe.contact_stiffness * I_hinge)
+    n = 0 if fe.locked else 1
+    values = dict(kind=PART_PLATE, n=n, k=fins.quadrature_points * fins.segments, seg_len=S,
+                  chord=c, m1=0.0, m2=0.0, kc=0.0, ki=0.0, m_p=0.0, m_seg=m,
+                  K_S=np.full(n, K), K_D=np.full(n, D), plate_zcp=zcp, plate_zmid=zmid,
+                  plate_ma=ma, plate_Ia=Ia, plate_aoa=1.0 if fe.angle_of_attack == "span" else 0.0,
+                  phi_stop=stop, phi_limit=limit, contact_k=fe.contact_stiffness,
+                  contact_c=c_contact)
+    derived = {"feathering K_phi [N m/rad]": K, "feathering K_phi of the strip [N m/rad]": K_strip,
+               "feathering K_D [N m s/rad]": D, "hinge below the upper edge [chord]": hinge,
+               "centre of pressure from the hinge [m]": zcp, "plate added mass [kg]": ma,
+               "plate inertia about the hinge [kg m^2]": I_hinge,
+               "contact damping [N m s/rad]": c_contact}
+    return values, derived
+
+
 def _exact_trig(x: float) -> float:
     """cos/sin of a mount angle with the rounding residue of multiples of 90 deg removed, so
     that the pectoral fins' frames are exact (cos 90 deg = 0, not 6e-17)."""
@@ -167,14 +206,27 @@ def _build(cfg: Config, profile, energy: bool) -> Model:
     for ap in cfg.appendages:
         chains.append((ap.name, ap.resolved(fin), (ap.mount_x, ap.mount_y, ap.mount_angle,
                                                     ap.sense), servo(ap.beats, ap.hold_angle)))
-    layout = StateLayout(tuple(c[0] for c in chains), tuple(c[1].segments for c in chains),
-                         energy)
+    plate = fin.kind == "feathering" and fin.present
+    n_plate = 0 if cfg.feathering.locked else 1
+    layout = StateLayout(tuple(c[0] for c in chains),
+                         tuple(n_plate if (plate and i < 2) else c[1].segments
+                               for i, c in enumerate(chains)), energy)
     parts = []
     col = 3
+    if plate and isinstance(profile, CallableProfile):
+        raise ConfigError("profile", profile.name, "strokes or a sampled profile with "
+                          "fins.kind = 'feathering': the rowed plate needs the servo's "
+                          "acceleration, which a Python callable does not give")
+    plate_derived = {}
+    if plate:
+        plate_values, plate_derived = feathering_values(cfg, fin)
+        nodes_p, weights_p = _gauss_legendre(plate_values["k"])
     for i, (name, chain, mount, sv) in enumerate(chains):
         d = _part_values(name, fin, chain, mount, sv, cfg, nodes, weights)
+        if plate and i < 2:            # the pectoral fins are feathering plates
+            d.update(plate_values, nodes=nodes_p, weights=weights_p)
         d.update(theta_at=layout.angles(i).start, omega_at=layout.rates(i).start, col=col)
-        col += chain.segments
+        col += layout.segments[i]
         parts.append(d)
     robot = dict(formulation=0.0 if coupled else 1.0, energy_at=layout.energy_at, n_dof=col,
                  max_n=max(layout.segments, default=0), rho=rho, m_b=body.mass,
@@ -183,7 +235,8 @@ def _build(cfg: Config, profile, energy: bool) -> Model:
                  I_z=body.inertia + am["I_az"],        # Eq. (14)
                  Y_rdot=am["Y_rdot"] if coupled else 0.0,   # the paper drops it (docs/model.md §2)
                  S_A=co.area, C_D=co.drag, C_L=co.lift, C_M=co.yaw_damping,
-                 lift_bounded=1.0 if co.lift_law == "bounded" else 0.0)
+                 lift_bounded=1.0 if co.lift_law == "bounded" else 0.0,
+                 tow=0.0 if cfg.simulation.tow_speed is None else 1.0)
     p = L.pack(robot, parts, table)
     n = fin.segments
     l = fin.span / n
@@ -196,5 +249,6 @@ def _build(cfg: Config, profile, energy: bool) -> Model:
         "segment added mass [kg]": fin_added_mass_per_segment(rho, fin.chord, l,
                                                               fin.added_mass_model),
         "cycle T_c [s]": cycle_period(act.frequency, act.recovery_ratio),
+        **plate_derived,
     }
     return Model(config=cfg, p=p, layout=layout, derived=derived, profile=profile)

@@ -101,11 +101,67 @@ class Fins:
     added_mass_model: str = _p("strip", "-", "'strip': 1/4 rho pi c^2 per unit span on the "
                                "normal velocity (docs/model.md D13); 'eq27': the paper's 1/4 rho pi l^2 c "
                                "per segment", choices=("strip", "eq27"))
+    kind: str = _p("chain", "-", "'chain': the flexible fin, a chain of rigid segments "
+                   "(docs/model.md §5); 'feathering': a rigid plate of the same span, chord and "
+                   "mass on a passive feathering joint ([feathering], docs/model.md §10)",
+                   choices=("chain", "feathering"))
     paper_segment_inertia: str = _p("lumped", "-", "paper formulation only: 'lumped': m_p of "
                                     "Eq. (27) lumped at mid-segment in the chain's rotation; "
                                     "'structural': the rod's I_p = m l^2/3 (Eq. 28) in the "
                                     "rotation, m_p only in the root force (docs/model.md D8)",
                                     choices=("lumped", "structural"))
+
+
+@dataclass(frozen=True)
+class Feathering:
+    """The passive feathering joint of a rigid-plate fin (``fins.kind = "feathering"``,
+    docs/model.md §10). The flexible joint is a thin strip along the plate's upper edge: its
+    bending about the hinge line is the feathering."""
+    locked: bool = _p(False, "-", "true: the joint is rigid (phi = 0, the rigid-joint fin)")
+    joint_length: float = _p(5e-3, "m", "L_j, the strip's free length across the hinge line, "
+                             "between servo arm and plate (pecfin's estimate, docs/model.md §10.7)",
+                             lo=0.0, lo_open=True, hi=1.0)
+    joint_width: float = _p(0.045, "m", "w_j, the strip's width along the hinge line: the fin's "
+                            "span (pecfin's estimate)", lo=0.0, lo_open=True, hi=10.0)
+    joint_thickness: float = _p(1e-3, "m", "t_j, the strip's thickness (pecfin's estimate: a "
+                                "printable 1 mm)", lo=0.0, lo_open=True, hi=1.0)
+    joint_modulus: float = _p(3.6e6, "Pa", "E_j: a Shore-60A printed elastomer by Gent's "
+                              "hardness-modulus relation (pecfin's estimate, docs/model.md §10.7)",
+                              lo=0.0, lo_open=True, hi=1e12)
+    stiffness: float | None = _p(None, "N m/rad", "K_phi given directly (default: E_j w_j t_j^3 "
+                                 "/ (12 L_j), the strip in bending, docs/model.md §10.3)",
+                                 lo=0.0, lo_open=True, hi=1e6, optional=True)
+    damping_time: float = _p(0.11, "s", "K_D/K_S of the joint, a Kelvin-Voigt retardation time: "
+                             "the aim2013 fin's 5.7e-4/5.2e-3 (pecfin's estimate)",
+                             lo=0.0, hi=1e3)
+    damping: float | None = _p(None, "N m s/rad", "K_D given directly (default: damping_time x "
+                               "K_phi)", lo=0.0, hi=1e6, optional=True)
+    hinge_position: float | None = _p(None, "-", "the hinge line across the chord, as a fraction "
+                                      "of the chord below the plate's upper edge (default: "
+                                      "-L_j/(2c), the strip's middle above the plate)",
+                                      lo=-10.0, hi=1.0, optional=True)
+    pressure_centre: float = _p(0.5, "-", "where the normal force acts across the chord, as a "
+                                "fraction below the upper edge: mid-chord, a uniform load "
+                                "(docs/model.md §10.4)", lo=0.0, hi=1.0)
+    added_inertia: float | None = _p(None, "kg m^2", "the plate's added inertia about the hinge "
+                                     "line (default: strip theory, 1/4 rho pi c^2 S z_mid^2 + "
+                                     "rho pi c^4 S/128)", lo=0.0, hi=1e4, optional=True)
+    angle_of_attack: str = _p("plate", "-", "what angle the force coefficients use: 'plate', "
+                              "between the flow and the plate; 'span', between the flow and "
+                              "the span with the chordwise flow unseen (the AIM 2013 rule, "
+                              "docs/model.md §10.4)", choices=("plate", "span"))
+    stopper: bool = _p(True, "-", "the stopper that holds the plate broadside in the power "
+                       "stroke; false: the joint feathers both ways, up to +-limit")
+    stopper_angle: float = _p(0.0, "deg", "where the stopper holds the plate (0: broadside)",
+                              lo=-80.0, hi=80.0)
+    limit: float = _p(80.0, "deg", "feathering limit: the plate stops short of lying flat "
+                      "(pecfin's estimate)", lo=0.0, lo_open=True, hi=90.0, hi_open=True)
+    contact_stiffness: float = _p(2.0, "N m/rad", "penalty stiffness of stopper and limit: "
+                                  "penetration under the ~5e-3 N m peak feathering moment "
+                                  "below 0.2 deg (docs/model.md §10.3)", lo=0.0, lo_open=True,
+                                  hi=1e6)
+    contact_damping_ratio: float = _p(1.0, "-", "contact damping as a fraction of critical "
+                                      "for the plate's inertia about the hinge", lo=0.0, hi=100.0)
 
 
 @dataclass(frozen=True)
@@ -163,6 +219,10 @@ class Simulation:
                                lo=0.0, hi=1.0e3)
     output_rate: float = _p(100.0, "Hz", "samples per second of the stored time series",
                             lo=0.0, lo_open=True, hi=1.0e5)
+    tow_speed: float | None = _p(None, "m/s", "tow mode: the body is held at surge u = tow_speed "
+                                 "(v = r = 0) and the fins' forces are measured (docs/model.md "
+                                 "§10.6); unset: free swimming", lo=-10.0, hi=10.0,
+                                 optional=True)
 
 
 @dataclass(frozen=True)
@@ -207,7 +267,8 @@ class Appendage:
 
 
 SECTIONS = {"fluid": Fluid, "body": Body, "added_mass": AddedMass, "fins": Fins,
-            "coefficients": Coefficients, "actuation": Actuation, "simulation": Simulation}
+            "feathering": Feathering, "coefficients": Coefficients, "actuation": Actuation,
+            "simulation": Simulation}
 
 
 @dataclass(frozen=True)
@@ -217,6 +278,7 @@ class Config:
     body: Body = field(default_factory=Body)
     added_mass: AddedMass = field(default_factory=AddedMass)
     fins: Fins = field(default_factory=Fins)
+    feathering: Feathering = field(default_factory=Feathering)
     coefficients: Coefficients = field(default_factory=Coefficients)
     actuation: Actuation = field(default_factory=Actuation)
     simulation: Simulation = field(default_factory=Simulation)
@@ -476,6 +538,43 @@ def validate(cfg: Config) -> None:
         raise ConfigError("added_mass.ellipsoid_length", am.ellipsoid_length,
                           f"the spheroid's length/diameter (diameter {am.ellipsoid_diameter:g} m) "
                           "must lie between 1/100 and 100")
+    if fin.kind == "feathering":
+        _validate_feathering(cfg)
     if am.strip_front <= am.strip_rear:
         raise ConfigError("added_mass.strip_front", am.strip_front,
                           f"must exceed added_mass.strip_rear = {am.strip_rear:g} m")
+
+
+def _validate_feathering(cfg: Config) -> None:
+    """The feathering fin's limits that involve several fields (docs/model.md §10)."""
+    fe, fin = cfg.feathering, cfg.fins
+    if cfg.simulation.formulation != "coupled":
+        raise ConfigError("simulation.formulation", cfg.simulation.formulation,
+                          "'coupled' with fins.kind = 'feathering': the feathering plate is "
+                          "defined in the momentum-consistent formulation only (docs/model.md §10)")
+    if fe.locked:
+        return
+    if fe.stopper and fe.stopper_angle >= fe.limit:
+        raise ConfigError("feathering.stopper_angle", fe.stopper_angle,
+                          f"below feathering.limit = {fe.limit:g} deg: the stopper must lie on "
+                          "the power-stroke side of the feathering range")
+    hinge = feathering_hinge(fe, fin.chord)
+    if fe.stopper and fe.pressure_centre <= hinge:
+        raise ConfigError("feathering.pressure_centre", fe.pressure_centre,
+                          f"below the hinge line (> hinge_position = {hinge:.4g} of the chord): "
+                          "with the hinge at or below the centre of pressure the power-stroke "
+                          "load turns the plate away from the stopper, which is then on the "
+                          "wrong side")
+    if fe.added_inertia is not None:
+        zmid = (0.5 - hinge) * fin.chord
+        floor = 0.25 * math.pi * cfg.fluid.density * fin.chord ** 2 * fin.span * zmid ** 2
+        if fe.added_inertia < floor * (1 - 1e-12):
+            raise ConfigError("feathering.added_inertia", fe.added_inertia,
+                              f">= {floor:.4g} kg m^2, the added mass's own moment about the "
+                              "hinge (the plate's inertia must stay positive definite)")
+
+
+def feathering_hinge(fe: Feathering, chord: float) -> float:
+    """The hinge line's position as a fraction of the chord below the plate's upper edge: the
+    configured value, or the joint strip's middle, L_j/2 above the plate (docs/model.md §10.1)."""
+    return fe.hinge_position if fe.hinge_position is not None else -0.5 * fe.joint_length / chord

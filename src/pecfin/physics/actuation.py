@@ -44,6 +44,33 @@ def stroke(t, freq, ratio, th_a, th_b):
 
 
 @jit
+def stroke_acceleration(t, freq, ratio, th_a, th_b):
+    """Servo angular acceleration of the stroke cycle at time t [rad/s^2]: the time derivative
+    of :func:`stroke`'s rate (D11); it jumps at every stroke change. A feathering plate is
+    rowed rigidly by the servo and needs it (docs/model.md §10.2)."""
+    tp = 0.5 / freq
+    tr = ratio * tp
+    phase = t % (tp + tr)
+    amp = 0.5 * (th_b - th_a)
+    if phase < tp:
+        return amp * (math.pi / tp) ** 2 * math.cos(math.pi * phase / tp)
+    return -amp * (math.pi / tr) ** 2 * math.cos(math.pi * (phase - tp) / tr)
+
+
+@jit
+def _table_acceleration(t, p, base, column):
+    """Second derivative of the sampled profile's cubic (zero outside its time range)."""
+    m = int(p[base])
+    knots = p[base + 1:base + 1 + m]
+    if t < knots[0] or t > knots[m - 1]:
+        return 0.0
+    coef = p[base + 1 + m + column * 4 * (m - 1):base + 1 + m + (column + 1) * 4 * (m - 1)]
+    i = min(max(np.searchsorted(knots, t) - 1, 0), m - 2)
+    dt = t - knots[i]
+    return 6.0 * coef[4 * i] * dt + 2.0 * coef[4 * i + 1]
+
+
+@jit
 def _table(t, p, base, column):
     """Cubic spline of a sampled profile (``column`` of the table at ``base``), held constant
     outside its time range."""
@@ -76,6 +103,19 @@ def servo_angle(t, p, a):
         return stroke(t, p[a + PART.frequency], p[a + PART.ratio], p[a + PART.theta_a],
                       p[a + PART.theta_b])
     return p[a + PART.theta_hold], p[a + PART.omega_hold]
+
+
+@jit_inline
+def servo_acceleration(t, p, a):
+    """Angular acceleration [rad/s^2] of the servo of the part at ``a`` in p: of the strokes,
+    of a sampled table, zero for a commanded (held) servo."""
+    kind = p[a + PART.servo]
+    if kind == SERVO_TABLE:
+        return _table_acceleration(t, p, int(p[a + PART.table_at]), int(p[a + PART.table_column]))
+    if kind == SERVO_STROKES:
+        return stroke_acceleration(t, p[a + PART.frequency], p[a + PART.ratio],
+                                   p[a + PART.theta_a], p[a + PART.theta_b])
+    return 0.0
 
 
 @jit

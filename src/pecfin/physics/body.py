@@ -18,6 +18,20 @@ def body_kirchhoff(M, Q, u, v, r, mx, my, iz, yr, fx, fy, md):
 
 
 @jit_inline
+def hold_body_velocity(M, Q, ndof):
+    """Tow mode (docs/model.md §10.6): the body's velocity (u, v, r) is prescribed and held,
+    so its rows and columns of M (lower triangle) become the identity and its forces zero;
+    the parts then move under the held body and M nudot = Q gives udot = vdot = rdot = 0."""
+    for i in range(3):
+        for j in range(i):
+            M[i, j] = 0.0
+        for k in range(i + 1, ndof):
+            M[k, i] = 0.0
+        M[i, i] = 1.0
+        Q[i] = 0.0
+
+
+@jit_inline
 def printed_body_equations(dy, u, v, r, mb, mx, my, iz, fx, fy, tz):
     """Eqs. (3)-(5) as printed (the paper formulation, D8), loaded by Eqs. (32)-(34)."""
     dy[U] = ((mb - my) * v * r + fx) / mx

@@ -38,13 +38,16 @@ import numpy as np
 
 from pecfin._jit import jit, jit_inline
 from pecfin.physics import chain as C
-from pecfin.physics.actuation import servo_angle
-from pecfin.physics.body import body_kinematics, body_kirchhoff, printed_body_equations
+from pecfin.physics.actuation import servo_acceleration, servo_angle
+from pecfin.physics.body import (body_kinematics, body_kirchhoff, hold_body_velocity,
+                                 printed_body_equations)
 from pecfin.physics.chain import kirchhoff_wrench, segment_frame, twist_bias, twist_row
+from pecfin.physics.feathering import N_POST, plate_contribution, plate_servo_power
 from pecfin.physics.hydro.blade_element import segment_fluid_forces
 from pecfin.physics.hydro.body_forces import body_forces
 from pecfin.physics.joints import joint_torque
 from pecfin.physics.layout import DIAG, DIAGNOSTICS, N_DIAG, PART, PART_CHAIN, R, ROBOT, U, V  # noqa: F401
+from pecfin.physics.layout import PART_PLATE
 
 
 @jit_inline
@@ -246,6 +249,8 @@ def _evaluate(t, y, p, servo):
     nc = (0 if paper else 3) + int(p[ROBOT.max_n])
     W = np.empty((C.N_ROWS, nc))
     Mc = np.empty((nc, nc))
+    Kp = np.empty((7, 6))                 # a feathering plate's inertia (and a spare row)
+    post = np.empty((n_parts, N_POST))    # what a plate's servo power needs after the solve
     F0x, F0y, M0 = 0.0, 0.0, 0.0          # paper formulation: the parts' load on the body
     for ip in range(n_parts):
         a = int(p[first + ip])
@@ -253,8 +258,11 @@ def _evaluate(t, y, p, servo):
             th0, thd0 = servo_angle(t, p, a)
         else:
             th0, thd0 = servo[2 * ip], servo[2 * ip + 1]
-        if p[a + PART.kind] == PART_CHAIN:         # the one kind of part so far
+        if p[a + PART.kind] == PART_CHAIN:
             chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, rho, paper, diag)
+        elif p[a + PART.kind] == PART_PLATE:       # coupled formulation only (build_model)
+            plate_contribution(W, Mc, Kp, post, ip, y, p, a, th0, thd0,
+                               servo_acceleration(t, p, a), u, v, r, rho, diag)
         th_at, om_at = int(p[a + PART.theta_at]), int(p[a + PART.omega_at])
         for i in range(int(p[a + PART.n])):
             dy[th_at + i] = y[om_at + i]
@@ -267,10 +275,15 @@ def _evaluate(t, y, p, servo):
         else:
             scatter_chain(M, Q, Mc, W, p, a)
 
+    tow = p[ROBOT.tow] == 1.0
     if paper:
         printed_body_equations(dy, u, v, r, p[ROBOT.m_b], p[ROBOT.m_x], p[ROBOT.m_y],
                                p[ROBOT.I_z], fx + F0x, fy + F0y, md + M0)
+        if tow:
+            dy[U], dy[V], dy[R] = 0.0, 0.0, 0.0
     else:
+        if tow:
+            hold_body_velocity(M, Q, ndof)
         nudot = _spd_solve(M, Q, ndof)
         dy[U], dy[V], dy[R] = nudot[0], nudot[1], nudot[2]
         for ip in range(n_parts):
@@ -278,6 +291,8 @@ def _evaluate(t, y, p, servo):
             om_at, col = int(p[a + PART.omega_at]), int(p[a + PART.col])
             for i in range(int(p[a + PART.n])):
                 dy[om_at + i] = nudot[col + i]
+            if p[a + PART.kind] == PART_PLATE:
+                plate_servo_power(diag, post, ip, nudot, col, int(p[a + PART.n]))
     # stage 4: kinematics (Eqs. 6-8) and the energy integrals
     body_kinematics(dy, y)
     e = int(p[ROBOT.energy_at])

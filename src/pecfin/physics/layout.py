@@ -50,13 +50,16 @@ ROBOT_FIELDS = (
     Field("C_L", "-", "lift coefficient, Eq. (30)"),
     Field("C_M", "kg m^2", "yaw damping coefficient, Eq. (31)"),
     Field("lift_bounded", "-", "1: bounded lift law g(beta) = sin(2 beta)/2 (D9), 0: Eq. (30)"),
+    Field("tow", "-", "1: tow mode, the body's velocity (u, v, r) held at its initial value "
+          "(docs/model.md §10.6); 0: free swimming"),
     Field("parts", "-", "offset in p of each part's block", "n_parts"),
 )
 
 #: one appendage: a chain of n rigid segments, its mount, hydrodynamics and servo
 PART_FIELDS = (
-    Field("kind", "-", "what the part is: 0 a planar chain of rigid segments (the only kind "
-          "so far; a new kind adds its own contribution kernel, docs/architecture.md)"),
+    Field("kind", "-", "what the part is: 0 a planar chain of rigid segments, 1 a rigid plate "
+          "on a feathering joint (docs/model.md §10; for a plate n is 1, its one coordinate "
+          "the feathering angle phi, or 0 with the joint locked)"),
     Field("n", "-", "segments of the chain"),
     Field("k", "-", "Gauss-Legendre blade elements per segment (docs/model.md §4)"),
     Field("theta_at", "-", "offset of the segment angles in the state"),
@@ -86,6 +89,19 @@ PART_FIELDS = (
           "simulation may set both between steps)"),
     Field("table_at", "-", "offset of the sampled profile table (servo = 2)"),
     Field("table_column", "-", "this part's column of the table"),
+    # a feathering plate (kind 1, docs/model.md §10): span seg_len, chord, mass m_seg, and
+    # K_S[0], K_D[0] the feathering joint's stiffness and damping
+    Field("plate_zcp", "m", "centre of pressure's distance from the hinge line along the chord"),
+    Field("plate_zmid", "m", "mid-chord's distance from the hinge line along the chord"),
+    Field("plate_ma", "kg", "the plate's added mass on its normal motion (strip theory)"),
+    Field("plate_Ia", "kg m^2", "the plate's added inertia about the hinge line"),
+    Field("plate_aoa", "-", "angle of attack of the coefficients: 0 between the flow and the "
+          "plate, 1 between the flow and the span in the span-normal plane"),
+    Field("phi_stop", "rad", "lower bound of phi: the stopper's angle, or -phi_limit with the "
+          "stopper removed"),
+    Field("phi_limit", "rad", "feathering limit: phi <= phi_limit"),
+    Field("contact_k", "N m/rad", "stiffness of the stopper and limit contacts (penalty)"),
+    Field("contact_c", "N m s/rad", "damping of the stopper and limit contacts"),
     Field("K_S", "N m/rad", "joint stiffness per joint, Eq. (25), D12", "n"),
     Field("K_D", "N m s/rad", "joint damping per joint, D12", "n"),
     Field("nodes", "-", "quadrature nodes on [0, 1]", "k"),
@@ -94,6 +110,7 @@ PART_FIELDS = (
 
 #: part kinds (layout field ``kind``)
 PART_CHAIN = 0.0
+PART_PLATE = 1.0
 
 #: the body's part of the state
 BODY_STATE = (
@@ -121,6 +138,10 @@ DIAGNOSTIC_FIELDS = (
     Field("p_diss", "W", "joint dissipation sum K_D (dthetadot)^2"),
     Field("p_water", "W", "power given to the water"),
     Field("p_servo_positive", "W", "servo power counting positive parts only"),
+    Field("fin_fz", "N", "parts' hydrodynamic force, vertical (feathering plates; diagnostic: "
+          "the body stays planar, docs/model.md §10.4)"),
+    Field("fin_mx", "N m", "its roll moment about C (diagnostic)"),
+    Field("fin_my", "N m", "its pitch moment about C (diagnostic)"),
 )
 
 

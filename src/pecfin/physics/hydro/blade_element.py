@@ -35,6 +35,24 @@ def element_forces(w1, w2, rho, chord):
 
 
 @jit_inline
+def element_forces_3d(w1, w2, w3, rho, chord):
+    """Force per unit span (dF_1 along the span, dF_n along the plate normal, dF_3 along the
+    chord) on a plate element moving at (w1, w2, w3) in the plate's frame, with the angle of
+    attack between the flow and the plate (docs/model.md §10.4): sin(alpha) = |w2|/V,
+    V^2 = w1^2 + w2^2 + w3^2. Normal force Eqs. (15), (17), -1/2 rho c 3.4 w2 V; tangential
+    Eqs. (16), (18), 1/2 rho c C_T V^2 against the in-plane velocity (w1, w3) (D6 in the
+    plate's plane). With w3 = 0 it is :func:`element_forces`."""
+    V2 = w1 * w1 + w2 * w2 + w3 * w3
+    dfn = -0.5 * C_N_SLOPE * rho * chord * w2 * np.sqrt(V2)             # Eqs. (15), (17)
+    wt2 = w1 * w1 + w3 * w3
+    d = wt2 - w2 * w2                                                     # V^2 cos(2 alpha)
+    if d <= 0.0:
+        return 0.0, dfn, 0.0
+    mag = 0.5 * C_T_MAX * rho * chord * d * d / V2 / np.sqrt(wt2)        # Eq. (16) / |w_t|
+    return -mag * w1, dfn, -mag * w3
+
+
+@jit_inline
 def segment_fluid_forces(a1, a2, w, l, chord, rho, p, nodes_at, weights_at, k):
     """Force (f1 along e1, f2 along e2) on one segment, its moment about the pivot and the
     power sum dF.w: Eqs. (20), (21), (23) by k-point Gauss-Legendre quadrature, nodes and
