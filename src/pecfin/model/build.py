@@ -130,7 +130,12 @@ def _part_values(name, fins, chain, mount, servo, cfg, nodes, weights) -> dict:
                 mount_sin=_exact_trig(math.sin(math.radians(angle))), sigma=float(sense),
                 chord=chain.chord, seg_len=l, m1=m1, m2=m2, kc=c, ki=I,
                 m_p=m_s + m_a,                      # Eq. (27)
-                m_seg=m_s, K_S=KS, K_D=KD, nodes=nodes, weights=weights, **servo)
+                m_seg=m_s, K_S=KS, K_D=KD, nodes=nodes, weights=weights, **_NO_PLATE, **servo)
+
+
+#: a chain's values of the feathering plate's fields (unused by its kernels)
+_NO_PLATE = dict(plate_zcp=0.0, plate_zmid=0.0, plate_ma=0.0, plate_Ia=0.0, plate_aoa=0.0,
+                 phi_stop=0.0, phi_limit=0.0, contact_k=0.0, contact_c=0.0)
 
 
 def feathering_values(cfg: Config, fins) -> dict:

@@ -18,6 +18,32 @@ PRESETS = {
         {"coefficients.drag": 1.82e3, "coefficients.lift": 10.5,
          "coefficients.yaw_damping": 20.6e-3},
     ),
+    "rigid-plate": (
+        "The rigid-joint fin of the passive-joint comparison (docs/model.md §10): the aim2013 "
+        "fin's span, chord and mass as one rigid plate, its feathering joint locked, rowed "
+        "with the AIM 2013 stroke (recovery at f/5).",
+        {"fins.kind": "feathering", "feathering.locked": True},
+    ),
+    "tro2016": (
+        "A passive feathering joint in the manner of Behbahani & Tan (IEEE T-RO 2016) with "
+        "symmetric strokes (recovery ratio 1): the rigid plate of 'rigid-plate' on a 5 mm long, "
+        "1 mm thick elastomer strip (E = 3.6 MPa, Shore 60A by Gent's relation) across the "
+        "span; stopper at 0 deg, limit 80 deg. The paper states none of these values: each is "
+        "pecfin's estimate (docs/model.md §10.7).",
+        {"fins.kind": "feathering", "actuation.recovery_ratio": 1.0},
+    ),
+    "tro2016-soft": (
+        "tro2016 with a softer printed elastomer, E = 1.0 MPa (Shore ~30A by Gent's relation): "
+        "K_phi 3.6 times lower.",
+        {"fins.kind": "feathering", "actuation.recovery_ratio": 1.0,
+         "feathering.joint_modulus": 1.0e6},
+    ),
+    "tro2016-long": (
+        "tro2016 with a 10 mm joint: the same strip twice as long, so K_phi halves and the "
+        "hinge line moves 2.5 mm further above the plate (docs/model.md §10.7).",
+        {"fins.kind": "feathering", "actuation.recovery_ratio": 1.0,
+         "feathering.joint_length": 10e-3},
+    ),
 }
 
 
