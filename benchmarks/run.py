@@ -113,6 +113,18 @@ def main(argv=None):
     split = time_split(cfg, T)
     cold, warm = compile_time()
 
+    # the passive feathering joint (docs/model.md §10) against the flexible chain, same run:
+    # 60 s swims at 1.5 Hz, and the steps per stroke cycle the stopper's contact costs
+    feather_cfg = pecfin.preset("tro2016")
+    pecfin.simulate(feather_cfg, duration=2.0)                # warm up (compile)
+    feather = best(lambda: pecfin.simulate(feather_cfg, duration=T), repeat=15)
+    chain_again = best(lambda: pecfin.simulate(cfg, duration=T), repeat=15)
+    fres = pecfin.simulate(feather_cfg, duration=T)
+    feathering = {"wall_s_60s": feather, "realtime_factor": T / feather,
+                  "chain_wall_s_60s": chain_again, "chain_realtime_factor": T / chain_again,
+                  "steps_per_cycle": fres.n_steps / (T / fres.cycle),
+                  "chain_steps_per_cycle": res.n_steps / (T / res.cycle)}
+
     # accuracy of the defaults against rtol = 1e-9: at 1.5 Hz, and the worst case over
     # 0.5-2 Hz in both formulations (steady metrics, from rest until steady)
     acc = {}
@@ -172,6 +184,7 @@ def main(argv=None):
         "batch": batch, "batch_configs_per_s": batch[sizes[-1]]["configs_per_s"],
         "reproduce_wall_s": rep, "cores": os.cpu_count(), "time_split": split,
         "batch_vs_single_per_core": batch[sizes[-1]]["realtime_per_core"] / (T / fast),
+        "feathering": feathering,
     }
     if args.json:
         print(json.dumps(out))
@@ -190,6 +203,12 @@ def main(argv=None):
           f"{sp['rhs_us_per_call']:.2f} us), integrator {sp['integrator_s'] * 1e3:.1f} ms "
           f"({1e6 * sp['integrator_s'] / sp['steps']:.1f} us per step: Newton solves, "
           f"{sp['lu']} LU pairs, {sp['jacobians']} Jacobian(s), error estimates, dense output)")
+    fe = feathering
+    print(f"{'  passive-joint robot (tro2016, 1.5 Hz)':44s} {fe['wall_s_60s']:10.4f} "
+          f"{fe['realtime_factor']:12.0f}")
+    print(f"  against the flexible chain in the same run: {fe['chain_realtime_factor']:.0f}x real "
+          f"time; steps per stroke cycle {fe['steps_per_cycle']:.0f} (passive joint, stopper "
+          f"contact) vs {fe['chain_steps_per_cycle']:.0f} (chain)")
     print("accuracy of the defaults vs rtol 1e-9 (relative; 1.5 Hz unless said):")
     for k, v in acc.items():
         print(f"  {k:36s} {v:.2e}")

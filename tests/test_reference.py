@@ -21,7 +21,29 @@ SKEW = {"name": "skew", "mount_x": 0.01, "mount_y": 0.02, "mount_angle": 37.0, "
                                  {"appendages": [TAIL]}, {"appendages": [TAIL, SKEW]},
                                  {"fins.present": False, "appendages": [SKEW]}])
 def test_loop_and_dense_implementations_agree(formulation, upd):
-    cfg = pecfin.preset().replace({"simulation.formulation": formulation, **upd})
+    _agree(pecfin.preset().replace({"simulation.formulation": formulation, **upd}))
+
+
+FEATHER = {"fins.kind": "feathering", "actuation.recovery_ratio": 1.0}
+
+
+@pytest.mark.parametrize("upd", [FEATHER, dict(FEATHER, **{"feathering.angle_of_attack": "span"}),
+                                 dict(FEATHER, **{"feathering.locked": True}),
+                                 dict(FEATHER, **{"feathering.stopper": False,
+                                                  "feathering.hinge_position": 0.2,
+                                                  "feathering.pressure_centre": 0.6,
+                                                  "fins.mass": 0.01}),
+                                 dict(FEATHER, **{"appendages": [TAIL],
+                                                  "actuation.mode": "turn-left"}),
+                                 dict(FEATHER, **{"simulation.tow_speed": 0.02}),
+                                 {"simulation.tow_speed": -0.01}])
+def test_loop_and_dense_implementations_agree_for_feathering_plates(upd):
+    """The plate of docs/model.md §10: the compiled plate-frame kernels against the body-axes
+    spatial-vector derivation of the reference (and tow mode for both kinds of part)."""
+    _agree(pecfin.preset().replace(upd))
+
+
+def _agree(cfg):
     model = pecfin.build_model(cfg)
     lay = model.layout
     rng = np.random.default_rng(1)

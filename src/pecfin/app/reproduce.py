@@ -86,10 +86,18 @@ def add_cli_arguments(parser) -> None:
     parser.add_argument("--no-printed", action="store_true",
                         help="skip the runs with the paper's printed C_D, C_L, C_M")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    parser.add_argument("--study", choices=("aim2013", "passive-joint"), default="aim2013",
+                        help="aim2013: the AIM 2013 paper's Figs. 6-8 (default); passive-joint: "
+                             "the feathering joint against the rigid joint (docs/model.md §10)")
+    parser.add_argument("--quick", action="store_true",
+                        help="passive-joint only: a 3 x 3 grid instead of the full one")
 
 
 def cli_main(args, config: Config) -> int:
     """``pecfin reproduce``: run, write DIR, print where and the claims' verdicts."""
+    if getattr(args, "study", "aim2013") == "passive-joint":
+        from pecfin.app import passive_joint
+        return passive_joint.cli_main(args)
     argv = ["pecfin reproduce"]
     if getattr(args, "config", None):
         argv.append(f"--config {args.config}")

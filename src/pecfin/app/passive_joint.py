@@ -1,0 +1,196 @@
+"""``pecfin reproduce --study passive-joint``: the passive feathering joint against the rigid
+joint (:mod:`pecfin.studies.passive_joint`), written as figures, a CSV and a report."""
+from __future__ import annotations
+
+import csv
+import math
+import os
+
+import numpy as np
+
+from pecfin.app.plotting import _pyplot
+from pecfin.studies import passive_joint as study
+
+#: the shorter grid of ``--quick``
+QUICK = dict(frequencies=(0.5, 1.5, 2.5), stiffnesses=(3e-4, 2.7e-3, 3e-2),
+             lengths=(2e-3, 5e-3, 10e-3))
+
+FIGURES = {"speed": "passive_speed.png", "optimum": "passive_optimum.png",
+           "stroke": "passive_stroke.png"}
+
+
+def run(out_dir, quick: bool = False) -> tuple:
+    """Compute the study and write it into ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : str or path
+        Directory for the figures, ``passive_joint.csv`` and ``report.md``.
+    quick : bool
+        The short grid (3 frequencies, 3 stiffnesses, 3 lengths).
+
+    Returns
+    -------
+    (PassiveJointResult, dict of name -> path)
+    """
+    res = study.passive_joint(**(QUICK if quick else {}))
+    os.makedirs(out_dir, exist_ok=True)
+    paths = {k: os.path.join(out_dir, v) for k, v in FIGURES.items()}
+    plot_speed(res, paths["speed"])
+    plot_optimum(res, paths["optimum"])
+    plot_stroke(res, paths["stroke"])
+    paths["csv"] = os.path.join(out_dir, "passive_joint.csv")
+    write_csv(res, paths["csv"])
+    paths["report"] = os.path.join(out_dir, "report.md")
+    with open(paths["report"], "w", encoding="utf-8") as fh:
+        fh.write(report(res))
+    return res, paths
+
+
+def write_csv(res, path) -> None:
+    """One row per run: design, swept field, its value [SI], frequency [Hz], speed [m/s]."""
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(["design", "field", "value", "frequency_hz", "speed_m_s"])
+        for name, sp in res.designs.items():
+            for f, s in zip(res.frequencies, sp):
+                w.writerow([name, "", "", f, f"{s:.10g}"])
+        for field, values, grid in (("feathering.stiffness", res.stiffnesses, res.speed_k),
+                                    ("feathering.joint_length", res.lengths, res.speed_l)):
+            for i, f in enumerate(res.frequencies):
+                for v, s in zip(values, grid[i]):
+                    w.writerow(["tro2016 sweep", field, f"{v:.6g}", f, f"{s:.10g}"])
+
+
+def plot_speed(res, path) -> None:
+    """Speed against the power-stroke frequency and against the fin-beat (cycle) frequency."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(1, 2, figsize=(12, 4.5), constrained_layout=True)
+    f = np.array(res.frequencies)
+    ratio = {"rigid joint, AIM 2013 stroke (ratio 5)": 5.0, "flexible chain aim2013 (ratio 5)": 5.0}
+    for name, sp in res.designs.items():
+        r = ratio.get(name, 1.0)
+        for a, x in ((ax[0], f), (ax[1], 2 * f / (1 + r))):
+            a.plot(x, 100 * sp, marker="o", label=name)
+    best = np.nanmax(res.speed_k, axis=1)
+    for a in ax:
+        a.plot(f, 100 * best, "k--", label="passive, best K_phi of the sweep")
+        a.set_ylabel("steady forward speed [cm/s]")
+        a.grid(alpha=0.3)
+    ax[0].set_xlabel("power-stroke frequency f [Hz]")
+    ax[1].set_xlabel("fin-beat (cycle) frequency 2f/(1 + ratio) [Hz]")
+    ax[0].set_title("same servo speed in the power stroke")
+    ax[1].set_title("same stroke cycle")
+    ax[1].legend(fontsize=7)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_optimum(res, path) -> None:
+    """Speed against K_phi and L_j at each frequency, and the optimal K_phi and L_j."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(2, 2, figsize=(12, 8), constrained_layout=True)
+    for row, (values, grid, label, scale) in enumerate((
+            (res.stiffnesses, res.speed_k, "joint stiffness K_phi [N m/rad]", 1.0),
+            (res.lengths, res.speed_l, "joint length L_j [mm] (E, w, t fixed)", 1e3))):
+        x = np.array(values) * scale
+        for f, sp in zip(res.frequencies, grid):
+            ax[row, 0].plot(x, 100 * sp, marker=".", label=f"{f:g} Hz")
+        ax[row, 0].set_xscale("log")
+        ax[row, 0].set_xlabel(label)
+        ax[row, 0].set_ylabel("speed [cm/s]")
+        ax[row, 0].legend(fontsize=7, ncol=2)
+        opt = [x[int(np.nanargmax(r))] if np.any(np.isfinite(r)) else math.nan for r in grid]
+        ax[row, 1].plot(res.frequencies, opt, "o-")
+        ax[row, 1].set_yscale("log")
+        ax[row, 1].set_xlabel("frequency f [Hz] (symmetric stroke: fin-beat frequency)")
+        ax[row, 1].set_ylabel("optimal " + label.split(" [")[0].replace("joint ", ""))
+        for a in ax[row]:
+            a.grid(alpha=0.3, which="both")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_stroke(res, path) -> None:
+    """The servo angle and the feathering angle of tro2016 through one steady cycle."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    for f, (ph, th, phi) in res.stroke.items():
+        line, = ax.plot(ph, np.degrees(phi), label=f"feathering angle phi, {f:g} Hz")
+        ax.plot(ph, np.degrees(th), ls=":", color=line.get_color(), lw=1)
+    ax.axvline(0.5, color="k", lw=0.5)
+    ax.set_xlabel("phase in the cycle (power stroke 0-0.5, recovery 0.5-1)")
+    ax.set_ylabel("angle [deg] (dotted: servo angle)")
+    ax.set_title("tro2016: the plate feathers in the recovery stroke")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _row(cells) -> str:
+    return "| " + " | ".join(cells) + " |"
+
+
+def report(res) -> str:
+    """The study as Markdown: the claims with their numbers, the tables, the contact model."""
+    f = res.frequencies
+    out = ["# The passive feathering joint (Behbahani & Tan, IEEE T-RO 2016): pecfin's check",
+           "", "Made by `pecfin reproduce --study passive-joint`; the model is docs/model.md §10.",
+           f"{len(f)} frequencies, {len(res.stiffnesses)} stiffnesses, {len(res.lengths)} "
+           f"lengths; {res.wall_s:.0f} s.", "", "## Verdicts", ""]
+    for c in res.claims:
+        out += [f"- **Claim {c['claim']}**: {c['verdict'].upper()}"]
+    out += ["", "## Steady forward speed [cm/s]", "",
+            _row(["design"] + [f"{x:g} Hz" for x in f]), _row(["---"] * (len(f) + 1))]
+    for name, sp in res.designs.items():
+        out.append(_row([name] + [f"{100 * s:.3f}" for s in sp]))
+    out.append(_row(["passive, best K_phi"] + [f"{100 * s:.3f}"
+                                                for s in np.nanmax(res.speed_k, axis=1)]))
+    for title, values, grid, unit, scale in (
+            ("stiffness sweep (L_j = 5 mm)", res.stiffnesses, res.speed_k, "K_phi [N m/rad]", 1),
+            ("length sweep (E, w, t of tro2016)", res.lengths, res.speed_l, "L_j [mm]", 1e3)):
+        out += ["", f"### Speed [cm/s], {title}", "",
+                _row([unit] + [f"{x:g} Hz" for x in f]), _row(["---"] * (len(f) + 1))]
+        for j, v in enumerate(values):
+            out.append(_row([f"{v * scale:.3g}"] + [f"{100 * grid[i, j]:.3f}"
+                                                    for i in range(len(f))]))
+    out += ["", "## The numbers behind the verdicts", ""]
+    for c in res.claims:
+        out += [f"**Claim {c['claim']}** ({c['verdict']})", ""]
+        for k, v in c["numbers"].items():
+            if isinstance(v, dict):
+                v = ", ".join(f"{a:g} Hz: {b:.3g}" for a, b in v.items())
+            elif isinstance(v, list) and v and isinstance(v[0], tuple):
+                v = "; ".join(f"f_beat {a:g} Hz: rigid {100 * b:.3f}, passive {100 * t:.3f} cm/s"
+                              for a, b, t in v)
+            out.append(f"- {k}: {v}")
+        out.append("")
+    if res.contact:
+        c = res.contact
+        out += ["## The contact model", "",
+                f"tro2016 at {c['frequency']:g} Hz, steady speed and deepest stopper "
+                "penetration against the penalty stiffness:", "",
+                _row(["contact stiffness [N m/rad]", "speed [cm/s]", "penetration [deg]"]),
+                _row(["---"] * 3)]
+        for k, s, d in zip(c["stiffness"], c["speed"], c["penetration_rad"]):
+            out.append(_row([f"{k:g}", f"{100 * s:.4f}", f"{math.degrees(d):.3f}"]))
+        out += ["", "Integrator steps per stroke cycle (60 s swim, same frequency): "
+                + ", ".join(f"{k} {v:.0f}" for k, v in c["steps_per_cycle"].items())
+                + "; per simulated second: "
+                + ", ".join(f"{k} {v:.0f}" for k, v in c["steps_per_second"].items()) + ".", ""]
+    out += ["## Figures", "", f"![speed]({FIGURES['speed']})", "",
+            f"![optimum]({FIGURES['optimum']})", "", f"![stroke]({FIGURES['stroke']})", ""]
+    return "\n".join(out)
+
+
+def cli_main(args) -> int:
+    """``pecfin reproduce --study passive-joint``: run, write ``--out``, print the verdicts."""
+    out = getattr(args, "out", None) or "pecfin-passive-joint"
+    res, paths = run(out, quick=getattr(args, "quick", False))
+    print(f"pecfin reproduce --study passive-joint: {len(res.frequencies)} frequencies in "
+          f"{res.wall_s:.1f} s")
+    for c in res.claims:
+        print(f"  claim {c['claim']}: {c['verdict'].upper()}")
+    print(f"  wrote {paths['report']} (and {len(paths) - 1} more files)")
+    return 0

@@ -1,0 +1,194 @@
+"""The passive feathering joint against the rigid joint: Behbahani & Tan's two claims (IEEE
+T-RO 2016, from its abstract) checked on a grid (docs/model.md §10.8).
+
+Claim 1: "with symmetric actuation patterns during the power and recovery strokes, the
+robotic fish with the proposed joints shows clear speed advantage over the case involving
+rigid joints and asymmetric actuation". Claim 2: "for low fin-beat frequencies, longer or
+more flexible joints lead to higher speeds, and the trend is reversed at high fin-beat
+frequencies".
+
+Designs, at each power-stroke frequency f: the rigid plate with the AIM 2013 stroke
+(recovery ratio 5) and with a symmetric one (ratio 1), the aim2013 flexible chain for
+reference, and the passive joint with the symmetric stroke swept over its stiffness K_phi (at
+fixed joint length) and over its length L_j (at fixed material and cross-section: K_phi =
+E w t^3/(12 L_j) falls as 1/L_j and the hinge line, the strip's middle, moves L_j/2 above the
+plate, so the feathering moment's arm grows). Every steady speed comes from one call of
+:func:`pecfin.analysis.points.run_batch` (the compiled batch kernel).
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+from pecfin.analysis.points import run_batch
+from pecfin.model.config import Config
+from pecfin.model.presets import preset
+from pecfin.solve.simulate import simulate
+
+#: power-stroke frequencies [Hz]: up to the servo's top speed for +-45 deg strokes (2.65 Hz)
+FREQUENCIES = (0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5)
+#: joint stiffness K_phi [N m/rad] of the stiffness sweep (tro2016's strip: 2.7e-3)
+STIFFNESSES = tuple(float(k) for k in np.geomspace(3e-5, 3e-1, 13))
+#: joint lengths L_j [m] of the length sweep (tro2016: 5 mm)
+LENGTHS = (1e-3, 2e-3, 3e-3, 5e-3, 7e-3, 10e-3, 15e-3, 20e-3, 30e-3)
+#: the penalty contact's stiffness [N m/rad] for the convergence check (default 2)
+CONTACT_STIFFNESSES = (0.5, 2.0, 8.0, 32.0)
+#: the joints whose slopes decide claim 2: the tro2016 strip, 5 mm of E = 3.6 MPa
+REFERENCE_K, REFERENCE_L = 2.7e-3, 5e-3
+
+
+@dataclasses.dataclass
+class PassiveJointResult:
+    """What :func:`passive_joint` computed: speeds [m/s] on the grids, the verdicts, the
+    feathering angle through strokes and the contact model's cost and convergence."""
+    frequencies: tuple
+    stiffnesses: tuple
+    lengths: tuple
+    designs: dict            # name -> speeds over frequencies (rigid AIM, rigid symmetric, chain, tro2016 presets)
+    speed_k: np.ndarray      # (frequencies, stiffnesses)
+    speed_l: np.ndarray      # (frequencies, lengths)
+    stroke: dict             # frequency -> (phase, servo angle, phi) of one steady cycle [-, rad, rad]
+    contact: dict            # convergence and cost of the penalty contact
+    claims: list             # dicts: claim, verdict, numbers, why
+    wall_s: float = 0.0
+
+
+def _speeds(configs):
+    return np.array([m.get("speed_m_s") if m.get("speed_m_s") is not None else np.nan
+                     for m in run_batch(configs)], dtype=float)
+
+
+def _at(cfg: Config, f: float) -> Config:
+    return cfg.replace({"actuation.mode": "forward", "actuation.frequency": float(f)})
+
+
+def passive_joint(frequencies=FREQUENCIES, stiffnesses=STIFFNESSES, lengths=LENGTHS,
+                  contact=True) -> PassiveJointResult:
+    """Run the designs over the grids and decide the two claims.
+
+    Parameters
+    ----------
+    frequencies : sequence of float
+        Power-stroke frequencies f [Hz] (the symmetric stroke's fin-beat frequency is f, the
+        AIM stroke's f/3).
+    stiffnesses : sequence of float
+        K_phi [N m/rad] of the stiffness sweep (joint length fixed at tro2016's 5 mm).
+    lengths : sequence of float
+        L_j [m] of the length sweep (tro2016's material and cross-section).
+    contact : bool
+        Also measure the contact model's convergence and cost (at 1.5 Hz).
+
+    Returns
+    -------
+    PassiveJointResult
+    """
+    t0 = time.perf_counter()
+    fs = tuple(float(f) for f in frequencies)
+    tro, rigid = preset("tro2016"), preset("rigid-plate")
+    designs_cfg = {"rigid joint, AIM 2013 stroke (ratio 5)": rigid,
+                   "rigid joint, symmetric stroke": rigid.replace({"actuation.recovery_ratio": 1.0}),
+                   "flexible chain aim2013 (ratio 5)": preset("aim2013"),
+                   "tro2016 (passive, symmetric)": tro,
+                   "tro2016-soft": preset("tro2016-soft"), "tro2016-long": preset("tro2016-long")}
+    names = list(designs_cfg)
+    configs = [_at(designs_cfg[n], f) for n in names for f in fs]
+    configs += [_at(tro.replace({"feathering.stiffness": k}), f) for f in fs for k in stiffnesses]
+    configs += [_at(tro.replace({"feathering.joint_length": L}), f) for f in fs for L in lengths]
+    speeds = _speeds(configs)
+    nd, nk, nl = len(names) * len(fs), len(stiffnesses), len(lengths)
+    designs = {n: speeds[i * len(fs):(i + 1) * len(fs)] for i, n in enumerate(names)}
+    speed_k = speeds[nd:nd + len(fs) * nk].reshape(len(fs), nk)
+    speed_l = speeds[nd + len(fs) * nk:].reshape(len(fs), nl)
+    stroke = {f: feathering_through_a_stroke(tro, f) for f in (fs[0], fs[len(fs) // 2], fs[-1])}
+    res = PassiveJointResult(fs, tuple(stiffnesses), tuple(lengths), designs, speed_k, speed_l,
+                             stroke, contact_model(tro) if contact else {}, [])
+    res.claims = decide(res)
+    res.wall_s = time.perf_counter() - t0
+    return res
+
+
+def feathering_through_a_stroke(cfg: Config, f: float, cycles: int = 30):
+    """The servo angle and feathering angle of the left plate through its last cycle of a run
+    from rest: (phase in [0, 1], theta_0 [rad], phi [rad])."""
+    cfg = _at(cfg, f)
+    T = (1.0 + cfg.actuation.recovery_ratio) / (2.0 * f)
+    head = simulate(cfg, duration=(cycles - 1) * T)
+    t = float(head.t[-1]) + np.linspace(0.0, T, 201)
+    res = simulate(cfg, duration=T, t_eval=t, state0=head.state[-1], t0=float(head.t[-1]))
+    return (t - t[0]) / T, res.servo[:, 0], res.fin_angles("left")[:, 0]
+
+
+def contact_model(cfg: Config, f: float = 1.5) -> dict:
+    """Steady speed of ``cfg`` at f for each contact stiffness, the deepest penetration of the
+    stopper at each, and the integrator's steps per cycle of a 60 s swim against the flexible
+    chain's (aim2013) at the same frequency."""
+    cs = [_at(cfg.replace({"feathering.contact_stiffness": k}), f) for k in CONTACT_STIFFNESSES]
+    speed = _speeds(cs)
+    depth = []
+    for c in cs:
+        r = simulate(c, duration=10.0)
+        depth.append(float(-np.min(r.fin_angles("left"))))
+    runs = {"tro2016": simulate(_at(cfg, f), duration=60.0),
+            "aim2013 chain": simulate(_at(preset("aim2013"), f), duration=60.0),
+            "rigid plate": simulate(_at(preset("rigid-plate"), f), duration=60.0)}
+    steps = {k: r.n_steps / (60.0 / r.cycle) for k, r in runs.items()}
+    return {"frequency": f, "stiffness": CONTACT_STIFFNESSES, "speed": speed,
+            "penetration_rad": depth, "steps_per_cycle": steps,
+            "steps_per_second": {k: r.n_steps / 60.0 for k, r in runs.items()}}
+
+
+def _slope(x, y, x0):
+    """d ln y / d ln x at x0 from the two grid points around it (NaN if not bracketed)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    i = int(np.searchsorted(x, x0))
+    i = min(max(i, 1), len(x) - 1)
+    if not (y[i] > 0 and y[i - 1] > 0):
+        return math.nan
+    return float(np.log(y[i] / y[i - 1]) / np.log(x[i] / x[i - 1]))
+
+
+def decide(res: PassiveJointResult) -> list:
+    """The two claims' verdicts with the numbers that decide them."""
+    fs = np.array(res.frequencies)
+    rigid = res.designs["rigid joint, AIM 2013 stroke (ratio 5)"]
+    tro = res.designs["tro2016 (passive, symmetric)"]
+    best_k = np.nanmax(res.speed_k, axis=1)
+    # claim 1, (i) at the same power-stroke frequency, (ii) at the same fin-beat (cycle)
+    # frequency: the AIM stroke's cycle is 3/f, so rigid at 3 f_beat against passive at f_beat
+    ratio_same_f = tro / rigid
+    ratio_best = best_k / rigid
+    beat_pairs = [(f, float(np.interp(3 * f, fs, rigid)), float(t)) for f, t in zip(fs, tro)
+                  if 3 * f <= fs[-1] + 1e-9]
+    c1_ok = bool(np.all(ratio_same_f > 1.0)) and all(t > r for _, r, t in beat_pairs)
+    c1 = {"claim": "1: passive joint + symmetric stroke swims faster than rigid joint + "
+                   "asymmetric stroke",
+          "verdict": "reproduced" if c1_ok else ("partly" if np.any(ratio_same_f > 1.0)
+                                                  else "not reproduced"),
+          "numbers": {"U_tro2016 / U_rigid (same f)": dict(zip(fs.tolist(), ratio_same_f.tolist())),
+                      "U_best K / U_rigid (same f)": dict(zip(fs.tolist(), ratio_best.tolist())),
+                      "same fin-beat frequency: (f_beat, U_rigid at 3 f_beat, U_tro2016)": beat_pairs}}
+    # claim 2: the sign of d ln U / d ln K and d ln U / d ln L at the reference joint
+    sk = np.array([_slope(res.stiffnesses, row, REFERENCE_K) for row in res.speed_k])
+    sl = np.array([_slope(res.lengths, row, REFERENCE_L) for row in res.speed_l])
+    k_opt = [res.stiffnesses[int(np.nanargmax(row))] if np.any(np.isfinite(row)) else math.nan
+             for row in res.speed_k]
+    l_opt = [res.lengths[int(np.nanargmax(row))] if np.any(np.isfinite(row)) else math.nan
+             for row in res.speed_l]
+    lo, hi = slice(0, max(1, len(fs) // 3)), slice(len(fs) - max(1, len(fs) // 3), len(fs))
+    # "more flexible is faster" at low f: dU/dK < 0; "longer is faster": dU/dL > 0
+    k_low, k_high = bool(np.all(sk[lo] < 0)), bool(np.all(sk[hi] > 0))
+    l_low, l_high = bool(np.all(sl[lo] > 0)), bool(np.all(sl[hi] < 0))
+    halves = [k_low, k_high, l_low, l_high]
+    c2 = {"claim": "2: at low f longer or more flexible joints are faster, at high f the trend "
+                   "reverses",
+          "verdict": "reproduced" if all(halves) else ("partly" if any(halves)
+                                                        else "not reproduced"),
+          "numbers": {"d ln U / d ln K_phi at K = 2.7e-3": dict(zip(fs.tolist(), sk.tolist())),
+                      "d ln U / d ln L_j at L = 5 mm": dict(zip(fs.tolist(), sl.tolist())),
+                      "optimal K_phi [N m/rad]": dict(zip(fs.tolist(), k_opt)),
+                      "optimal L_j [m]": dict(zip(fs.tolist(), l_opt)),
+                      "halves (K low, K high, L low, L high)": halves}}
+    return [c1, c2]
