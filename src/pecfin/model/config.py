@@ -223,6 +223,13 @@ class Simulation:
                                  "(v = r = 0) and the fins' forces are measured (docs/model.md "
                                  "§10.6); unset: free swimming", lo=-10.0, hi=10.0,
                                  optional=True)
+    point_max_wall: float = _p(600.0, "s", "wall-time budget of one point of a batch "
+                               "(run_batch) or a sweep, in seconds of one core: a point still "
+                               "unfinished after it ends with an error naming its step size and "
+                               "cost per step, and the others go on (a normal point takes "
+                               "0.02-2 s; a stalled one, e.g. 64 very stiff segments, hours); "
+                               "single simulations take --max-wall instead",
+                               lo=0.0, lo_open=True, hi=1.0e7)
 
 
 @dataclass(frozen=True)
