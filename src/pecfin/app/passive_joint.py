@@ -128,6 +128,11 @@ def plot_stroke(res, path) -> None:
     plt.close(fig)
 
 
+def _cm(speed) -> str:
+    """A speed [m/s] in cm/s, or a dash where the run did not settle (speeds near zero)."""
+    return "—" if not np.isfinite(speed) else f"{100 * speed:.3f}"
+
+
 def _row(cells) -> str:
     return "| " + " | ".join(cells) + " |"
 
@@ -141,31 +146,34 @@ def report(res) -> str:
            f"lengths; {res.wall_s:.0f} s.", "", "## Verdicts", ""]
     for c in res.claims:
         out += [f"- **Claim {c['claim']}**: {c['verdict'].upper()}"]
-    out += ["", "## Steady forward speed [cm/s]", "",
+    out += ["", "— : not steady within 120 cycles: near-zero speeds, where the body's drag "
+            "time constant m_x/(rho S_A C_D U) grows as 1/U (7.5 minutes at 0.05 cm/s).", "",
+            "## Steady forward speed [cm/s]", "",
             _row(["design"] + [f"{x:g} Hz" for x in f]), _row(["---"] * (len(f) + 1))]
     for name, sp in res.designs.items():
-        out.append(_row([name] + [f"{100 * s:.3f}" for s in sp]))
-    out.append(_row(["passive, best K_phi"] + [f"{100 * s:.3f}"
-                                                for s in np.nanmax(res.speed_k, axis=1)]))
+        out.append(_row([name] + [_cm(s) for s in sp]))
+    out.append(_row(["passive, best K_phi"] + [_cm(s) for s in np.nanmax(res.speed_k, axis=1)]))
     for title, values, grid, unit, scale in (
             ("stiffness sweep (L_j = 5 mm)", res.stiffnesses, res.speed_k, "K_phi [N m/rad]", 1),
             ("length sweep (E, w, t of tro2016)", res.lengths, res.speed_l, "L_j [mm]", 1e3)):
         out += ["", f"### Speed [cm/s], {title}", "",
                 _row([unit] + [f"{x:g} Hz" for x in f]), _row(["---"] * (len(f) + 1))]
         for j, v in enumerate(values):
-            out.append(_row([f"{v * scale:.3g}"] + [f"{100 * grid[i, j]:.3f}"
-                                                    for i in range(len(f))]))
+            out.append(_row([f"{v * scale:.3g}"] + [_cm(grid[i, j]) for i in range(len(f))]))
     out += ["", "## The numbers behind the verdicts", ""]
     for c in res.claims:
         out += [f"**Claim {c['claim']}** ({c['verdict']})", ""]
         for k, v in c["numbers"].items():
-            if isinstance(v, dict):
+            if isinstance(v, dict) and all(isinstance(b, list) for b in v.values()):
+                v = "; ".join(f"{a}: {', '.join(f'{x:g}' for x in b) or 'none'} Hz"
+                              for a, b in v.items())
+            elif isinstance(v, dict):
                 v = ", ".join(f"{a:g} Hz: {b:.3g}" for a, b in v.items())
             elif isinstance(v, list) and v and isinstance(v[0], tuple):
                 v = "; ".join(f"f_beat {a:g} Hz: rigid {100 * b:.3f}, passive {100 * t:.3f} cm/s"
                               for a, b, t in v)
             out.append(f"- {k}: {v}")
-        out.append("")
+        out += ["", f"Why: {c['why']}", ""]
     if res.contact:
         c = res.contact
         out += ["## The contact model", "",
