@@ -68,6 +68,10 @@ SUBSTITUTIONS = [
      "python examples/stiffness_map.py --quick  #",
      "the example's own 3 x 3 grid"),
     # the 9 x 7 design sweep: 3 x 2 points, same ranges and spacing
+    # the passive-joint study: 9 frequencies x (13 stiffnesses + 9 lengths); --quick is its 3 x 3
+    ("pecfin reproduce --study passive-joint --out docs/passive_joint",
+     "pecfin reproduce --study passive-joint --quick --out docs/passive_joint",
+     "the study's own 3 x 3 grid"),
     ("--set fins.bending_stiffness=7.8e-6:7.8e-4:9:log --set actuation.frequency=0.5:2:7",
      "--set fins.bending_stiffness=7.8e-6:7.8e-4:3:log --set actuation.frequency=0.5:2:2",
      "grid counts 9 x 7 -> 3 x 2"),
@@ -442,6 +446,8 @@ OUTPUTS = {
     "docs/reproduce/fig6_forward_speed.png": "`fig6_forward_speed.png`",
     "docs/reproduce/fig7_turning_period.png": "`fig7_turning_period.png`",
     "docs/reproduce/fig8_turning_radius.png": "`fig8_turning_radius.png`",
+    "docs/passive_joint/passive_speed.png": "`passive_speed.png`",
+    "docs/passive_joint/report.md": "[docs/passive_joint/report.md](docs/passive_joint/report.md)",
     "fit/fitted.toml": "`fitted.toml`",
     "fit/report.txt": "`report.txt`",
     "fit/fit.json": "`fit.json`",

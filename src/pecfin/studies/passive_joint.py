@@ -208,7 +208,7 @@ def decide(res: PassiveJointResult) -> list:
                   "thrust (the rigid plate's symmetric stroke gives none). At the same fin-beat "
                   "frequency the rigid joint's power stroke is three times faster, and the "
                   "blade-element force grows with the square of the speed: it wins where the "
-                  "servo allows it (f_beat <= 0.83 Hz at +-45 deg).")}
+                  "servo allows it (f_beat <= 0.88 Hz at +-45 deg).")}
     # claim 2: the optimum K_phi rises and the optimum L_j falls with f, so that some pairs of
     # joints swap order between low and high f; slopes at the tro2016 joint for reference
     sk = np.array([_slope(res.stiffnesses, row, REFERENCE_K) for row in res.speed_k])
