@@ -33,7 +33,7 @@ PRESETS = {
         {"fins.kind": "feathering", "actuation.recovery_ratio": 1.0},
     ),
     "tro2016-soft": (
-        "tro2016 with a softer printed elastomer, E = 1.0 MPa (Shore ~30A by Gent's relation): "
+        "tro2016 with a softer printed elastomer, E = 1.0 MPa (Shore ~27A by Gent's relation): "
         "K_phi 3.6 times lower.",
         {"fins.kind": "feathering", "actuation.recovery_ratio": 1.0,
          "feathering.joint_modulus": 1.0e6},
