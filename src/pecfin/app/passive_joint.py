@@ -48,7 +48,15 @@ def run(out_dir, quick: bool = False) -> tuple:
 
 
 def write_csv(res, path) -> None:
-    """One row per run: design, swept field, its value [SI], frequency [Hz], speed [m/s]."""
+    """One row per run: design, swept field, its value [SI], frequency [Hz], speed [m/s].
+
+    Parameters
+    ----------
+    res : PassiveJointResult
+        The study.
+    path : str
+        The CSV file to write.
+    """
     with open(path, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow(["design", "field", "value", "frequency_hz", "speed_m_s"])
@@ -63,7 +71,15 @@ def write_csv(res, path) -> None:
 
 
 def plot_speed(res, path) -> None:
-    """Speed against the power-stroke frequency and against the fin-beat (cycle) frequency."""
+    """Speed against the power-stroke frequency and against the fin-beat (cycle) frequency.
+
+    Parameters
+    ----------
+    res : PassiveJointResult
+        The study.
+    path : str
+        The PNG file to write.
+    """
     plt = _pyplot()
     fig, ax = plt.subplots(1, 2, figsize=(12, 4.5), constrained_layout=True)
     f = np.array(res.frequencies)
@@ -87,7 +103,15 @@ def plot_speed(res, path) -> None:
 
 
 def plot_optimum(res, path) -> None:
-    """Speed against K_phi and L_j at each frequency, and the optimal K_phi and L_j."""
+    """Speed against K_phi and L_j at each frequency, and the optimal K_phi and L_j.
+
+    Parameters
+    ----------
+    res : PassiveJointResult
+        The study.
+    path : str
+        The PNG file to write.
+    """
     plt = _pyplot()
     fig, ax = plt.subplots(2, 2, figsize=(12, 8), constrained_layout=True)
     for row, (values, grid, label, scale) in enumerate((
@@ -112,7 +136,15 @@ def plot_optimum(res, path) -> None:
 
 
 def plot_stroke(res, path) -> None:
-    """The servo angle and the feathering angle of tro2016 through one steady cycle."""
+    """The servo angle and the feathering angle of tro2016 through one steady cycle.
+
+    Parameters
+    ----------
+    res : PassiveJointResult
+        The study.
+    path : str
+        The PNG file to write.
+    """
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     for f, (ph, th, phi) in res.stroke.items():
@@ -138,7 +170,13 @@ def _row(cells) -> str:
 
 
 def report(res) -> str:
-    """The study as Markdown: the claims with their numbers, the tables, the contact model."""
+    """The study as Markdown: the claims with their numbers, the tables, the contact model.
+
+    Parameters
+    ----------
+    res : PassiveJointResult
+        The study.
+    """
     f = res.frequencies
     out = ["# The passive feathering joint (Behbahani & Tan, IEEE T-RO 2016): pecfin's check",
            "", "Made by `pecfin reproduce --study passive-joint`; the model is docs/model.md §10.",
@@ -193,7 +231,13 @@ def report(res) -> str:
 
 
 def cli_main(args) -> int:
-    """``pecfin reproduce --study passive-joint``: run, write ``--out``, print the verdicts."""
+    """``pecfin reproduce --study passive-joint``: run, write ``--out``, print the verdicts.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed command line (``out``, ``quick``).
+    """
     out = getattr(args, "out", None) or "pecfin-passive-joint"
     res, paths = run(out, quick=getattr(args, "quick", False))
     print(f"pecfin reproduce --study passive-joint: {len(res.frequencies)} frequencies in "

@@ -141,7 +141,20 @@ _NO_PLATE = dict(plate_zcp=0.0, plate_zmid=0.0, plate_ma=0.0, plate_Ia=0.0, plat
 def feathering_values(cfg: Config, fins) -> dict:
     """The layout values of a feathering plate (docs/model.md §10) beyond a chain's mount and
     servo: K_S, K_D of its joint, hinge, centre of pressure, added mass and inertia,
-    contacts, and the derived values for ``Model.derived``."""
+    contacts, and the derived values for ``Model.derived``.
+
+    Parameters
+    ----------
+    cfg : Config
+        The configuration (its ``[feathering]`` and ``fluid`` sections).
+    fins : Fins
+        The fins' section (span, chord, mass, quadrature).
+
+    Returns
+    -------
+    (dict, dict)
+        The part's layout values and the derived values.
+    """
     fe, rho = cfg.feathering, cfg.fluid.density
     S, c, m = fins.span, fins.chord, fins.mass
     hinge = feathering_hinge(fe, c)

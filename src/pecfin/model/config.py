@@ -583,5 +583,13 @@ def _validate_feathering(cfg: Config) -> None:
 
 def feathering_hinge(fe: Feathering, chord: float) -> float:
     """The hinge line's position as a fraction of the chord below the plate's upper edge: the
-    configured value, or the joint strip's middle, L_j/2 above the plate (docs/model.md §10.1)."""
+    configured value, or the joint strip's middle, L_j/2 above the plate (docs/model.md §10.1).
+
+    Parameters
+    ----------
+    fe : Feathering
+        The joint's section.
+    chord : float
+        The plate's chord [m].
+    """
     return fe.hinge_position if fe.hinge_position is not None else -0.5 * fe.joint_length / chord

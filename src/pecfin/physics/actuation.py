@@ -47,7 +47,17 @@ def stroke(t, freq, ratio, th_a, th_b):
 def stroke_acceleration(t, freq, ratio, th_a, th_b):
     """Servo angular acceleration of the stroke cycle at time t [rad/s^2]: the time derivative
     of :func:`stroke`'s rate (D11); it jumps at every stroke change. A feathering plate is
-    rowed rigidly by the servo and needs it (docs/model.md §10.2)."""
+    rowed rigidly by the servo and needs it (docs/model.md §10.2).
+
+    Parameters
+    ----------
+    t : float
+        Time [s].
+    freq, ratio : float
+        Power-stroke frequency [Hz] and recovery/power duration ratio.
+    th_a, th_b : float
+        Power stroke start and end angles [rad].
+    """
     tp = 0.5 / freq
     tr = ratio * tp
     phase = t % (tp + tr)
@@ -108,7 +118,17 @@ def servo_angle(t, p, a):
 @jit_inline
 def servo_acceleration(t, p, a):
     """Angular acceleration [rad/s^2] of the servo of the part at ``a`` in p: of the strokes,
-    of a sampled table, zero for a commanded (held) servo."""
+    of a sampled table, zero for a commanded (held) servo.
+
+    Parameters
+    ----------
+    t : float
+        Time [s].
+    p : ndarray
+        Parameter array.
+    a : int
+        Offset of the part's block in p.
+    """
     kind = p[a + PART.servo]
     if kind == SERVO_TABLE:
         return _table_acceleration(t, p, int(p[a + PART.table_at]), int(p[a + PART.table_column]))

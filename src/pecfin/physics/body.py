@@ -21,7 +21,15 @@ def body_kirchhoff(M, Q, u, v, r, mx, my, iz, yr, fx, fy, md):
 def hold_body_velocity(M, Q, ndof):
     """Tow mode (docs/model.md §10.6): the body's velocity (u, v, r) is prescribed and held,
     so its rows and columns of M (lower triangle) become the identity and its forces zero;
-    the parts then move under the held body and M nudot = Q gives udot = vdot = rdot = 0."""
+    the parts then move under the held body and M nudot = Q gives udot = vdot = rdot = 0.
+
+    Parameters
+    ----------
+    M, Q : ndarray
+        The robot's mass matrix (lower triangle) and generalised forces, changed in place.
+    ndof : int
+        Generalised velocities.
+    """
     for i in range(3):
         for j in range(i):
             M[i, j] = 0.0

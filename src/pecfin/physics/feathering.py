@@ -34,7 +34,17 @@ def plate_inertia(K, m, S, c, zmid, ma, Ia):
     """The plate's inertia on its twist at A in its own frame (§10.2), into the 6 x 6 K: a thin
     uniform plate of mass m (span S, chord c, mid-chord zmid from the hinge line) and the strip
     added mass ma on the normal velocity of the mid-chord line, with the added inertia Ia about
-    the hinge line."""
+    the hinge line.
+
+    Parameters
+    ----------
+    K : ndarray (at least 6 x 6)
+        Output: its leading 6 x 6 block is overwritten.
+    m, S, c, zmid : float
+        Plate mass [kg], span [m], chord [m], mid-chord's distance from the hinge line [m].
+    ma, Ia : float
+        Added mass on the normal motion [kg], added inertia about the hinge line [kg m^2].
+    """
     eta = -zmid                                          # mid-chord's E3 coordinate
     for i in range(6):
         for j in range(6):
@@ -60,8 +70,33 @@ def plate_twist(W, u, v, r, e1x, e1y, e2x, e2y, ax, ay, cp, sp, sigma, phid, thd
     the workspace W over the part's compact columns (u, v, r, phidot): the velocity of A,
     (a1, a2 cos phi, -sigma a2 sin phi) with (a1, a2) its components on (e1, e2), and the angular
     velocity (sigma phidot, sigma sin(phi) w, cos(phi) w), w = r + sigma thetadot_0 (§10.2).
-    ``last``: the last compact column (3 with the feathering rate, 2 when locked).
-    Returns xi and (a1, a2)."""
+
+    Parameters
+    ----------
+    W : ndarray
+        Workspace; rows 0-5, columns 0..last are written (J).
+    u, v, r : float
+        Body velocity [m/s, m/s, rad/s].
+    e1x, e1y, e2x, e2y : float
+        Span and horizontal normal of the plate at the servo's angle, body axes.
+    ax, ay : float
+        The mount A in body axes [m].
+    cp, sp : float
+        cos and sin of the feathering angle phi.
+    sigma : float
+        The part's sense (+1 left, -1 right).
+    phid, thd0 : float
+        Feathering rate and servo rate [rad/s].
+    last : int
+        The last compact column (3 with the feathering rate, 2 when locked).
+
+    Returns
+    -------
+    xi : tuple of 6 floats
+        (v1, v2, v3, Omega1, Omega2, Omega3) [m/s, rad/s].
+    a1, a2 : float
+        A's velocity on e1 and e2 [m/s].
+    """
     j1r = -(e2x * ax + e2y * ay)
     j2r = e1x * ax + e1y * ay
     a1 = e1x * u + e1y * v + j1r * r
@@ -83,7 +118,24 @@ def plate_twist(W, u, v, r, e1x, e1y, e2x, e2y, ax, ay, cp, sp, sigma, phid, thd
 def plate_bias(a1, a2, r, cp, sp, sigma, phid, thd0, thdd0):
     """Time derivative of the twist at zero generalised acceleration, b = Jdot nu + j0dot
     thetadot_0 + j0 thetaddot_0 (§10.2): the frame turns with the servo (e1dot = sigma
-    thetadot_0 e2) and the feathering."""
+    thetadot_0 e2) and the feathering.
+
+    Parameters
+    ----------
+    a1, a2 : float
+        A's velocity on e1, e2 [m/s] (from :func:`plate_twist`).
+    r : float
+        Yaw rate [rad/s].
+    cp, sp, sigma : float
+        cos phi, sin phi and the part's sense.
+    phid, thd0, thdd0 : float
+        Feathering rate [rad/s], servo rate [rad/s] and acceleration [rad/s^2].
+
+    Returns
+    -------
+    tuple of 6 floats
+        b [m/s^2, rad/s^2].
+    """
     wz = r + sigma * thd0
     return (sigma * thd0 * a2,
             -sigma * thd0 * a1 * cp - a2 * sp * phid,
@@ -100,7 +152,28 @@ def plate_fluid_wrench(xi, S, c, zcp, rho, aoa_span, p, nodes_at, weights_at, k)
     the centre-of-pressure line (chord distance zcp from the hinge line), each moving at
     w = v + Omega x (s, 0, -zcp) (§10.4). ``aoa_span``: the coefficients' angle of attack
     between the flow and the span, the chordwise velocity unseen (the AIM 2013 rule,
-    :func:`element_forces`); else between the flow and the plate (:func:`element_forces_3d`)."""
+    :func:`element_forces`); else between the flow and the plate (:func:`element_forces_3d`).
+
+    Parameters
+    ----------
+    xi : tuple of 6 floats
+        The plate's twist at A in its frame [m/s, rad/s].
+    S, c, zcp : float
+        Span, chord and the centre of pressure's distance from the hinge line [m].
+    rho : float
+        Water density [kg/m^3].
+    aoa_span : bool
+        The angle-of-attack rule (above).
+    p : ndarray
+        Parameter array holding the quadrature nodes and weights on [0, 1].
+    nodes_at, weights_at, k : int
+        Their offsets in p and their count.
+
+    Returns
+    -------
+    F1, F2, F3, T1, T2, T3, pw : float
+        Force [N] and moment about A [N m] in the plate's frame, power dF.w [W].
+    """
     v1, v2, v3, o1, o2, o3 = xi
     r3 = -zcp
     F1, F2, F3, T1, T2, T3, pw = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
@@ -129,7 +202,22 @@ def contact_torque(phi, phid, p, a):
     """Generalised force of the stopper and the feathering limit on phi, and the power they
     dissipate (§10.3): penalty contacts F = max(0, k delta + c deltadot), delta the penetration
     (phi_stop - phi below the stopper, phi - phi_limit beyond the limit; with the stopper
-    removed phi_stop is -phi_limit, a symmetric limit), pushing out, never
+    removed phi_stop is -phi_limit, a symmetric limit)
+
+    Parameters
+    ----------
+    phi, phid : float
+        Feathering angle [rad] and rate [rad/s].
+    p : ndarray
+        Parameter array.
+    a : int
+        Offset of the part's block in p.
+
+    Returns
+    -------
+    q, diss : float
+        Generalised force on phi [N m] and dissipated power [W].
+    """, pushing out, never
     pulling. Their stored energy is 1/2 k delta^2 (:func:`contact_energy`)."""
     k, c = p[a + PART.contact_k], p[a + PART.contact_c]
     q, diss = 0.0, 0.0
@@ -148,7 +236,17 @@ def contact_torque(phi, phid, p, a):
 
 @jit
 def contact_energy(phi, p, a):
-    """Energy stored in the stopper and limit contacts, 1/2 k delta^2 [J] (§10.3)."""
+    """Energy stored in the stopper and limit contacts, 1/2 k delta^2 [J] (§10.3).
+
+    Parameters
+    ----------
+    phi : float
+        Feathering angle [rad].
+    p : ndarray
+        Parameter array.
+    a : int
+        Offset of the part's block in p.
+    """
     k, e = p[a + PART.contact_k], 0.0
     if phi < p[a + PART.phi_stop]:
         e += 0.5 * k * (p[a + PART.phi_stop] - phi) ** 2
@@ -165,7 +263,31 @@ def plate_contribution(W, Mc, K, post, ip, y, p, a, th0, thd0, thdd0, u, v, r, r
     only). Adds the plate's fluid force and moments and its joint's and contacts' powers to
     ``diag``; leaves in ``post[ip]`` what the servo power needs once the accelerations are
     known (:func:`plate_servo_power`). K: a 7 x 6 scratch array (K, then one spare row); (th0, thd0, thdd0): the
-    servo's angle, rate and acceleration."""
+    servo's angle, rate and acceleration.
+
+    Parameters
+    ----------
+    W, Mc : ndarray
+        The chain workspace (rows 0-5 and QC used) and the compact mass matrix (written).
+    K : ndarray (7 x 6)
+        Scratch.
+    post : ndarray (n_parts x N_POST)
+        Row ``ip`` written for :func:`plate_servo_power`.
+    ip : int
+        The part's index.
+    y, p : ndarray
+        State and parameter array.
+    a : int
+        Offset of the part's block in p.
+    th0, thd0, thdd0 : float
+        Servo angle [rad], rate [rad/s], acceleration [rad/s^2].
+    u, v, r : float
+        Body velocity [m/s, m/s, rad/s].
+    rho : float
+        Water density [kg/m^3].
+    diag : ndarray
+        Diagnostics (:data:`pecfin.physics.layout.DIAGNOSTIC_FIELDS`), added to.
+    """
     QC = 13                                             # the chain workspace's row QC
     n = int(p[a + PART.n])
     nb = 3
@@ -265,7 +387,21 @@ def plate_contribution(W, Mc, K, post, ip, y, p, a, th0, thd0, thdd0, u, v, r, r
 def plate_servo_power(diag, post, ip, nudot, col, n):
     """The servo power of a plate once the accelerations are known (§10.2): the servo's
     generalised force g . nudot_part + h0 along theta times thetadot_0; the compact
-    accelerations are (udot, vdot, rdot) and the plate's phiddot at ``col`` (if not locked)."""
+    accelerations are (udot, vdot, rdot) and the plate's phiddot at ``col`` (if not locked).
+
+    Parameters
+    ----------
+    diag : ndarray
+        Diagnostics; p_servo and p_servo_positive are added to.
+    post : ndarray
+        What :func:`plate_contribution` left.
+    ip : int
+        The part's index.
+    nudot : ndarray
+        The robot's generalised accelerations.
+    col, n : int
+        The plate's column and coordinate count (1, or 0 when locked).
+    """
     f = post[ip, 0] * nudot[0] + post[ip, 1] * nudot[1] + post[ip, 2] * nudot[2] + post[ip, 4]
     if n == 1:
         f += post[ip, 3] * nudot[col]
@@ -278,7 +414,21 @@ def plate_servo_power(diag, post, ip, nudot, col, n):
 def plate_state(y, p, a, th0, thd0):
     """Kinetic energy T [J] of the plate (added mass included), its linear momentum (px, py)
     in body axes and its angular momentum about +z at C [kg m^2/s], and the stored energy of
-    its joint and contacts V [J]: the invariants of the conservation tests (§10.5)."""
+    its joint and contacts V [J]: the invariants of the conservation tests (§10.5).
+
+    Parameters
+    ----------
+    y, p : ndarray
+        State and parameter array.
+    a : int
+        Offset of the plate's block in p.
+    th0, thd0 : float
+        Servo angle [rad] and rate [rad/s].
+
+    Returns
+    -------
+    T, px, py, hz, V : float
+    """
     n = int(p[a + PART.n])
     sigma = p[a + PART.sigma]
     W = np.zeros((6, 4))

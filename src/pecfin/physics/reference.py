@@ -35,7 +35,17 @@ def plate_spatial(p, a, phi, th0):
     """A feathering plate's rotation R = Rz(mu + sigma theta_0) Rx(sigma phi) (columns: its
     frame E1, E2, E3 in body axes) and its 6 x 6 spatial inertia about A in body axes,
     diag(R, R) K diag(R, R)^T, with K built here from the plate's mass distribution and strip
-    added mass (docs/model.md §10.2)."""
+    added mass (docs/model.md §10.2).
+
+    Parameters
+    ----------
+    p : ndarray
+        Parameter array.
+    a : int
+        Offset of the plate's block in p.
+    phi, th0 : float
+        Feathering and servo angles [rad].
+    """
     sigma = p[a + PART.sigma]
     al = np.arctan2(p[a + PART.mount_sin], p[a + PART.mount_cos]) + sigma * th0
     be = sigma * phi
@@ -74,7 +84,25 @@ def plate_reference(t, y, p, a, th0, thd0, ndof, rho, diag):
     """A feathering plate's mass matrix and generalised forces over all ndof velocities, its
     servo's generalised force as (g, h0) with tau = g . nudot + h0, derived in body axes with
     spatial vectors: momentum (p, h) = I_A V about A, V = (v_A, Omega) = G nu + g0 thetadot_0,
-    Newton-Euler in the body frame turning at r (docs/model.md §10.2)."""
+    Newton-Euler in the body frame turning at r (docs/model.md §10.2).
+
+    Parameters
+    ----------
+    t : float
+        Time [s] (for the servo's acceleration).
+    y, p : ndarray
+        State and parameter array.
+    a : int
+        Offset of the plate's block in p.
+    th0, thd0 : float
+        Servo angle [rad] and rate [rad/s].
+    ndof : int
+        Generalised velocities of the robot.
+    rho : float
+        Water density [kg/m^3].
+    diag : ndarray
+        Diagnostics, added to.
+    """
     n, col = int(p[a + PART.n]), int(p[a + PART.col])
     sigma = p[a + PART.sigma]
     phi = y[int(p[a + PART.theta_at])] if n == 1 else 0.0

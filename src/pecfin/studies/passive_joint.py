@@ -112,7 +112,17 @@ def passive_joint(frequencies=FREQUENCIES, stiffnesses=STIFFNESSES, lengths=LENG
 
 def feathering_through_a_stroke(cfg: Config, f: float, cycles: int = 30):
     """The servo angle and feathering angle of the left plate through its last cycle of a run
-    from rest: (phase in [0, 1], theta_0 [rad], phi [rad])."""
+    from rest: (phase in [0, 1], theta_0 [rad], phi [rad]).
+
+    Parameters
+    ----------
+    cfg : Config
+        A feathering-fin configuration.
+    f : float
+        Power-stroke frequency [Hz].
+    cycles : int
+        The cycle shown is the last of this many from rest.
+    """
     cfg = _at(cfg, f)
     T = (1.0 + cfg.actuation.recovery_ratio) / (2.0 * f)
     head = simulate(cfg, duration=(cycles - 1) * T)
@@ -124,7 +134,15 @@ def feathering_through_a_stroke(cfg: Config, f: float, cycles: int = 30):
 def contact_model(cfg: Config, f: float = 1.5) -> dict:
     """Steady speed of ``cfg`` at f for each contact stiffness, the deepest penetration of the
     stopper at each, and the integrator's steps per cycle of a 60 s swim against the flexible
-    chain's (aim2013) at the same frequency."""
+    chain's (aim2013) at the same frequency.
+
+    Parameters
+    ----------
+    cfg : Config
+        A feathering-fin configuration.
+    f : float
+        Power-stroke frequency [Hz].
+    """
     cs = [_at(cfg.replace({"feathering.contact_stiffness": k}), f) for k in CONTACT_STIFFNESSES]
     speed = _speeds(cs)
     depth = []
@@ -172,7 +190,18 @@ def _reversal(values, grid):
 
 
 def decide(res: PassiveJointResult) -> list:
-    """The two claims' verdicts with the numbers that decide them and why."""
+    """The two claims' verdicts with the numbers that decide them and why.
+
+    Parameters
+    ----------
+    res : PassiveJointResult
+        The computed grids.
+
+    Returns
+    -------
+    list of dict
+        Per claim: claim, verdict, numbers, why.
+    """
     fs = np.array(res.frequencies)
     rigid = res.designs["rigid joint, AIM 2013 stroke (ratio 5)"]
     presets = {k: res.designs[k] for k in ("tro2016 (passive, symmetric)", "tro2016-soft",

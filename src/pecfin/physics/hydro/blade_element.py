@@ -41,7 +41,20 @@ def element_forces_3d(w1, w2, w3, rho, chord):
     attack between the flow and the plate (docs/model.md §10.4): sin(alpha) = |w2|/V,
     V^2 = w1^2 + w2^2 + w3^2. Normal force Eqs. (15), (17), -1/2 rho c 3.4 w2 V; tangential
     Eqs. (16), (18), 1/2 rho c C_T V^2 against the in-plane velocity (w1, w3) (D6 in the
-    plate's plane). With w3 = 0 it is :func:`element_forces`."""
+    plate's plane). With w3 = 0 it is :func:`element_forces`.
+
+    Parameters
+    ----------
+    w1, w2, w3 : float
+        The element's velocity through the water in the plate's frame [m/s].
+    rho, chord : float
+        Water density [kg/m^3] and chord [m].
+
+    Returns
+    -------
+    (dF_1, dF_n, dF_3) : float
+        Force per unit span [N/m].
+    """
     V2 = w1 * w1 + w2 * w2 + w3 * w3
     dfn = -0.5 * C_N_SLOPE * rho * chord * w2 * np.sqrt(V2)             # Eqs. (15), (17)
     wt2 = w1 * w1 + w3 * w3
