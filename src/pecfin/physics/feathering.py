@@ -202,7 +202,8 @@ def contact_torque(phi, phid, p, a):
     """Generalised force of the stopper and the feathering limit on phi, and the power they
     dissipate (§10.3): penalty contacts F = max(0, k delta + c deltadot), delta the penetration
     (phi_stop - phi below the stopper, phi - phi_limit beyond the limit; with the stopper
-    removed phi_stop is -phi_limit, a symmetric limit)
+    removed phi_stop is -phi_limit, a symmetric limit), pushing out, never pulling. Their
+    stored energy is 1/2 k delta^2 (:func:`contact_energy`).
 
     Parameters
     ----------
@@ -217,8 +218,7 @@ def contact_torque(phi, phid, p, a):
     -------
     q, diss : float
         Generalised force on phi [N m] and dissipated power [W].
-    """, pushing out, never
-    pulling. Their stored energy is 1/2 k delta^2 (:func:`contact_energy`)."""
+    """
     k, c = p[a + PART.contact_k], p[a + PART.contact_c]
     q, diss = 0.0, 0.0
     d = p[a + PART.phi_stop] - phi
