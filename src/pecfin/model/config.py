@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
+import os
 import sys
 from dataclasses import dataclass, field, fields
 from typing import Any
@@ -20,7 +21,7 @@ from typing import Any
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
-    import tomli as tomllib
+    import tomli as tomllib  # type: ignore[import-not-found, no-redef, unused-ignore]
 import numpy as np
 import tomli_w
 
@@ -29,8 +30,9 @@ from pecfin.inputs import read_user_file
 from pecfin.vocabulary import FORMULATIONS, MODE_NAMES
 
 
-def _p(default, unit, source, *, lo=None, hi=None, lo_open=False, hi_open=False,
-       choices=None, optional=False):
+def _p(default: Any, unit: str, source: str, *, lo: float | None = None,
+       hi: float | None = None, lo_open: bool = False, hi_open: bool = False,
+       choices: tuple[str, ...] | None = None, optional: bool = False) -> Any:
     """A parameter field: default, unit, source note and the allowed range or choices."""
     meta = dict(unit=unit, source=source, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open,
                 choices=choices, optional=optional)
@@ -39,12 +41,16 @@ def _p(default, unit, source, *, lo=None, hi=None, lo_open=False, hi_open=False,
 
 @dataclass(frozen=True)
 class Fluid:
+    """The water the robot swims in (docs/model.md §9)."""
+
     density: float = _p(998.0, "kg/m^3", "fresh water at 20 C (paper: not stated, docs/model.md §9)",
                         lo=0.0, hi=1e5)
 
 
 @dataclass(frozen=True)
 class Body:
+    """The rigid body (hull), without its pectoral fins (docs/model.md §1, D0)."""
+
     mass: float = _p(0.46, "kg", "paper Sec. III-A; body without pectoral fins (docs/model.md D0)",
                      lo=0.0, lo_open=True, hi=1e4)
     inertia: float = _p(6.2e-4, "kg m^2", "uniform ellipsoid 15 x 6.6 cm: m_b (a^2+b^2)/5 "
@@ -56,6 +62,8 @@ class Body:
 
 @dataclass(frozen=True)
 class AddedMass:
+    """Added mass of the body: methods or values given directly (docs/model.md §2, D4)."""
+
     surge_method: str = _p("lamb", "-", "docs/model.md D4: Lamb's k1 of a prolate spheroid; 'eq11' "
                            "is the printed Eq. (11)", choices=("lamb", "eq11"))
     lateral_method: str = _p("ellipsoid", "-", "m_ay, I_az: 'ellipsoid' (Lamb's k2, k') or "
@@ -78,6 +86,9 @@ class AddedMass:
 
 @dataclass(frozen=True)
 class Fins:
+    """The two pectoral fins, each a chain of rigid segments joined by torsional springs and
+    dampers, loaded by blade elements (docs/model.md §4, §5)."""
+
     present: bool = _p(True, "-", "False removes both fins (coast-down studies)")
     segments: int = _p(3, "-", "n, paper Sec. III-A", lo=1, hi=64)
     quadrature_points: int = _p(4, "-", "Gauss-Legendre blade elements per segment (docs/model.md §4)",
@@ -166,6 +177,8 @@ class Feathering:
 
 @dataclass(frozen=True)
 class Coefficients:
+    """Body drag, lift and yaw damping, Eqs. (29)-(36) (docs/model.md §6, D9, D10)."""
+
     area: float = _p(6.2e-3, "m^2", "S_A: frontal area of the 6.6 x 12 cm ellipse, pi/4 w h",
                      lo=0.0, hi=100.0)
     drag: float = _p(0.45, "-", "C_D: ellipsoid of fineness 1.7 at Re ~ 1e4 (~0.3) plus "
@@ -181,6 +194,8 @@ class Coefficients:
 
 @dataclass(frozen=True)
 class Actuation:
+    """The servo strokes: mode, frequency, stroke angles (docs/model.md §7, D11)."""
+
     mode: str = _p("forward", "-", "forward: both fins; turn-left: right fin beats; turn-right: "
                    "left fin beats (docs/model.md §7)", choices=MODE_NAMES)
     frequency: float = _p(1.5, "Hz", "power-stroke frequency f (paper Sec. III-A)",
@@ -202,6 +217,8 @@ class Actuation:
 
 @dataclass(frozen=True)
 class Simulation:
+    """Duration, formulation, integrator, tolerances and output (docs/model.md, Numerics)."""
+
     duration: float = _p(60.0, "s", "simulated time", lo=0.0, lo_open=True, hi=1.0e6)
     formulation: str = _p("coupled", "-", "'coupled' (docs/model.md D7) or 'paper' (D8)",
                           choices=FORMULATIONS)
@@ -266,21 +283,63 @@ class Appendage:
     hold_angle: float = _p(0.0, "deg", "servo angle held when not beating", lo=-85.0, hi=85.0)
 
     def resolved(self, fins: "Fins") -> "Appendage":
-        """A copy with every unset structural field taken from ``fins``."""
+        """A copy with every unset structural field taken from ``fins``.
+
+        Parameters
+        ----------
+        fins : Fins
+            The ``[fins]`` section whose values fill the unset (None) fields.
+
+        Returns
+        -------
+        Appendage
+            The same appendage with every structural field set.
+        """
         keys = ("segments", "span", "chord", "mass", "bending_stiffness", "damping",
                 "root_stiffness_scale")
         return dataclasses.replace(self, **{k: getattr(fins, k) for k in keys
                                             if getattr(self, k) is None})
 
 
-SECTIONS = {"fluid": Fluid, "body": Body, "added_mass": AddedMass, "fins": Fins,
-            "feathering": Feathering, "coefficients": Coefficients, "actuation": Actuation,
-            "simulation": Simulation}
+#: TOML section name -> its dataclass, in file order
+SECTIONS: dict[str, Any] = {"fluid": Fluid, "body": Body, "added_mass": AddedMass, "fins": Fins,
+                            "feathering": Feathering, "coefficients": Coefficients,
+                            "actuation": Actuation, "simulation": Simulation}
 
 
 @dataclass(frozen=True)
 class Config:
-    """One robot and one experiment. Sections as in the TOML file."""
+    """One robot and one experiment: the sections of the TOML file, validated on creation.
+
+    Immutable; :meth:`~pecfin.model.config.Config.replace` makes a changed copy. Every field's unit, source and range is
+    in its section's docstring (:class:`~pecfin.model.config.Fins`, :class:`~pecfin.model.config.Actuation`, ...) and in
+    :func:`~pecfin.model.config.field_info`. Angles are in degrees and frequencies in Hz here (the edges of the
+    program); :func:`pecfin.build_model` converts them to SI.
+
+    Parameters
+    ----------
+    fluid, body, added_mass, fins, coefficients, actuation, simulation : section
+        The sections (:class:`~pecfin.model.config.Fluid`, :class:`~pecfin.model.config.Body`, :class:`~pecfin.model.config.AddedMass`, :class:`~pecfin.model.config.Fins`,
+        :class:`~pecfin.model.config.Coefficients`, :class:`~pecfin.model.config.Actuation`, :class:`~pecfin.model.config.Simulation`); defaults: the
+        ``aim2013`` values.
+    appendages : tuple of Appendage, default ()
+        Further chains beyond the two pectoral fins, in order (docs/model.md §5.3).
+    name : str, default "custom"
+        A label, shown in reports and results (a preset's name, a file's path).
+
+    Raises
+    ------
+    ConfigError
+        If a value has the wrong type or lies outside its range, or the values are
+        inconsistent (a fin root inside the hull, a stroke too fast for the servo, ...).
+
+    Examples
+    --------
+    >>> import pecfin
+    >>> cfg = pecfin.preset("aim2013").replace({"fins.segments": 6})
+    >>> cfg.fins.segments, cfg.get("actuation.frequency")
+    (6, 1.5)
+    """
     fluid: Fluid = field(default_factory=Fluid)
     body: Body = field(default_factory=Body)
     added_mass: AddedMass = field(default_factory=AddedMass)
@@ -290,22 +349,59 @@ class Config:
     actuation: Actuation = field(default_factory=Actuation)
     simulation: Simulation = field(default_factory=Simulation)
     #: further chains beyond the two pectoral fins (:class:`Appendage`), in order
-    appendages: tuple = ()
+    appendages: tuple[Appendage, ...] = ()
     name: str = "custom"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         validate(self)
 
-    def get(self, dotted: str):
-        """Value of a dotted field name such as ``fins.bending_stiffness``."""
+    def get(self, dotted: str) -> Any:
+        """The value of a dotted field.
+
+        Parameters
+        ----------
+        dotted : str
+            ``section.key`` as in the TOML file, e.g. ``"fins.bending_stiffness"``.
+
+        Returns
+        -------
+        object
+            The value, in the field's unit (:func:`~pecfin.model.config.field_info`).
+
+        Raises
+        ------
+        ConfigError
+            If there is no such field.
+        """
         section, key = _split(dotted)
         return getattr(getattr(self, section), key)
 
-    def replace(self, updates: dict[str, Any] | None = None, **kw) -> "Config":
-        """A copy with dotted fields changed: ``cfg.replace({"fins.segments": 6})``."""
+    def replace(self, updates: dict[str, Any] | None = None, **kw: Any) -> "Config":
+        """A validated copy with dotted fields changed.
+
+        Parameters
+        ----------
+        updates : dict of str to object, optional
+            Dotted field name -> new value, e.g. ``{"fins.segments": 6}``; ``"appendages"``
+            takes a list of tables or :class:`~pecfin.model.config.Appendage`, ``"name"``
+            the label.
+        **kw
+            More updates, for names that are identifiers (``name="stiff"``).
+
+        Returns
+        -------
+        Config
+            The new configuration (this one is unchanged).
+
+        Raises
+        ------
+        ConfigError
+            For an unknown field, a value of the wrong type or out of range, or an
+            inconsistent combination.
+        """
         updates = dict(updates or {}, **kw)
-        by_section: dict[str, dict] = {}
-        extra = {}
+        by_section: dict[str, dict[str, Any]] = {}
+        extra: dict[str, Any] = {}
         if "appendages" in updates:
             extra["appendages"] = _appendages(updates["appendages"])
         for dotted, value in updates.items():
@@ -314,11 +410,20 @@ class Config:
             section, key = _split(dotted, value)
             by_section.setdefault(section, {})[key] = _coerce(dotted, _field(section, key, value),
                                                               value)
-        new = {s: dataclasses.replace(getattr(self, s), **kv) for s, kv in by_section.items()}
+        new: dict[str, Any] = {s: dataclasses.replace(getattr(self, s), **kv)
+                               for s, kv in by_section.items()}
         return dataclasses.replace(self, name=updates.get("name", self.name), **new, **extra)
 
-    def to_dict(self) -> dict:
-        out = {}
+    def to_dict(self) -> dict[str, Any]:
+        """The configuration as nested dicts, as in the TOML file (unset optional values left
+        out).
+
+        Returns
+        -------
+        dict
+            Section name -> {key: value}; ``"appendages"`` -> list of tables.
+        """
+        out: dict[str, Any] = {}
         for s in SECTIONS:
             sec = getattr(self, s)
             out[s] = {f.name: getattr(sec, f.name) for f in fields(sec)
@@ -329,7 +434,18 @@ class Config:
         return out
 
     def to_toml(self, comments: bool = True) -> str:
-        """TOML text; with ``comments`` every value carries its unit and source."""
+        """The configuration as TOML text, loadable by :func:`loads_config`.
+
+        Parameters
+        ----------
+        comments : bool, default True
+            Follow every value with its unit and source (unset optional values as comments).
+
+        Returns
+        -------
+        str
+            The TOML document.
+        """
         if not comments:
             return tomli_w.dumps(self.to_dict())
         lines = [f"# pecfin configuration '{self.name}'. Units and sources after each value;",
@@ -340,12 +456,19 @@ class Config:
             lines += _commented("[[appendages]]", a)
         return "\n".join(lines) + "\n"
 
-    def save(self, path) -> None:
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Write :meth:`to_toml` (with units and sources) to a file.
+
+        Parameters
+        ----------
+        path : str or path-like
+            The file to write (replaced if it exists).
+        """
         with open(path, "w", encoding="utf-8") as fh:
             fh.write(self.to_toml())
 
 
-def _commented(header: str, section) -> list[str]:
+def _commented(header: str, section: Any) -> list[str]:
     """A TOML table's lines, each value followed by its unit and source (unset optional
     values as comments)."""
     lines = [f"\n{header}"]
@@ -357,15 +480,46 @@ def _commented(header: str, section) -> list[str]:
     return lines
 
 
-def field_info(dotted: str) -> dict:
-    """Unit, source and allowed range of a dotted field."""
+def field_info(dotted: str) -> dict[str, Any]:
+    """Unit, source and allowed range of a dotted field: the one declaration the validation,
+    the TOML comments and these docstrings read.
+
+    Parameters
+    ----------
+    dotted : str
+        ``section.key``, e.g. ``"actuation.frequency"``.
+
+    Returns
+    -------
+    dict
+        ``unit`` (str, ``"-"`` if none), ``source`` (str), ``lo`` and ``hi`` (float or
+        None), ``lo_open`` and ``hi_open`` (bool: the bound itself excluded), ``choices``
+        (tuple of str or None), ``optional`` (bool: may be unset).
+
+    Raises
+    ------
+    ConfigError
+        If there is no such field.
+
+    Examples
+    --------
+    >>> import pecfin
+    >>> pecfin.field_info("actuation.frequency")["unit"]
+    'Hz'
+    """
     section, key = _split(dotted)
     return dict(_field(section, key).metadata)
 
 
 def numeric_fields() -> list[str]:
-    """Dotted names of every numeric field (what sweeps and fits may vary)."""
-    out = []
+    """Dotted names of every numeric field (what sweeps and fits may vary).
+
+    Returns
+    -------
+    list of str
+        In section and declaration order.
+    """
+    out: list[str] = []
     for s, cls in SECTIONS.items():
         for f in fields(cls):
             if _base_type(f) in (float, int):
@@ -373,12 +527,31 @@ def numeric_fields() -> list[str]:
     return out
 
 
-def from_dict(data: dict, name: str = "custom", base: Config | None = None) -> Config:
-    """Build a Config from nested dicts (as parsed from TOML), strictly: unknown keys fail."""
+def from_dict(data: dict[str, Any], name: str = "custom", base: Config | None = None) -> Config:
+    """Build a Config from nested dicts (as parsed from TOML), strictly: unknown keys fail.
+
+    Parameters
+    ----------
+    data : dict
+        Section name -> {key: value}; optional ``"name"`` and ``"appendages"`` (list).
+    name : str, default "custom"
+        The label, unless ``data`` has one.
+    base : Config, optional
+        Where the keys not given take their values (default: the defaults, ``aim2013``).
+
+    Returns
+    -------
+    Config
+
+    Raises
+    ------
+    ConfigError
+        For an unknown section or key, or a bad value.
+    """
     if not isinstance(data, dict):
         raise ConfigError("config", data, "a table of sections")
     base = base or Config()
-    updates = {}
+    updates: dict[str, Any] = {}
     for s, table in data.items():
         if s == "name":
             name = str(table)
@@ -395,8 +568,26 @@ def from_dict(data: dict, name: str = "custom", base: Config | None = None) -> C
     return base.replace(updates, name=name)
 
 
-def load_config(path, base: Config | None = None) -> Config:
-    """Read a TOML file; keys not given keep the values of ``base`` (default: the defaults)."""
+def load_config(path: str | os.PathLike[str], base: Config | None = None) -> Config:
+    """Read a TOML config file (as written by ``pecfin config show`` or :meth:`Config.save`).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file (a regular file of bounded size).
+    base : Config, optional
+        Where the keys not given take their values (default: the defaults).
+
+    Returns
+    -------
+    Config
+        Named by the path.
+
+    Raises
+    ------
+    ConfigError
+        If the file is missing, not TOML, or holds an unknown key or a bad value.
+    """
     text = read_user_file(path, "config", "TOML file")
     try:
         data = tomllib.loads(text)
@@ -406,7 +597,24 @@ def load_config(path, base: Config | None = None) -> Config:
 
 
 def loads_config(text: str, base: Config | None = None) -> Config:
-    """Parse TOML text (see :func:`load_config`)."""
+    """Parse TOML text into a Config (see :func:`load_config`).
+
+    Parameters
+    ----------
+    text : str
+        The TOML document.
+    base : Config, optional
+        Where the keys not given take their values (default: the defaults).
+
+    Returns
+    -------
+    Config
+
+    Raises
+    ------
+    ConfigError
+        If the text is not TOML or holds an unknown key or a bad value.
+    """
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -416,7 +624,7 @@ def loads_config(text: str, base: Config | None = None) -> Config:
 
 # --- validation -------------------------------------------------------------------------------
 
-def _split(dotted: str, value=None):
+def _split(dotted: str, value: Any = None) -> tuple[str, str]:
     """(section, key) of a dotted name; ``value`` (what the user gave) goes into the error."""
     if not isinstance(dotted, str) or dotted.count(".") != 1:
         raise ConfigError(str(dotted), value, "a dotted field name such as fins.segments")
@@ -426,7 +634,7 @@ def _split(dotted: str, value=None):
     return section, key
 
 
-def _field(section: str, key: str, value=None):
+def _field(section: str, key: str, value: Any = None) -> dataclasses.Field[Any]:
     for f in fields(SECTIONS[section]):
         if f.name == key:
             return f
@@ -434,13 +642,13 @@ def _field(section: str, key: str, value=None):
     raise ConfigError(f"{section}.{key}", value, f"unknown key; allowed in [{section}]: {names}")
 
 
-def _base_type(f):
+def _base_type(f: dataclasses.Field[Any]) -> type:
     t = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", str(f.type))
     t = t.replace(" | None", "")
     return {"float": float, "int": int, "str": str, "bool": bool}[t]
 
 
-def _coerce(dotted, f, value):
+def _coerce(dotted: str, f: dataclasses.Field[Any], value: Any) -> Any:
     """Check type and range of one value; ints are accepted for floats."""
     meta, typ = f.metadata, _base_type(f)
     if value is None:
@@ -477,7 +685,7 @@ def _coerce(dotted, f, value):
     return value
 
 
-def _appendages(value) -> tuple:
+def _appendages(value: Any) -> tuple[Appendage, ...]:
     """Appendages from a list of tables (TOML) or of :class:`Appendage`, checked strictly."""
     if isinstance(value, (dict, str)) or not hasattr(value, "__iter__"):
         raise ConfigError("appendages", value, "a list of [[appendages]] tables")
@@ -489,7 +697,7 @@ def _appendages(value) -> tuple:
         if not isinstance(item, dict):
             raise ConfigError(f"appendages[{i}]", item, "a table of key = value pairs")
         known = {f.name: f for f in fields(Appendage)}
-        kv = {}
+        kv: dict[str, Any] = {}
         for k, v in item.items():
             if k not in known:
                 raise ConfigError(f"appendages[{i}].{k}", v,
@@ -500,7 +708,19 @@ def _appendages(value) -> tuple:
 
 
 def validate(cfg: Config) -> None:
-    """Type and range of every field, then the physical limits that involve several fields."""
+    """Check type and range of every field, then the physical limits that involve several
+    fields (run by ``Config`` itself on creation).
+
+    Parameters
+    ----------
+    cfg : Config
+        The configuration to check.
+
+    Raises
+    ------
+    ConfigError
+        On the first violation, naming the field, the value and what is allowed.
+    """
     for s in SECTIONS:
         sec = getattr(cfg, s)
         if not isinstance(sec, SECTIONS[s]):
