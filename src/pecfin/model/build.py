@@ -18,7 +18,7 @@ from pecfin.physics.actuation import (SERVO_HOLD, SERVO_STROKES, SERVO_TABLE, Ca
                                       SampledProfile, cycle_period, servo_angles)
 from pecfin.physics.layout import PART, PART_CHAIN, PART_PLATE, ROBOT, StateLayout, part_offsets
 from pecfin.vocabulary import MODES
-from pecfin.model.config import Config, feathering_hinge
+from pecfin.model.config import Config, Fins, feathering_hinge
 from pecfin.errors import ConfigError
 from pecfin.physics.chain import segment_inertia
 from pecfin.physics.hydro.added_mass import body_added_mass, fin_added_mass_per_segment
@@ -200,7 +200,7 @@ _NO_PLATE = dict(plate_zcp=0.0, plate_zmid=0.0, plate_ma=0.0, plate_Ia=0.0, plat
                  phi_stop=0.0, phi_limit=0.0, contact_k=0.0, contact_c=0.0)
 
 
-def feathering_values(cfg: Config, fins) -> dict:
+def feathering_values(cfg: Config, fins: Fins) -> tuple[dict[str, Any], dict[str, Any]]:
     """The layout values of a feathering plate (docs/model.md §10) beyond a chain's mount and
     servo: K_S, K_D of its joint, hinge, centre of pressure, added mass and inertia,
     contacts, and the derived values for ``Model.derived``.
@@ -297,7 +297,7 @@ def _build(cfg: Config, profile: Any, energy: bool) -> Model:
         raise ConfigError("profile", profile.name, "strokes or a sampled profile with "
                           "fins.kind = 'feathering': the rowed plate needs the servo's "
                           "acceleration, which a Python callable does not give")
-    plate_derived = {}
+    plate_derived: dict[str, Any] = {}
     if plate:
         plate_values, plate_derived = feathering_values(cfg, fin)
         nodes_p, weights_p = _gauss_legendre(plate_values["k"])

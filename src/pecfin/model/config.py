@@ -318,9 +318,9 @@ class Config:
 
     Parameters
     ----------
-    fluid, body, added_mass, fins, coefficients, actuation, simulation : section
+    fluid, body, added_mass, fins, feathering, coefficients, actuation, simulation : section
         The sections (:class:`~pecfin.model.config.Fluid`, :class:`~pecfin.model.config.Body`, :class:`~pecfin.model.config.AddedMass`, :class:`~pecfin.model.config.Fins`,
-        :class:`~pecfin.model.config.Coefficients`, :class:`~pecfin.model.config.Actuation`, :class:`~pecfin.model.config.Simulation`); defaults: the
+        :class:`~pecfin.model.config.Feathering`, :class:`~pecfin.model.config.Coefficients`, :class:`~pecfin.model.config.Actuation`, :class:`~pecfin.model.config.Simulation`); defaults: the
         ``aim2013`` values.
     appendages : tuple of Appendage, default ()
         Further chains beyond the two pectoral fins, in order (docs/model.md §5.3).

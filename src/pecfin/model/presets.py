@@ -1,11 +1,13 @@
 """Named parameter sets shipped with pecfin (``pecfin presets``)."""
 from __future__ import annotations
 
+from typing import Any
+
 from pecfin.model.config import Config
 from pecfin.errors import ConfigError
 
 #: name -> (description, dotted overrides of the defaults); ``pecfin presets`` lists them
-PRESETS = {
+PRESETS: dict[str, tuple[str, dict[str, Any]]] = {
     "aim2013": (
         "The paper's robot: every value it states (mass, size, fin geometry, n = 3, K_S, K_D, "
         "recovery at f/5); C_D, C_L, C_M and all unstated values estimated from stated physics "
