@@ -64,6 +64,16 @@ class Model:
         a = self.config.actuation
         return cycle_period(a.frequency, a.recovery_ratio)
 
+    @property
+    def has_current(self) -> bool:
+        """The water moves (fluid.current_x or current_y non-zero, docs/model.md D14)."""
+        return bool(self.p[ROBOT.current_x] != 0.0 or self.p[ROBOT.current_y] != 0.0)
+
+    def newton_structure(self) -> np.ndarray:
+        """The integrator's Newton structure of this model's state
+        (:meth:`~pecfin.physics.layout.StateLayout.newton_structure`)."""
+        return self.layout.newton_structure(heading_coupled=self.has_current)
+
     def initial_state(self, velocity=(0.0, 0.0, 0.0)) -> np.ndarray:
         """At rest (or at the given body velocity (u, v, r)), every chain straight at its
         servo's angle theta_0(0), energy integrals zero."""
@@ -147,7 +157,9 @@ def _build(cfg: Config, profile, energy: bool) -> Model:
 
     strokes = dict(frequency=act.frequency, ratio=act.recovery_ratio,
                    theta_a=math.radians(act.power_start), theta_b=math.radians(act.power_end),
-                   table_column=0.0)
+                   theta_c=math.radians(act.power_start), t_origin=0.0, table_column=0.0,
+                   track_t0=0.0, track_s0=0.0, servo_lag=act.servo_lag,
+                   servo_rate=act.servo_max_rate)
 
     def servo(beats, hold, column=None):
         if column is not None and table is not None:
@@ -183,7 +195,8 @@ def _build(cfg: Config, profile, energy: bool) -> Model:
                  I_z=body.inertia + am["I_az"],        # Eq. (14)
                  Y_rdot=am["Y_rdot"] if coupled else 0.0,   # the paper drops it (docs/model.md §2)
                  S_A=co.area, C_D=co.drag, C_L=co.lift, C_M=co.yaw_damping,
-                 lift_bounded=1.0 if co.lift_law == "bounded" else 0.0)
+                 lift_bounded=1.0 if co.lift_law == "bounded" else 0.0,
+                 current_x=cfg.fluid.current_x, current_y=cfg.fluid.current_y)
     p = L.pack(robot, parts, table)
     n = fin.segments
     l = fin.span / n

@@ -41,6 +41,11 @@ def _p(default, unit, source, *, lo=None, hi=None, lo_open=False, hi_open=False,
 class Fluid:
     density: float = _p(998.0, "kg/m^3", "fresh water at 20 C (paper: not stated, docs/model.md §9)",
                         lo=0.0, hi=1e5)
+    current_x: float = _p(0.0, "m/s", "uniform water current, world X (the paper's tank: still "
+                          "water); enters the fluid forces as a relative velocity, docs/model.md "
+                          "D14", lo=-10.0, hi=10.0)
+    current_y: float = _p(0.0, "m/s", "uniform water current, world Y (docs/model.md D14)",
+                          lo=-10.0, hi=10.0)
 
 
 @dataclass(frozen=True)
@@ -142,6 +147,15 @@ class Actuation:
                                "pi f (power_end - power_start), 9.9 rad/s at 2 Hz for +-45 deg, "
                                "and every profile is checked against it",
                                lo=0.0, lo_open=True, hi=1.0e4)
+    servo_lag: float = _p(0.02, "s", "time constant of the servo model's first-order lag behind "
+                          "a stepped set-point (docs/model.md D15; datasheets give no lag: an "
+                          "assumed value, a hobby servo's position loop settles in tens of ms)",
+                          lo=1e-4, hi=10.0)
+    servo_stall_torque: float = _p(0.16, "N m", "the servo's stall torque (the paper's "
+                                   "servo is a Traxxas 2065, Sec. III-A; its datasheet value is "
+                                   "not in the paper: an assumed sub-micro servo's ~0.16 N m, "
+                                   "23 oz-in); the stepping simulator reports the servo torque "
+                                   "against it (docs/model.md D15)", lo=0.0, lo_open=True, hi=1.0e4)
 
 
 @dataclass(frozen=True)

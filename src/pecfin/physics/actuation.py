@@ -32,15 +32,49 @@ def cycle_period(frequency: float, ratio: float) -> float:
 @jit
 def stroke(t, freq, ratio, th_a, th_b):
     """Servo angle and rate of the power/recovery stroke cycle at time t (D11)."""
+    return stroke_cycle(t, freq, ratio, th_a, th_b, th_a)
+
+
+@jit
+def stroke_cycle(t, freq, ratio, th_a, th_b, th_c):
+    """Servo angle and rate at time t of the cycle whose power stroke goes from th_a to th_b and
+    whose recovery stroke returns to th_c (th_c = th_a: the periodic strokes, D11; a stepped
+    command that moves the start angle plays one cycle with th_c != th_a)."""
     tp = 0.5 / freq
     tr = ratio * tp
     phase = t % (tp + tr)
-    mid, amp = 0.5 * (th_a + th_b), 0.5 * (th_b - th_a)
     if phase < tp:
+        mid, amp = 0.5 * (th_a + th_b), 0.5 * (th_b - th_a)
         x = math.pi * phase / tp
         return mid - amp * math.cos(x), amp * math.pi / tp * math.sin(x)
+    mid, amp = 0.5 * (th_c + th_b), 0.5 * (th_b - th_c)
     x = math.pi * (phase - tp) / tr
     return mid + amp * math.cos(x), -amp * math.pi / tr * math.sin(x)
+
+
+@jit
+def servo_track(t, s0, target, lag, rate):
+    """Angle and rate of the servo model (docs/model.md D15) a time t >= 0 after it was given the
+    set-point ``target`` at the angle ``s0``: the exact solution of
+    ds/dt = clip((target - s) / lag, -rate, rate), a ramp at the rate limit while the error
+    exceeds lag * rate, then the first-order lag."""
+    e = target - s0
+    sg = 1.0 if e >= 0.0 else -1.0
+    knee = lag * rate
+    if abs(e) > knee:
+        t1 = (abs(e) - knee) / rate
+        if t < t1:
+            return s0 + sg * rate * t, sg * rate
+        x = math.exp(-(t - t1) / lag)
+        return target - sg * knee * x, sg * rate * x
+    x = math.exp(-t / lag)
+    return target - e * x, e / lag * x
+
+
+def servo_knee_time(s0, target, lag, rate):
+    """When the servo model leaves its rate limit (its acceleration jumps there), after the
+    set-point was given; 0 if it never reaches it (D15)."""
+    return max(0.0, (abs(target - s0) - lag * rate) / rate)
 
 
 @jit
@@ -62,8 +96,8 @@ def _table(t, p, base, column):
 
 
 #: servo kinds of a part (layout field ``servo``): a commanded angle and rate (held still,
-#: or set step by step), the strokes, a sampled table
-SERVO_HOLD, SERVO_STROKES, SERVO_TABLE = 0.0, 1.0, 2.0
+#: or set step by step), the strokes, a sampled table, a set-point through the servo model
+SERVO_HOLD, SERVO_STROKES, SERVO_TABLE, SERVO_TRACK = 0.0, 1.0, 2.0, 3.0
 
 
 @jit_inline
@@ -73,8 +107,11 @@ def servo_angle(t, p, a):
     if kind == SERVO_TABLE:
         return _table(t, p, int(p[a + PART.table_at]), int(p[a + PART.table_column]))
     if kind == SERVO_STROKES:
-        return stroke(t, p[a + PART.frequency], p[a + PART.ratio], p[a + PART.theta_a],
-                      p[a + PART.theta_b])
+        return stroke_cycle(t - p[a + PART.t_origin], p[a + PART.frequency], p[a + PART.ratio],
+                            p[a + PART.theta_a], p[a + PART.theta_b], p[a + PART.theta_c])
+    if kind == SERVO_TRACK:
+        return servo_track(t - p[a + PART.track_t0], p[a + PART.track_s0],
+                           p[a + PART.theta_hold], p[a + PART.servo_lag], p[a + PART.servo_rate])
     return p[a + PART.theta_hold], p[a + PART.omega_hold]
 
 

@@ -44,7 +44,18 @@ from pecfin.physics.chain import kirchhoff_wrench, segment_frame, twist_bias, tw
 from pecfin.physics.hydro.blade_element import segment_fluid_forces
 from pecfin.physics.hydro.body_forces import body_forces
 from pecfin.physics.joints import joint_torque
-from pecfin.physics.layout import DIAG, DIAGNOSTICS, N_DIAG, PART, PART_CHAIN, R, ROBOT, U, V  # noqa: F401
+from pecfin.physics.layout import DIAG, DIAGNOSTICS, N_DIAG, PART, PART_CHAIN, PSI, R, ROBOT, U, V  # noqa: F401
+
+
+@jit_inline
+def current_body_axes(y, p):
+    """The uniform water current (world frame, p's current_x, current_y) in body axes at the
+    heading y[PSI] [m/s]: the fluid forces see the velocity relative to it (docs/model.md D14)."""
+    cx, cy = p[ROBOT.current_x], p[ROBOT.current_y]
+    if cx == 0.0 and cy == 0.0:
+        return 0.0, 0.0
+    c, s = np.cos(y[PSI]), np.sin(y[PSI])
+    return c * cx + s * cy, c * cy - s * cx
 
 
 @jit_inline
@@ -98,6 +109,7 @@ def chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, rho, paper, diag):
     l, chord = p[a + PART.seg_len], p[a + PART.chord]
     m1, m2, kc, ki = p[a + PART.m1], p[a + PART.m2], p[a + PART.kc], p[a + PART.ki]
     nb = 0 if paper else 3
+    cu, cv = current_body_axes(y, p)                 # D14: the water moves, uniformly
     # chain geometry: span e1, normal e2 = z x e1, pivots A_i = root + l sum_{j<i} e1_j
     ax, ay = p[a + PART.mount_x], p[a + PART.mount_y]
     for i in range(n):
@@ -122,7 +134,8 @@ def chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, rho, paper, diag):
         a1 = e1x * u + e1y * v + j1r * r + P1                # twist relative to still water
         a2 = e2x * u + e2y * v + j2r * r + P2
         w = r + sigma * omi
-        f1, f2, mh, pw = segment_fluid_forces(a1, a2, w, l, chord, rho, p, nd_at, wt_at, k)
+        f1, f2, mh, pw = segment_fluid_forces(a1 - e1x * cu - e1y * cv, a2 - e2x * cu - e2y * cv,
+                                              w, l, chord, rho, p, nd_at, wt_at, k)
         W[C.F1, i], W[C.F2, i] = f1, f2
         fxs, fys = f1 * e1x + f2 * e2x, f1 * e1y + f2 * e2y
         diag[DIAG.fin_fx] += fxs
@@ -231,10 +244,11 @@ def _evaluate(t, y, p, servo):
     # (a non-finite state propagates NaN to dy: the integrator reports the divergence)
 
     # stage 1: the body, drag, lift, yaw moment (Eqs. 29-34) and its inertia
-    fx, fy, md = body_forces(u, v, r, rho, p[ROBOT.S_A], p[ROBOT.C_D], p[ROBOT.C_L],
+    cu, cv = current_body_axes(y, p)               # D14: relative to the water
+    fx, fy, md = body_forces(u - cu, v - cv, r, rho, p[ROBOT.S_A], p[ROBOT.C_D], p[ROBOT.C_L],
                              p[ROBOT.C_M], p[ROBOT.lift_bounded] == 1.0)
     diag[DIAG.body_fx], diag[DIAG.body_fy], diag[DIAG.body_mz] = fx, fy, md
-    diag[DIAG.p_water] = -(fx * u + fy * v + md * r)
+    diag[DIAG.p_water] = -(fx * (u - cu) + fy * (v - cv) + md * r)
     ndof = int(p[ROBOT.n_dof])
     M = np.zeros((ndof, ndof))
     Q = np.zeros(ndof)

@@ -50,6 +50,8 @@ ROBOT_FIELDS = (
     Field("C_L", "-", "lift coefficient, Eq. (30)"),
     Field("C_M", "kg m^2", "yaw damping coefficient, Eq. (31)"),
     Field("lift_bounded", "-", "1: bounded lift law g(beta) = sin(2 beta)/2 (D9), 0: Eq. (30)"),
+    Field("current_x", "m/s", "uniform water current, world X (docs/model.md D14)"),
+    Field("current_y", "m/s", "uniform water current, world Y (D14)"),
     Field("parts", "-", "offset in p of each part's block", "n_parts"),
 )
 
@@ -76,11 +78,19 @@ PART_FIELDS = (
     Field("m_p", "kg", "m_p of Eq. (27), the root force of the paper formulation (D8)"),
     Field("m_seg", "kg", "structural mass of one segment"),
     Field("servo", "-", "0: commanded (theta_hold, omega_hold), 1: strokes (D11), 2: sampled "
-          "table"),
+          "table, 3: a set-point theta_hold followed by the servo model (D15)"),
     Field("frequency", "Hz", "power-stroke frequency f (D11)"),
     Field("ratio", "-", "recovery/power stroke duration ratio"),
     Field("theta_a", "rad", "power stroke start angle"),
     Field("theta_b", "rad", "power stroke end angle"),
+    Field("theta_c", "rad", "recovery stroke end angle (= theta_a but in the cycle where a "
+          "stepped command changes the start angle, D11)"),
+    Field("t_origin", "s", "stroke phase origin: a cycle starts at t_origin + k T_c (0 for "
+          "open-loop runs; a stepped command restarts the cycle, D11)"),
+    Field("track_t0", "s", "servo model (servo = 3): time the set-point theta_hold was given"),
+    Field("track_s0", "rad", "servo model: servo angle at track_t0"),
+    Field("servo_lag", "s", "servo model: first-order lag time constant (D15)"),
+    Field("servo_rate", "rad/s", "servo model: rate limit, the servo's top speed (D15)"),
     Field("theta_hold", "rad", "commanded servo angle (held when not beating)"),
     Field("omega_hold", "rad/s", "commanded servo rate (0 when held; a controller stepping the "
           "simulation may set both between steps)"),
@@ -277,18 +287,19 @@ class StateLayout:
     def n_state(self) -> int:
         return N_BODY + 2 * self.n_coords + (N_ENERGY if self.energy else 0)
 
-    def newton_structure(self) -> np.ndarray:
+    def newton_structure(self, heading_coupled: bool = False) -> np.ndarray:
         """The state's structure for the integrator's Newton systems (pecfin.solve.radau):
         theta' = thetadot exactly (Eq. 24's chain written first order); X, Y, psi and the
         energy integrals are quadratures no other rate depends on (Eqs. 6-8: the forces are
         in body axes), and nothing depends on X, Y or the energies at all. int64
-        [n_pos, n_quad, n_inert, pos..., vel..., quad..., inert...]."""
+        [n_pos, n_quad, n_inert, pos..., vel..., quad..., inert...]. ``heading_coupled``: the
+        forces depend on psi (a water current, docs/model.md D14), so psi is no quadrature."""
         a, r = self.angles(), self.rates()
         pos = list(range(a.start, a.stop))
         vel = list(range(r.start, r.stop))
         e = self.energy_slice
         energy = [] if e is None else list(range(e.start, e.stop))
-        quad = [X, Y, PSI] + energy
+        quad = [X, Y] + ([] if heading_coupled else [PSI]) + energy
         inert = [X, Y] + energy
         return np.array([len(pos), len(quad), len(inert)] + pos + vel + quad + inert,
                         dtype=np.int64)

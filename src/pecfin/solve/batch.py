@@ -50,7 +50,8 @@ def integrate_cycles(models, durations, states0=None, t0s=None, rtol=None, atol=
     layout = models[0].layout
     atol = absolute_tolerances(sim, layout)
     run = BatchIntegrator(rhs, t0s, y0, times, [m.p for m in models], float(sim.rtol), atol,
-                          0.0, MAX_STEPS, stops, layout.newton_structure())
+                          0.0, MAX_STEPS, stops,
+                          layout.newton_structure(any(m.has_current for m in models)))
     # the problems share the threads: a first chunk of about a single run's
     steps = max(1, first_chunk(y0.shape[1]) * numba.get_num_threads() // B)
     while True:     # chunks: Python runs (signal handlers) between them

@@ -213,7 +213,7 @@ def _integrate_compiled(model, y0, t_out, sim, max_wall=None):
     """The compiled Radau IIA solver on the compiled right-hand side, advanced in chunks of
     about CHUNK_WALL seconds (:class:`~pecfin.solve.radau.Integrator`: bitwise one call)."""
     stops = stroke_switch_times(model, float(t_out[0]), float(t_out[-1]))
-    struct = model.layout.newton_structure()
+    struct = model.newton_structure()
     atol = absolute_tolerances(sim, model.layout)
     # compile (or load from the cache) before timing: a zero-length run, one RHS call
     _radau_solve(rhs, float(t_out[0]), y0, t_out[:1], model.p, sim.rtol, atol, 0.0, 1, stops,

@@ -18,11 +18,16 @@ the collocation polynomial are all kept, so any chunking gives bitwise the resul
 import numpy as np
 from numba import njit, prange, types
 
-from pecfin.solve.radau.checks import batch_args, single_args
+from pecfin._jit import FASTMATH
+from pecfin.solve.radau.checks import _stops, batch_args, single_args
+from pecfin.solve.radau.control import next_boundary
 from pecfin.solve.radau.core import (RHS_TYPE, collocation_increment, radau5_advance,
                                      radau5_start)
-from pecfin.solve.radau.workspace import (F_H, F_HOLD, F_T, I_STATUS, RUNNING, V_CONT1,
-                                          V_CONT2, V_CONT3, V_Y, allocate)
+from pecfin.solve.radau.workspace import (F_BTOL, F_H, F_HOLD, F_HPROP, F_RTOL, F_T, F_TB, F_TEND,
+                                          I_ISTOP, I_LAND, I_LANDED, I_NEED_LU, I_STATUS,
+                                          RUNNING, V_ATOL, V_CONT1, V_CONT2, V_CONT3, V_F0,
+                                          V_Y,
+                                          allocate)
 
 #: n_steps meaning "no limit"
 UNLIMITED = np.iinfo(np.int64).max
@@ -48,6 +53,59 @@ class Integrator:
         self._fixed = (p, max_steps, stops, struct)
         radau5_start(rhs, t0, y0, t_out, p, rtol, atolv, h0, stops, struct, *self.ws,
                      self.y_out, self.stats)
+
+    @property
+    def p(self):
+        """The parameter array the run reads (not a copy): a stepping simulator edits it in place
+        at the current time and then calls :meth:`resume`."""
+        return self._fixed[0]
+
+    def resume(self, t_stops=None):
+        """Continue after the problem changed at the current time :attr:`t` (``p`` edited in
+        place, the stops ahead replaced by ``t_stops`` if given): f(t, y) and the next step
+        boundary are recomputed; step size, Jacobian and LU factors are kept (the Jacobian is
+        refreshed by the usual Newton-rate test if it no longer fits)."""
+        p, max_steps, stops, struct = self._fixed
+        if t_stops is not None:
+            stops = _stops(t_stops)
+            self._fixed = (p, max_steps, stops, struct)
+        _resume(self.rhs, p, stops, self.ws[0], self.ws[1], self.ws[2])
+
+    def restart(self, t0, y0, t_out, t_stops=None):
+        """Start a new run from (t0, y0) with the output times ``t_out`` in the same workspace
+        (as a new :class:`Integrator` with the same rhs, p, tolerances and structure)."""
+        p, max_steps, _, struct = self._fixed
+        rtol = float(self.ws[0][F_RTOL])
+        atol = self.ws[2][V_ATOL].copy()
+        (t0, y0, t_out, _, rtol, atolv, h0, max_steps, stops, struct) = single_args(
+            t0, y0, t_out, p, rtol, atol, 0.0, max_steps, t_stops, struct)
+        self.t_out = t_out
+        if self.y_out.shape != (t_out.shape[0], y0.shape[0]):
+            self.y_out = np.empty((t_out.shape[0], y0.shape[0]))
+        self.y_out[...] = np.nan
+        self.stats[...] = 0
+        for a in self.ws:
+            a[...] = 0
+        self._fixed = (p, max_steps, stops, struct)
+        radau5_start(self.rhs, t0, y0, t_out, p, rtol, atolv, h0, stops, struct, *self.ws,
+                     self.y_out, self.stats)
+
+    def snapshot(self):
+        """A copy of everything the run carries (workspace, counters, stops): :meth:`restore`
+        continues from it bitwise."""
+        return (tuple(a.copy() for a in self.ws), self.stats.copy(), self._fixed[2].copy(),
+                self.t_out, self.y_out.copy())
+
+    def restore(self, snap):
+        """Return the run to a :meth:`snapshot` (of this integrator)."""
+        ws, stats, stops, t_out, y_out = snap
+        for a, b in zip(self.ws, ws):
+            np.copyto(a, b)
+        np.copyto(self.stats, stats)
+        p, max_steps, _, struct = self._fixed
+        self._fixed = (p, max_steps, stops.copy(), struct)
+        self.t_out = t_out
+        self.y_out = y_out.copy()
 
     def advance(self, n_steps=None, t_until=None):
         """Step on for at most ``n_steps`` attempted steps (accepted or rejected) and only
@@ -92,11 +150,49 @@ class Integrator:
         if not -1.0 - 1e-12 <= s <= 0.0:
             raise ValueError(f"t = {t} is outside the last step [{fw[F_T] - fw[F_HOLD]}, "
                              f"{fw[F_T]}]")
-        return vec[V_Y] + collocation_increment.py_func(s, vec[V_CONT1], vec[V_CONT2], vec[V_CONT3])
+        out = np.empty(vec.shape[1])
+        _dense(float(t), fw, vec, out)
+        return out
 
     def result(self):
         """(status, y_out, stats, t_last, y_last) as :func:`~pecfin.solve.radau.solve`."""
         return self.status, self.y_out, self.stats, self.t, self.y
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _dense(t, fw, vec, out):
+    """The dense output at t, the same arithmetic as the core's (bitwise its y_out rows)."""
+    tl = fw[F_T]
+    hold = fw[F_HOLD]
+    s = (t - tl) / hold
+    y, c1, c2, c3 = vec[V_Y], vec[V_CONT1], vec[V_CONT2], vec[V_CONT3]
+    if s >= 0.0:
+        for i in range(out.shape[0]):
+            out[i] = y[i]
+    else:
+        for i in range(out.shape[0]):
+            out[i] = y[i] + collocation_increment(s, c1[i], c2[i], c3[i])
+
+
+def _resume(rhs, p, stops, fw, iw, vec):
+    """:meth:`Integrator.resume` on one workspace (fw, iw, vec)."""
+    t = fw[F_T]
+    vec[V_F0] = rhs(t, vec[V_Y], p)
+    istop, tb = next_boundary(stops, 0, t, fw[F_TEND], fw[F_BTOL])
+    iw[I_ISTOP] = istop
+    fw[F_TB] = tb
+    h_free = fw[F_HPROP] if iw[I_LAND] else fw[F_H]     # the step before any clipping
+    h_old = fw[F_H]
+    if t + h_free >= tb - fw[F_BTOL]:
+        fw[F_HPROP] = h_free
+        fw[F_H] = tb - t
+        iw[I_LAND] = 1
+    else:
+        fw[F_H] = h_free
+        iw[I_LAND] = 0
+    if fw[F_H] != h_old:
+        iw[I_NEED_LU] = 1
+    iw[I_LANDED] = 1          # the rhs changed here: refine the first error estimate, as at a stop
 
 
 # --- many problems -----------------------------------------------------------------------------
@@ -109,16 +205,17 @@ def _batch_start_py(rhs, t0, y0, t_out, n_out, p, rtol, atol, h0, t_stops, n_sto
 
 
 def _batch_advance_py(rhs, t_out, n_out, p, max_steps, t_stops, n_stops, struct,
-                      fw, iw, vec, jac, e1, eq1, e2, eq2, piv, qpiv, y_out, stats, n_steps):
+                      fw, iw, vec, jac, e1, eq1, e2, eq2, piv, qpiv, y_out, stats, n_steps,
+                      t_until):
     nb = fw.shape[0]
     for b in prange(nb):
-        if iw[b, I_STATUS] == RUNNING:
+        if iw[b, I_STATUS] == RUNNING and fw[b, F_T] < t_until[b]:
             radau5_advance(rhs, t_out[b, :n_out[b]], p[b], max_steps, t_stops[b, :n_stops[b]],
                            struct, fw[b], iw[b], vec[b], jac[b], e1[b], eq1[b], e2[b], eq2[b],
-                           piv[b], qpiv[b], y_out[b, :n_out[b]], stats[b], n_steps, np.inf)
+                           piv[b], qpiv[b], y_out[b, :n_out[b]], stats[b], n_steps, t_until[b])
     running = 0
     for b in range(nb):
-        if iw[b, I_STATUS] == RUNNING:
+        if iw[b, I_STATUS] == RUNNING and fw[b, F_T] < t_until[b]:
             running += 1
     return running
 
@@ -131,7 +228,7 @@ _BATCH_WS = (_A2, _IA2, _A3, _A3, _A3, _A3, _C3, _C3, _IA3, _IA3)
 _BATCH_START = types.none(RHS_TYPE, _A1, _A2, _A2, _IA1, _A2, _F64, _A1, _F64, _A2, _IA1, _IA1,
                           *_BATCH_WS, _A3, _IA2)
 _BATCH_ADVANCE = _I64(RHS_TYPE, _A2, _IA1, _A2, _I64, _A2, _IA1, _IA1, *_BATCH_WS, _A3, _IA2,
-                      _I64)
+                      _I64, _A1)
 # compiled (or loaded from the cache) on first use, not at import
 _batch_start = njit(cache=True)(_batch_start_py)
 _batch_advance = njit(parallel=True, cache=True)(_batch_advance_py)
@@ -164,12 +261,79 @@ class BatchIntegrator:
         _compiled(_batch_start, _BATCH_START)(rhs, t0, y0, T, n_out, P, rtol, atolv, h0, S,
                                               n_stops, s, *self.ws, self.y_out, self.stats)
 
-    def advance(self, n_steps=None):
+    def advance(self, n_steps=None, t_until=None):
         """At most ``n_steps`` more attempted steps for each unfinished run (None: to the
-        end). Returns the number of runs still unfinished."""
+        end), run b only while its t < ``t_until[b]`` (None: no limit; as
+        :meth:`Integrator.advance`, the last step may pass it). Returns the number of runs
+        still unfinished and short of their ``t_until``."""
         kernel = _compiled(_batch_advance, _BATCH_ADVANCE)
+        if t_until is None:
+            t_until = np.full(self.ws[0].shape[0], np.inf)
         return int(kernel(self.rhs, *self._fixed, *self.ws, self.y_out, self.stats,
-                          UNLIMITED if n_steps is None else int(n_steps)))
+                          UNLIMITED if n_steps is None else int(n_steps),
+                          np.ascontiguousarray(t_until, dtype=np.float64)))
+
+    @property
+    def p(self):
+        """The parameter rows the runs read, [B, k] (not a copy; edit a row in place at that
+        run's current time, then :meth:`resume` it)."""
+        return self._fixed[2]
+
+    @property
+    def t(self):
+        """float64[B]: each run's time of its last accepted step (a copy)."""
+        return self.ws[0][:, F_T].copy()
+
+    def _ws(self, b):
+        return tuple(a[b] for a in self.ws)
+
+    def resume(self, b, t_stops=None):
+        """:meth:`Integrator.resume` for run b (its stops ahead replaced by ``t_stops``)."""
+        T, n_out, P, max_steps, S, n_stops, s = self._fixed
+        if t_stops is not None:
+            st = _stops(t_stops)
+            if st.shape[0] > S.shape[1]:
+                S = np.concatenate([S, np.zeros((S.shape[0], st.shape[0] - S.shape[1]))], 1)
+                self._fixed = (T, n_out, P, max_steps, S, n_stops, s)
+            S[b, :st.shape[0]] = st
+            n_stops[b] = st.shape[0]
+        fw, iw, vec = self.ws[0][b], self.ws[1][b], self.ws[2][b]
+        _resume(self.rhs, P[b], S[b, :n_stops[b]], fw, iw, vec)
+
+    def restart(self, b, t0, y0, t_out, t_stops=None):
+        """Start run b anew from (t0, y0) with output times ``t_out`` (at most as many as the
+        batch was made with) in its own workspace row."""
+        T, n_out, P, max_steps, S, n_stops, s = self._fixed
+        t_out = np.ascontiguousarray(t_out, dtype=np.float64).reshape(-1)
+        if t_out.shape[0] > T.shape[1]:
+            raise ValueError(f"restart: at most {T.shape[1]} output times")
+        T[b, :t_out.shape[0]] = t_out
+        n_out[b] = t_out.shape[0]
+        st = _stops(t_stops)
+        if st.shape[0] > S.shape[1]:
+            S = np.concatenate([S, np.zeros((S.shape[0], st.shape[0] - S.shape[1]))], 1)
+            self._fixed = (T, n_out, P, max_steps, S, n_stops, s)
+        S[b, :st.shape[0]] = st
+        n_stops[b] = st.shape[0]
+        fw, vec = self.ws[0][b], self.ws[2][b]
+        rtol, atol = float(fw[F_RTOL]), vec[V_ATOL].copy()
+        for a in self.ws:
+            a[b] = 0
+        self.y_out[b] = np.nan
+        self.stats[b] = 0
+        radau5_start(self.rhs, float(t0), np.ascontiguousarray(y0, dtype=np.float64),
+                     T[b, :n_out[b]], P[b], rtol, atol, 0.0, S[b, :n_stops[b]], s,
+                     *self._ws(b), self.y_out[b, :n_out[b]], self.stats[b])
+
+    def dense(self, b, t, out=None):
+        """Run b's state at t within its last accepted step (:meth:`Integrator.dense`)."""
+        out = np.empty(self.ws[2].shape[2]) if out is None else out
+        _dense(float(t), self.ws[0][b], self.ws[2][b], out)
+        return out
+
+    def y(self, b):
+        """Run b's state at its time (a copy)."""
+        return self.ws[2][b, V_Y].copy()
 
     @property
     def status(self):
