@@ -90,11 +90,17 @@ class Integrator:
         radau5_start(self.rhs, t0, y0, t_out, p, rtol, atolv, h0, stops, struct, *self.ws,
                      self.y_out, self.stats)
 
+    def kernel_args(self):
+        """(t_out, p, max_steps, t_stops, struct, *workspace, y_out, stats): the arguments of
+        :func:`~pecfin.solve.radau.core.radau5_advance` after ``rhs``, for a compiled caller
+        that advances this run itself (:mod:`pecfin.solve.stepper`)."""
+        return (self.t_out, *self._fixed, *self.ws, self.y_out, self.stats)
+
     def snapshot(self):
         """A copy of everything the run carries (workspace, counters, stops): :meth:`restore`
         continues from it bitwise."""
         return (tuple(a.copy() for a in self.ws), self.stats.copy(), self._fixed[2].copy(),
-                self.t_out, self.y_out.copy())
+                self.t_out.copy(), self.y_out.copy())
 
     def restore(self, snap):
         """Return the run to a :meth:`snapshot` (of this integrator)."""
@@ -104,8 +110,14 @@ class Integrator:
         np.copyto(self.stats, stats)
         p, max_steps, _, struct = self._fixed
         self._fixed = (p, max_steps, stops.copy(), struct)
-        self.t_out = t_out
-        self.y_out = y_out.copy()
+        if self.t_out.shape == t_out.shape:
+            np.copyto(self.t_out, t_out)
+        else:
+            self.t_out = t_out.copy()
+        if self.y_out.shape == y_out.shape:
+            np.copyto(self.y_out, y_out)
+        else:
+            self.y_out = y_out.copy()
 
     def advance(self, n_steps=None, t_until=None):
         """Step on for at most ``n_steps`` attempted steps (accepted or rejected) and only
@@ -113,10 +125,10 @@ class Integrator:
         step may pass ``t_until``: steps are not shortened for it (see :meth:`dense`).
         Returns :attr:`status`."""
         p, max_steps, stops, struct = self._fixed
+        n = UNLIMITED if n_steps is None else int(n_steps)
+        tu = np.inf if t_until is None else float(t_until)
         return radau5_advance(self.rhs, self.t_out, p, max_steps, stops, struct, *self.ws,
-                              self.y_out, self.stats,
-                              UNLIMITED if n_steps is None else int(n_steps),
-                              np.inf if t_until is None else float(t_until))
+                              self.y_out, self.stats, n, tu)
 
     @property
     def status(self):

@@ -1,0 +1,891 @@
+"""The stepping simulator: the model and its state in one object, advanced one control interval
+at a time (MuJoCo's ``mj_step`` idea, on pecfin's compiled, resumable Radau integrator).
+
+    sim = Simulator(pecfin.preset("aim2013"))
+    sim.step(0.05, {"left": Stroke(1.5, -0.785, 0.785), "right": Hold(0.0)})
+    sim.psi, sim.u, sim.fin_angles("left")
+
+A command is per fin, at one of two levels (docs/control.md):
+
+* **stroke level** (:class:`Stroke`, :class:`Hold`): what the robot's microcontroller commands,
+  power-stroke frequency, start and end angles and recovery ratio, or a held angle. A change
+  takes effect at the fin's next stroke start (the cycle restarts there, docs/model.md D11);
+  a move of the start angle plays one cycle whose recovery ends at the new start angle, and a
+  hold plays one power stroke to the held angle, so the servo angle never jumps.
+* **servo level** (:class:`Servo`): an angle set-point, taking effect at once, followed by the
+  servo model (rate limit and first-order lag, docs/model.md D15).
+
+Why here, in the solve layer: the simulator is a way of running a model, next to
+:func:`~pecfin.solve.simulate.simulate` and on the same :class:`~pecfin.solve.radau.Integrator`;
+controllers (:mod:`pecfin.control`) and environments (:mod:`pecfin.envs`) sit above it.
+
+The integrator is one run over a horizon (``simulation.duration``, then the next horizon):
+step size, Jacobian and LU factors carry across steps, and the stroke changes and the
+servo-level set-points are step boundaries ("stops") the integrator lands on exactly. With an
+unchanging stroke-level command nothing is restarted and no step is shortened: stepping is
+bitwise one :func:`~pecfin.solve.simulate.simulate` call over the same horizon
+(tests/test_stepper.py). :class:`BatchSimulator` runs many fish the same way on the parallel
+batch kernel.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from pecfin.errors import ConfigError, SimulationError
+from pecfin.model.build import build_model
+from pecfin.model.config import Config
+from pecfin.physics import layout as L
+from pecfin.physics.actuation import (FOLD_ANGLE_DEG, SERVO_HOLD, SERVO_STROKES, SERVO_TABLE,
+                                      SERVO_TRACK, cycle_period, servo_angles, servo_knee_time)
+from pecfin.physics.dynamics import rhs
+from pecfin.physics.layout import PART, part_array, part_offsets
+from pecfin.solve.radau import RUNNING, BatchIntegrator, Integrator
+from pecfin._jit import FASTMATH
+from pecfin.solve.radau.core import collocation_increment, radau5_advance
+from pecfin.solve.radau.integrator import UNLIMITED
+from pecfin.solve.radau.workspace import F_HOLD, F_T, I_KOUT, V_CONT1, V_CONT2, V_CONT3, V_Y
+from pecfin.solve.simulate import FOLD_LIMIT, SPEED_LIMIT
+from pecfin.solve.radau.tableau import HMIN_REL
+from pecfin.solve.simulate import (MAX_STEPS, _diverged, _fail, absolute_tolerances,
+                                   max_steps_for)
+
+#: the largest servo angle a command may ask for [rad] (beyond it the fin folds into the hull)
+MAX_ANGLE = math.radians(FOLD_ANGLE_DEG)
+#: future control times (at the last interval) whose states the integrator's core writes as it
+#: passes them (bitwise simulate's outputs; a step spans at most a few control intervals)
+WATCH = 32
+#: the shortest control interval [s]: far below the fin's fastest stroke (0.1 s) and far above
+#: the integrator's smallest step on a horizon (1e-14 of it)
+MIN_DT = 1e-6
+
+
+@njit
+def _advance_to(t_until, target, dt, t_out, p, max_steps, t_stops, struct, fw, iw, vec, jac,
+                e1, eq1, e2, eq2, piv, qpiv, y_out, stats):
+    """Advance the run while t < t_until (radau5_advance, pecfin's rhs bound: a call costs
+    ~4 us where passing the rhs from Python costs ~50 us to type). If the run is short of
+    ``target``, the output slots of t_out (all but its first and last entries) are first set to
+    target + k dt, k = 0, 1, ...: the core writes the states there as it passes them, with
+    simulate's arithmetic (bitwise its outputs, while the control interval stays dt).
+    Not cached: the bound rhs is a function pointer (compiled once per process, ~5 s)."""
+    if fw[F_T] < target:
+        t_end = t_out[t_out.shape[0] - 1]
+        for k in range(1, t_out.shape[0] - 1):
+            t_out[k] = min(target + (k - 1) * dt, t_end)
+            y_out[k, 0] = np.nan
+        iw[I_KOUT] = 1
+    return radau5_advance(rhs, t_out, p, max_steps, t_stops, struct, fw, iw, vec, jac, e1, eq1,
+                          e2, eq2, piv, qpiv, y_out, stats, UNLIMITED, t_until)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def _output(target, fw, vec, t_out, y_out, out, a0, a1, u_at, v_at, speed, fold):
+    """The state at ``target`` into ``out``: the run's state if it is there, the core's output
+    row if it wrote one for target, else the dense output of the last step. Returns 0, or
+    what is wrong with it: 1 non-finite, 2 faster than ``speed``, 3 a segment angle (a0:a1)
+    at or beyond ``fold``."""
+    n = out.shape[0]
+    y = vec[V_Y]
+    row = -1
+    if fw[F_T] == target:
+        for i in range(n):
+            out[i] = y[i]
+    else:
+        for k in range(1, y_out.shape[0] - 1):
+            if t_out[k] == target and not np.isnan(y_out[k, 0]):
+                row = k
+                break
+        if row > 0:
+            for i in range(n):
+                out[i] = y_out[row, i]
+        else:
+            s = (target - fw[F_T]) / fw[F_HOLD]
+            for i in range(n):
+                out[i] = y[i] + collocation_increment(s, vec[V_CONT1, i], vec[V_CONT2, i],
+                                                      vec[V_CONT3, i])
+    for i in range(n):
+        if not np.isfinite(out[i]):
+            return 1
+    if np.hypot(out[u_at], out[v_at]) > speed:
+        return 2
+    for i in range(a0, a1):
+        if abs(out[i]) >= fold:
+            return 3
+    return 0
+
+
+# --- commands ----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Stroke:
+    """Stroke-level command: beat with power-stroke frequency ``frequency`` [Hz] from ``start`` to
+    ``end`` [rad] (servo angles, D11), the recovery stroke ``ratio`` times as long (None: the
+    config's ``actuation.recovery_ratio``). Takes effect at the fin's next stroke start.
+
+    Parameters
+    ----------
+    frequency : float
+        Power-stroke frequency f [Hz], > 0; the peak servo rate pi f |end - start| / min(1,
+        ratio) must not exceed ``actuation.servo_max_rate``.
+    start, end : float
+        Servo angles where the power stroke starts and ends [rad], |angle| < 85 deg.
+    ratio : float or None
+        Recovery/power duration ratio, in (0, 100].
+    """
+    frequency: float
+    start: float
+    end: float
+    ratio: float | None = None
+
+
+@dataclass(frozen=True)
+class Hold:
+    """Stroke-level command: hold the servo at ``angle`` [rad] (|angle| < 85 deg). Takes effect at
+    the fin's next stroke start, after one power stroke to the angle.
+
+    Parameters
+    ----------
+    angle : float
+        Servo angle to hold [rad].
+    """
+    angle: float
+
+
+@dataclass(frozen=True)
+class Servo:
+    """Servo-level command: the set-point ``angle`` [rad] (|angle| < 85 deg), followed at once by
+    the servo model (rate limit ``actuation.servo_max_rate``, lag ``actuation.servo_lag``).
+
+    Parameters
+    ----------
+    angle : float
+        Servo angle set-point [rad].
+    """
+    angle: float
+
+
+def _angle(name, value):
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(name, value, "a servo angle in radians") from None
+    if not (math.isfinite(x) and abs(x) < MAX_ANGLE):
+        raise ConfigError(name, value, f"a finite servo angle, |angle| < {MAX_ANGLE:.4f} rad "
+                          f"({FOLD_ANGLE_DEG:g} deg): beyond it the fin folds into the hull")
+    return x
+
+
+def check_command(cmd, part: str, config: Config):
+    """``cmd`` checked for part ``part`` against the robot's servo (ConfigError naming the value
+    and the allowed range); returns it with the ratio filled in for a :class:`Stroke`.
+
+    Parameters
+    ----------
+    cmd : Stroke, Hold or Servo
+    part : str
+        Name of the part, for the messages.
+    config : Config
+        The robot (its servo's top speed, its recovery ratio).
+    """
+    where = f"command[{part!r}]"
+    if isinstance(cmd, Servo):
+        return Servo(_angle(f"{where}.angle", cmd.angle))
+    if isinstance(cmd, Hold):
+        return Hold(_angle(f"{where}.angle", cmd.angle))
+    if not isinstance(cmd, Stroke):
+        raise ConfigError(where, cmd, "a pecfin Stroke, Hold or Servo command")
+    a, b = _angle(f"{where}.start", cmd.start), _angle(f"{where}.end", cmd.end)
+    ratio = config.actuation.recovery_ratio if cmd.ratio is None else cmd.ratio
+    try:
+        ratio, f = float(ratio), float(cmd.frequency)
+    except (TypeError, ValueError):
+        raise ConfigError(where, cmd, "numbers: frequency [Hz], start, end [rad], ratio") from None
+    if not (math.isfinite(ratio) and 0.0 < ratio <= 100.0):
+        raise ConfigError(f"{where}.ratio", cmd.ratio, "a recovery ratio in (0, 100]")
+    vmax = config.actuation.servo_max_rate
+    f_max = vmax * min(1.0, ratio) / (math.pi * abs(b - a)) if b != a else math.inf
+    if not (math.isfinite(f) and 0.0 < f <= min(f_max, 20.0)):
+        raise ConfigError(f"{where}.frequency", cmd.frequency,
+                          f"a frequency in (0, {min(f_max, 20.0):.4g}] Hz: the strokes' peak "
+                          f"servo rate may not exceed actuation.servo_max_rate = {vmax:g} rad/s "
+                          "(to stop beating, command Hold)")
+    return Stroke(f, a, b, ratio)
+
+
+# --- one fish's commands -------------------------------------------------------------------------
+class _Part:
+    """A part's command state: its block offset ``a`` in p, the command in force, the change
+    waiting for the next stroke start, and a pending fix-up of the cycle."""
+    __slots__ = ("name", "i", "a", "command", "pending", "fix", "due")
+
+    def __init__(self, name, i, a, command):
+        self.name, self.i, self.a = name, i, a
+        self.command = command      # the command in force (the config's, as a command)
+        self.pending = None         # a Stroke or Hold waiting for the next stroke start
+        self.fix = None             # "start" (theta_a := theta_c) or "hold", at the next start
+        self.due = math.inf         # when pending or fix fall due [s]
+
+
+class _Fish:
+    """The commands of one fish on its parameter row ``p`` (Python side; the integration is the
+    caller's). Knows when its changes fall due and which stops the integrator must land on."""
+
+    def __init__(self, model, p):
+        self.model, self.p = model, p
+        self.config = model.config
+        self.parts = [_Part(n, i, a, self._config_command(a))
+                      for i, (n, a) in enumerate(zip(model.parts, part_offsets(p)))]
+        self.by_name = {q.name: q for q in self.parts}
+        self.land_at = None         # a control time the integrator must land on (servo level)
+
+    def _config_command(self, a):
+        p, kind = self.p, self.p[a + PART.servo]
+        if kind == SERVO_STROKES:
+            return Stroke(float(p[a + PART.frequency]), float(p[a + PART.theta_a]),
+                          float(p[a + PART.theta_b]), float(p[a + PART.ratio]))
+        if kind == SERVO_HOLD:
+            return Hold(float(p[a + PART.theta_hold]))
+        return None
+
+    def reset(self, p0):
+        """Back to the config's commands (p0: the model's p)."""
+        np.copyto(self.p, p0)
+        for q in self.parts:
+            q.command, q.pending, q.fix, q.due = self._config_command(q.a), None, None, math.inf
+        self.land_at = None
+
+    # which parts beat, and their cycle
+    def _kind(self, q):
+        return self.p[q.a + PART.servo]
+
+    def _cycle(self, q):
+        p, a = self.p, q.a
+        return (cycle_period(p[a + PART.frequency], p[a + PART.ratio]),
+                0.5 / p[a + PART.frequency], p[a + PART.t_origin])
+
+    def next_start(self, q, t):
+        """The part's first cycle start at or after t (held parts: of their last cycle)."""
+        tc, _, o = self._cycle(q)
+        tol = 1e-12 * max(1.0, abs(t))
+        k = math.floor((t - o) / tc)
+        while o + k * tc < t - tol:
+            k += 1
+        return o + k * tc
+
+    def events(self):
+        """Time of the next pending change (inf if none)."""
+        te = math.inf
+        for q in self.parts:
+            if q.due < te:
+                te = q.due
+        return te
+
+    def stops(self, t, t_end):
+        """The step boundaries in (t, t_end): every beating part's stroke starts and ends, the
+        pending changes, the servo model's knees and the control time to land on."""
+        out = []
+        for q in self.parts:
+            kind = self._kind(q)
+            if kind == SERVO_STROKES:
+                tc, tp, o = self._cycle(q)
+                k = np.arange(math.floor((t - o) / tc), math.ceil((t_end - o) / tc) + 1) * tc
+                k = o + k if o != 0.0 else k
+                out += [k, k + tp]
+            elif q.due < math.inf:
+                out.append([q.due])
+            if kind == SERVO_TRACK:
+                p, a = self.p, q.a
+                out.append([p[a + PART.track_t0] + servo_knee_time(
+                    p[a + PART.track_s0], p[a + PART.theta_hold], p[a + PART.servo_lag],
+                    p[a + PART.servo_rate])])
+        if self.land_at is not None:
+            out.append([self.land_at])
+        if not out:
+            return np.empty(0)
+        s = np.unique(np.concatenate(out))
+        return s[(s > t) & (s < t_end)]
+
+    def servo_at(self, t):
+        """(theta0, thetadot0) of every part at t from the fields in p."""
+        return servo_angles(float(t), self.p)
+
+    def command(self, commands, t, t_int):
+        """Take a dict {part: command} given at the control time t (the integrator at
+        t_int >= t). Returns (restart, changed): the integrator must restart at t (a
+        servo-level command while it ran ahead), the stops changed."""
+        restart = changed = False
+        todo = []
+        for name, cmd in commands.items():
+            q = self.by_name.get(name) if isinstance(name, str) else None
+            if q is None:
+                raise ConfigError("command", name, f"a part name: {', '.join(self.by_name)}")
+            cmd = check_command(cmd, name, self.config)
+            if isinstance(cmd, Servo):
+                if self._kind(q) == SERVO_TRACK and cmd.angle == self.p[q.a + PART.theta_hold]:
+                    continue                    # the same set-point: nothing changes
+                todo.append((q, cmd))
+                restart |= t_int > t
+            elif cmd != (q.pending or q.command) or (self._kind(q) == SERVO_TRACK
+                                                     and q.pending is None):
+                if self._kind(q) == SERVO_TABLE:
+                    raise ConfigError(f"command[{name!r}]", cmd, "no command: this part plays "
+                                      "a sampled profile")
+                todo.append((q, cmd))
+        for q, cmd in todo:
+            changed = True
+            if isinstance(cmd, Servo):
+                self._track(q, cmd, t)
+            elif self._kind(q) == SERVO_TRACK:
+                q.pending, q.fix, q.due = cmd, None, t    # from the servo model: a cycle now
+            else:
+                if q.pending is None and q.fix is None:
+                    q.due = self.next_start(q, t_int)
+                q.pending = cmd
+        tracking = any(self._kind(q) == SERVO_TRACK for q in self.parts)
+        if not tracking:
+            self.land_at = None
+        return restart, changed
+
+    def _track(self, q, cmd, t):
+        """Hand the part to the servo model with set-point cmd.angle from its angle at t."""
+        p, a = self.p, q.a
+        s0 = self.servo_at(t)[2 * q.i]
+        p[a + PART.servo] = SERVO_TRACK
+        p[a + PART.track_t0] = t
+        p[a + PART.track_s0] = s0
+        p[a + PART.theta_hold] = cmd.angle
+        q.command, q.pending, q.fix, q.due = cmd, None, None, math.inf
+
+    def apply(self, te):
+        """Apply the changes falling due at te (the integrator is exactly there)."""
+        tol = 1e-12 * max(1.0, abs(te))
+        p = self.p
+        for q in self.parts:
+            if abs(q.due - te) > tol:
+                continue
+            q.due = math.inf
+            a = q.a
+            kind = self._kind(q)
+            if kind == SERVO_STROKES:
+                cur = p[a + PART.theta_c]
+            elif kind == SERVO_TRACK:
+                cur = self.servo_at(te)[2 * q.i]
+            else:
+                cur = p[a + PART.theta_hold]
+            if q.fix == "hold" and q.pending is None:
+                p[a + PART.servo] = SERVO_HOLD
+                p[a + PART.theta_hold] = p[a + PART.theta_c]
+                p[a + PART.omega_hold] = 0.0
+                q.fix = None
+                continue
+            if q.fix == "start" and q.pending is None:
+                p[a + PART.theta_a] = p[a + PART.theta_c]
+                p[a + PART.t_origin] = te
+                q.fix = None
+                continue
+            cmd, q.pending = q.pending, None
+            p[a + PART.servo] = SERVO_STROKES
+            p[a + PART.t_origin] = te
+            p[a + PART.theta_a] = cur
+            if isinstance(cmd, Stroke):
+                p[a + PART.frequency], p[a + PART.ratio] = cmd.frequency, cmd.ratio
+                p[a + PART.theta_b], p[a + PART.theta_c] = cmd.end, cmd.start
+                q.fix = None if cur == cmd.start else "start"
+            else:                                   # Hold: one power stroke to the angle
+                p[a + PART.theta_b] = p[a + PART.theta_c] = cmd.angle
+                q.fix = "hold"
+            if q.fix is not None:
+                q.due = te + cycle_period(p[a + PART.frequency], p[a + PART.ratio])
+            q.command = cmd
+
+    def snapshot(self):
+        return (self.p.copy(), [(q.command, q.pending, q.fix, q.due) for q in self.parts],
+                self.land_at)
+
+    def restore(self, snap):
+        p, parts, land = snap
+        np.copyto(self.p, p)
+        for q, (c, pe, f, d) in zip(self.parts, parts):
+            q.command, q.pending, q.fix, q.due = c, pe, f, d
+        self.land_at = land
+
+
+def _check_dt(dt, t, horizon):
+    try:
+        x = float(dt)
+    except (TypeError, ValueError):
+        raise ConfigError("dt", dt, "a control interval in seconds") from None
+    lo = max(MIN_DT, 1e3 * HMIN_REL * max(abs(t), horizon))
+    if not (math.isfinite(x) and x >= lo):
+        raise ConfigError("dt", dt, f"a finite control interval >= {lo:.3g} s (the stepping "
+                          "simulator's minimum, MIN_DT)")
+    return x
+
+
+def _commands(command):
+    if command is None:
+        return {}
+    if not isinstance(command, dict):
+        raise ConfigError("command", command, "a dict {part name: Stroke | Hold | Servo}, or None")
+    return command
+
+
+# --- one fish ----------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SimulatorState:
+    """Everything a :class:`Simulator` carries (opaque): :meth:`Simulator.set_state` continues
+    from it exactly."""
+    time: float
+    y: np.ndarray
+    segment: tuple
+    fish: tuple
+    run: tuple
+    failed: bool
+
+
+class Simulator:
+    """A robot and its state, stepped one control interval at a time.
+
+    Parameters
+    ----------
+    config : Config, optional
+        The robot (default: the ``aim2013`` preset). ``simulation.duration`` [s] is the
+        integrator's horizon (stepping is bitwise ``simulate`` within one horizon; beyond it the
+        next horizon starts from the state at its end).
+    energy : bool
+        The state carries the energy integrals (docs/model.md, 'Energy').
+    state : array, optional
+        Initial state (default: at rest, :meth:`~pecfin.model.build.Model.initial_state`).
+    """
+
+    def __init__(self, config: Config | None = None, *, energy: bool = True, state=None):
+        if config is None:
+            from pecfin.model.presets import preset
+            config = preset("aim2013")
+        if not isinstance(config, Config):
+            raise ConfigError("config", type(config).__name__, "a pecfin Config")
+        self.model = build_model(config, energy=energy)
+        self.layout = self.model.layout
+        self.horizon = float(config.simulation.duration)
+        sim = config.simulation
+        self._rtol = float(sim.rtol)
+        self._atol = absolute_tolerances(sim, self.layout)
+        self._struct = self.model.newton_structure()
+        self._run = None
+        self.reset(state)
+
+    # --- life cycle
+    def reset(self, state=None, time: float = 0.0):
+        """Start again at ``time`` [s] from ``state`` (default: at rest) with the config's
+        strokes.
+
+        Parameters
+        ----------
+        state : array, optional
+            The full state vector (``layout.n_state`` finite numbers).
+        time : float
+            Start time [s].
+        """
+        y0 = self.model.initial_state()
+        if state is not None:
+            s = np.asarray(state, dtype=float)
+            if s.shape != y0.shape or not np.all(np.isfinite(s)):
+                raise ConfigError("state", f"shape {s.shape}", f"{y0.size} finite numbers")
+            cause = _diverged(time, s, self.layout)
+            if cause:
+                raise ConfigError("state", "out of range", f"a state the model can start from "
+                                  f"({cause})")
+            y0 = s.copy()
+        t0 = float(time)
+        if not math.isfinite(t0):
+            raise ConfigError("time", time, "a finite start time [s]")
+        if self._run is None:
+            self._fish = _Fish(self.model, self.model.p.copy())
+        else:
+            self._fish.reset(self.model.p)
+        self.time = t0
+        self._y = y0
+        self._failed = False
+        self._start(t0, y0)
+        return self
+
+    def _start(self, t0, y0):
+        """A new horizon [t0, t0 + horizon] from (t0, y0)."""
+        self._seg = (t0, t0 + self.horizon)
+        t_out = np.full(WATCH + 2, t0)          # WATCH output slots for _advance_to
+        t_out[-1] = t0 + self.horizon
+        stops = self._fish.stops(t0, t_out[-1])
+        if self._run is None:
+            self._run = Integrator(rhs, t0, y0, t_out, self._fish.p, self._rtol, self._atol, 0.0,
+                                   max_steps_for(self.horizon), stops, self._struct)
+        else:
+            self._run.restart(t0, y0, t_out, stops)
+        if self._run.status not in (RUNNING, 0):
+            raise _fail(t0, y0, "non-finite state or derivative", self.layout)
+
+    # --- stepping
+    def step(self, dt: float, command=None):
+        """Advance by ``dt`` [s] under ``command`` (a dict {part name: Stroke | Hold | Servo};
+        parts not named keep theirs; None: no change). Returns self.
+
+        A failing step (a bad command or dt: ConfigError; a divergence: SimulationError) leaves
+        the simulator as it was before it.
+
+        Parameters
+        ----------
+        dt : float
+            Control interval [s], >= MIN_DT.
+        command : dict, optional
+            The commands of this interval.
+        """
+        if self._failed:
+            raise SimulationError(f"the simulator failed at t = {self.time:.6g} s: set_state() "
+                                  "or reset() first", t=self.time, state=self._y.copy(),
+                                  cause="stepping after a failure")
+        dt = _check_dt(dt, self.time, self.horizon)
+        cmds = _commands(command)
+        t, y, fish = self.time, self._y, self._fish.snapshot()
+        try:
+            self._step(dt, cmds)
+        except ConfigError:             # raised before anything changed
+            self._fish.restore(fish)
+            raise
+        except SimulationError:
+            # back to the step's start: its commands, and the integrator restarted there
+            self._fish.restore(fish)
+            self.time, self._y = t, y
+            self._start(t, y)
+            raise
+        return self
+
+    def _step(self, dt, cmds):
+        fish, run = self._fish, self._run
+        t = self.time
+        target = t + dt
+        seg0, seg_end = self._seg
+        if abs(target - seg_end) <= 1e3 * HMIN_REL * max(abs(seg_end), 1.0):
+            target = seg_end
+        if cmds:
+            restart, changed = fish.command(cmds, t, run.t)
+            if any(fish._kind(q) == SERVO_TRACK for q in fish.parts):
+                fish.land_at = min(target, seg_end)
+                changed = True
+            if restart:
+                self._start(t, self._y)
+                run = self._run
+                seg0, seg_end = self._seg
+            elif changed:
+                run.resume(fish.stops(run.t, seg_end))
+        elif fish.land_at is not None:
+            fish.land_at = min(target, seg_end)
+            run.resume(fish.stops(run.t, seg_end))
+        while True:
+            seg0, seg_end = self._seg
+            goal = min(target, seg_end)
+            te = fish.events()
+            if te <= goal:
+                self._run_until(te, target, dt)
+                fish.apply(te)
+                run.resume(fish.stops(run.t, seg_end))
+                continue
+            self._run_until(goal, target, dt)
+            if goal < target:           # the horizon's end: the next horizon
+                self._start(seg_end, run.y)
+                run = self._run
+                if fish.land_at is not None:
+                    fish.land_at = target
+                    run.resume(fish.stops(run.t, self._seg[1]))
+                continue
+            break
+        y = np.empty(self._y.shape[0])
+        a = self.layout.angles()
+        bad = _output(target, run.ws[0], run.ws[2], run.t_out, run.y_out, y, a.start, a.stop,
+                      L.U, L.V, SPEED_LIMIT, FOLD_LIMIT)
+        if bad:
+            raise _fail(target, y, _diverged(target, y, self.layout), self.layout)
+        self.time = target
+        self._y = y
+
+    def _run_until(self, t, target, dt):
+        run = self._run
+        if run.t >= t:
+            return
+        status = _advance_to(t, target, dt, *run.kernel_args())
+        if status == RUNNING or (status == 0 and run.t >= t):
+            return
+        from pecfin.solve.simulate import _STATUS
+        raise _fail(run.t, run.y, _STATUS.get(int(status), f"solver status {status}"),
+                    self.layout)
+
+    # --- exact restarts
+    def get_state(self) -> SimulatorState:
+        """A copy of everything the simulator carries (:meth:`set_state` continues from it
+        bitwise)."""
+        return SimulatorState(self.time, self._y.copy(), self._seg, self._fish.snapshot(),
+                              self._run.snapshot(), self._failed)
+
+    def set_state(self, state: SimulatorState):
+        """Return to a :meth:`get_state` snapshot (of a simulator of the same model).
+
+        Parameters
+        ----------
+        state : SimulatorState
+        """
+        if not isinstance(state, SimulatorState) or state.y.shape != self._y.shape \
+                or state.fish[0].shape != self._fish.p.shape:
+            raise ConfigError("state", type(state).__name__,
+                              "a SimulatorState from get_state() of a simulator of this model")
+        self.time, self._y, self._seg = state.time, state.y.copy(), state.segment
+        self._fish.restore(state.fish)
+        self._run.restore(state.run)
+        self._failed = state.failed
+        return self
+
+    # --- the state, read-only
+    @property
+    def state(self) -> np.ndarray:
+        """The state vector at :attr:`time` (a read-only view; layout: :attr:`layout`)."""
+        v = self._y.view()
+        v.flags.writeable = False
+        return v
+
+    X = property(lambda self: float(self._y[L.X]), doc="x position of C [m], world frame")
+    Y = property(lambda self: float(self._y[L.Y]), doc="y position of C [m], world frame")
+    psi = property(lambda self: float(self._y[L.PSI]), doc="heading [rad], unwrapped")
+    u = property(lambda self: float(self._y[L.U]), doc="surge velocity [m/s], body axes")
+    v = property(lambda self: float(self._y[L.V]), doc="sway velocity [m/s], body axes")
+    r = property(lambda self: float(self._y[L.R]), doc="yaw rate [rad/s]")
+
+    def fin_angles(self, part: str = "left") -> np.ndarray:
+        """Segment angles of one part [rad], root first (read-only view).
+
+        Parameters
+        ----------
+        part : str
+            Part name ('left', 'right', or an appendage's).
+        """
+        v = self._y[self.layout.angles(part)]
+        v.flags.writeable = False
+        return v
+
+    def fin_rates(self, part: str = "left") -> np.ndarray:
+        """Segment angle rates of one part [rad/s] (read-only view).
+
+        Parameters
+        ----------
+        part : str
+            Part name.
+        """
+        v = self._y[self.layout.rates(part)]
+        v.flags.writeable = False
+        return v
+
+    def servo(self) -> np.ndarray:
+        """(theta0 [rad], thetadot0 [rad/s]) of every part's servo at :attr:`time`, in part
+        order: float64[2 n_parts]."""
+        return self._fish.servo_at(self.time)
+
+    def servo_torque(self) -> np.ndarray:
+        """The torque each servo exerts on its fin at :attr:`time` [N m] (M_1 = -tau_1, Eq. 24),
+        in part order; compare with ``actuation.servo_stall_torque`` (docs/model.md D15)."""
+        return servo_torques(self._fish, self.time, self._y, self.layout)
+
+    @property
+    def parts(self) -> tuple[str, ...]:
+        """Names of the parts ('left', 'right', then the appendages)."""
+        return self.model.parts
+
+    def commands(self) -> dict:
+        """The command in force per part (None: the config's) and any change waiting for the
+        next stroke start: {part: (command, pending)}."""
+        return {q.name: (q.command, q.pending) for q in self._fish.parts}
+
+
+def servo_torques(fish, t, y, layout):
+    """M_1 = -tau_1 = -(K_S (theta_1 - theta_0) + K_D (thetadot_1 - thetadot_0)) per part [N m]
+    (Eq. 24 at joint 1)."""
+    s = fish.servo_at(t)
+    out = np.empty(len(fish.parts))
+    for q in fish.parts:
+        i0, w0 = layout.angles(q.i).start, layout.rates(q.i).start
+        ks, kd = part_array(fish.p, q.a, "K_S")[0], part_array(fish.p, q.a, "K_D")[0]
+        out[q.i] = -(ks * (y[i0] - s[2 * q.i]) + kd * (y[w0] - s[2 * q.i + 1]))
+    return out
+
+
+# --- many fish -----------------------------------------------------------------------------------
+class BatchSimulator:
+    """B fish of one configuration stepped together on the parallel batch kernel
+    (:class:`~pecfin.solve.radau.BatchIntegrator`): the same commands and semantics as
+    :class:`Simulator`, one per fish, every fish on its own clock (a fish can be reset while the
+    others swim on).
+
+    Parameters
+    ----------
+    config : Config
+        The robot (``simulation.duration``: each fish's integration horizon).
+    n : int
+        Number of fish.
+    energy : bool
+        The states carry the energy integrals.
+    """
+
+    def __init__(self, config: Config, n: int, *, energy: bool = True):
+        if not isinstance(n, (int, np.integer)) or not 1 <= n <= 100_000:
+            raise ConfigError("n", n, "a number of fish from 1 to 100000")
+        self.model = build_model(config, energy=energy)
+        self.layout = self.model.layout
+        self.n = int(n)
+        self.horizon = float(config.simulation.duration)
+        sim = config.simulation
+        y0 = self.model.initial_state()
+        self._fish = []
+        t_out = np.array([0.0, self.horizon])
+        stops = _Fish(self.model, self.model.p.copy()).stops(0.0, self.horizon)
+        self._run = BatchIntegrator(rhs, 0.0, y0, t_out, np.tile(self.model.p, (self.n, 1)),
+                                    float(sim.rtol), absolute_tolerances(sim, self.layout), 0.0,
+                                    MAX_STEPS, [stops] * self.n, self.model.newton_structure())
+        P = self._run.p
+        self._fish = [_Fish(self.model, P[b]) for b in range(self.n)]
+        self.time = np.zeros(self.n)
+        self._y = np.tile(y0, (self.n, 1))
+        self._seg_end = np.full(self.n, self.horizon)
+        self._t_until = np.zeros(self.n)
+
+    def reset(self, b: int, state=None, time: float = 0.0):
+        """Start fish b again at ``time`` [s] from ``state`` (default: at rest) with the config's
+        strokes.
+
+        Parameters
+        ----------
+        b : int
+            Which fish.
+        state : array, optional
+            Its state vector.
+        time : float
+            Its start time [s].
+        """
+        y0 = self.model.initial_state() if state is None else np.asarray(state, float).copy()
+        if y0.shape != (self.layout.n_state,) or not np.all(np.isfinite(y0)):
+            raise ConfigError("state", f"shape {y0.shape}", f"{self.layout.n_state} finite numbers")
+        self._fish[b].reset(self.model.p)
+        self._start(b, float(time), y0)
+
+    def _start(self, b, t0, y0):
+        fish = self._fish[b]
+        t_end = t0 + self.horizon
+        self._run.restart(b, t0, y0, [t0, t_end], fish.stops(t0, t_end))
+        self._seg_end[b] = t_end
+        self.time[b] = t0
+        self._y[b] = y0
+
+    def step(self, dt: float, commands=None):
+        """Advance every fish by ``dt`` [s]; ``commands``: None or a sequence of B dicts (or
+        None) as :meth:`Simulator.step`. A fish that fails (diverges) raises SimulationError
+        naming it, after the others have stepped; its state stays at the step's start.
+
+        Parameters
+        ----------
+        dt : float
+            Control interval [s].
+        commands : sequence of dict, optional
+            One command dict per fish.
+        """
+        dt = _check_dt(dt, float(np.max(self.time)), self.horizon)
+        run, P = self._run, self._run.p
+        if commands is not None and len(commands) != self.n:
+            raise ConfigError("commands", f"{len(commands)} entries", f"one per fish ({self.n})")
+        target = self.time + dt
+        t_int = run.t
+        for b in range(self.n):
+            cmd = None if commands is None else commands[b]
+            fish = self._fish[b]
+            if cmd:
+                restart, changed = fish.command(_commands(cmd), self.time[b], t_int[b])
+                if restart:
+                    self._start(b, self.time[b], self._y[b])
+                if any(fish._kind(q) == SERVO_TRACK for q in fish.parts):
+                    fish.land_at = min(target[b], self._seg_end[b])
+                    changed = True
+                if changed:
+                    run.resume(b, fish.stops(run.ws[0][b, 0], self._seg_end[b]))
+            elif fish.land_at is not None:
+                fish.land_at = min(target[b], self._seg_end[b])
+                run.resume(b, fish.stops(run.ws[0][b, 0], self._seg_end[b]))
+        failed = {}
+        done = np.zeros(self.n, dtype=bool)
+        event = np.zeros(self.n, dtype=bool)
+        tu = self._t_until
+        while True:
+            t_int = run.t
+            for b in range(self.n):
+                if done[b]:
+                    tu[b] = -np.inf
+                    continue
+                goal = min(target[b], self._seg_end[b])
+                te = self._fish[b].events()
+                event[b] = te <= goal
+                tu[b] = te if event[b] else goal
+            run.advance(t_until=tu)
+            status, t_int = run.status, run.t
+            left = False
+            for b in range(self.n):
+                if done[b]:
+                    continue
+                fish = self._fish[b]
+                if status[b] > 0:
+                    failed[b] = f"solver status {status[b]}"
+                    done[b] = True
+                elif event[b]:
+                    fish.apply(tu[b])
+                    run.resume(b, fish.stops(t_int[b], self._seg_end[b]))
+                    left = True
+                elif tu[b] < target[b]:             # the horizon's end: the next horizon
+                    t_b = self.time[b]
+                    self._start(b, float(self._seg_end[b]), run.y(b))
+                    self.time[b] = t_b
+                    if fish.land_at is not None:
+                        fish.land_at = target[b]
+                        run.resume(b, fish.stops(t_int[b], self._seg_end[b]))
+                    left = True
+                else:
+                    done[b] = True
+            if not left:
+                break
+        for b in range(self.n):
+            if b in failed:
+                continue
+            y = run.y(b) if t_int[b] == target[b] else run.dense(b, target[b])
+            cause = _diverged(target[b], y, self.layout)
+            if cause:
+                failed[b] = cause
+                continue
+            self._y[b] = y
+            self.time[b] = target[b]
+        if failed:
+            b, cause = next(iter(failed.items()))
+            raise SimulationError(f"fish {b} failed in the step to t = {target[b]:.6g} s: {cause} "
+                                  "(reset it to go on)", t=float(target[b]),
+                                  state=self._y[b].copy(), cause=cause)
+        return self
+
+    @property
+    def states(self) -> np.ndarray:
+        """[B, n_state] states at each fish's :attr:`time` (read-only view)."""
+        v = self._y.view()
+        v.flags.writeable = False
+        return v
+
+    def servo(self, b: int) -> np.ndarray:
+        """(theta0, thetadot0) of fish b's servos at its time.
+
+        Parameters
+        ----------
+        b : int
+            Which fish.
+        """
+        return self._fish[b].servo_at(self.time[b])
+
