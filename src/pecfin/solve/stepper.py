@@ -314,38 +314,47 @@ class _Fish:
 
     def command(self, commands, t, t_int):
         """Take a dict {part: command} given at the control time t (the integrator at
-        t_int >= t). Returns (restart, changed): the integrator must restart at t (a
-        servo-level command while it ran ahead), the stops changed."""
+        t_int >= t). Every command is checked before anything changes. Returns (restart,
+        changed): the integrator must restart at t (a servo-level command while it ran
+        ahead), the step boundaries changed (a beating part's change waits for its next
+        stroke start, already a boundary: no change)."""
         restart = changed = False
         todo = []
         for name, cmd in commands.items():
             q = self.by_name.get(name) if isinstance(name, str) else None
             if q is None:
                 raise ConfigError("command", name, f"a part name: {', '.join(self.by_name)}")
+            if cmd is q.pending or cmd is q.command:
+                continue                            # the same object: checked already
             cmd = check_command(cmd, name, self.config)
+            kind = self._kind(q)
+            if kind == SERVO_TABLE:
+                raise ConfigError(f"command[{name!r}]", cmd, "no command: this part plays a "
+                                  "sampled profile")
             if isinstance(cmd, Servo):
-                if self._kind(q) == SERVO_TRACK and cmd.angle == self.p[q.a + PART.theta_hold]:
-                    continue                    # the same set-point: nothing changes
-                todo.append((q, cmd))
+                if kind == SERVO_TRACK and cmd.angle == self.p[q.a + PART.theta_hold]:
+                    continue                        # the same set-point: nothing changes
                 restart |= t_int > t
-            elif cmd != (q.pending or q.command) or (self._kind(q) == SERVO_TRACK
-                                                     and q.pending is None):
-                if self._kind(q) == SERVO_TABLE:
-                    raise ConfigError(f"command[{name!r}]", cmd, "no command: this part plays "
-                                      "a sampled profile")
-                todo.append((q, cmd))
+            elif cmd == (q.pending if q.pending is not None else q.command) and \
+                    kind != SERVO_TRACK:
+                continue
+            todo.append((q, cmd))
         for q, cmd in todo:
-            changed = True
+            kind = self._kind(q)
             if isinstance(cmd, Servo):
                 self._track(q, cmd, t)
-            elif self._kind(q) == SERVO_TRACK:
+                changed = True
+            elif kind == SERVO_TRACK:
                 q.pending, q.fix, q.due = cmd, None, t    # from the servo model: a cycle now
+                changed = True
+            elif cmd == q.command and q.fix is None:
+                q.pending, q.due = None, math.inf       # back to what is in force
             else:
-                if q.pending is None and q.fix is None:
+                if q.due == math.inf:
                     q.due = self.next_start(q, t_int)
+                    changed |= kind != SERVO_STROKES    # a held part's start: a new boundary
                 q.pending = cmd
-        tracking = any(self._kind(q) == SERVO_TRACK for q in self.parts)
-        if not tracking:
+        if not any(self._kind(q) == SERVO_TRACK for q in self.parts):
             self.land_at = None
         return restart, changed
 
@@ -387,6 +396,8 @@ class _Fish:
                 q.fix = None
                 continue
             cmd, q.pending = q.pending, None
+            if cmd is None:
+                continue
             p[a + PART.servo] = SERVO_STROKES
             p[a + PART.t_origin] = te
             p[a + PART.theta_a] = cur
@@ -443,7 +454,6 @@ class SimulatorState:
     segment: tuple
     fish: tuple
     run: tuple
-    failed: bool
 
 
 class Simulator:
@@ -508,7 +518,6 @@ class Simulator:
             self._fish.reset(self.model.p)
         self.time = t0
         self._y = y0
-        self._failed = False
         self._start(t0, y0)
         return self
 
@@ -532,7 +541,8 @@ class Simulator:
         parts not named keep theirs; None: no change). Returns self.
 
         A failing step (a bad command or dt: ConfigError; a divergence: SimulationError) leaves
-        the simulator as it was before it.
+        the simulator as it was before it (time, state, commands; the integrator restarts
+        there), so stepping on from a diverging state fails again with the same error.
 
         Parameters
         ----------
@@ -541,10 +551,6 @@ class Simulator:
         command : dict, optional
             The commands of this interval.
         """
-        if self._failed:
-            raise SimulationError(f"the simulator failed at t = {self.time:.6g} s: set_state() "
-                                  "or reset() first", t=self.time, state=self._y.copy(),
-                                  cause="stepping after a failure")
         dt = _check_dt(dt, self.time, self.horizon)
         cmds = _commands(command)
         t, y, fish = self.time, self._y, self._fish.snapshot()
@@ -625,7 +631,7 @@ class Simulator:
         """A copy of everything the simulator carries (:meth:`set_state` continues from it
         bitwise)."""
         return SimulatorState(self.time, self._y.copy(), self._seg, self._fish.snapshot(),
-                              self._run.snapshot(), self._failed)
+                              self._run.snapshot())
 
     def set_state(self, state: SimulatorState):
         """Return to a :meth:`get_state` snapshot (of a simulator of the same model).
@@ -641,7 +647,6 @@ class Simulator:
         self.time, self._y, self._seg = state.time, state.y.copy(), state.segment
         self._fish.restore(state.fish)
         self._run.restore(state.run)
-        self._failed = state.failed
         return self
 
     # --- the state, read-only
@@ -805,12 +810,12 @@ class BatchSimulator:
             fish = self._fish[b]
             if cmd:
                 restart, changed = fish.command(_commands(cmd), self.time[b], t_int[b])
-                if restart:
-                    self._start(b, self.time[b], self._y[b])
                 if any(fish._kind(q) == SERVO_TRACK for q in fish.parts):
                     fish.land_at = min(target[b], self._seg_end[b])
                     changed = True
-                if changed:
+                if restart:
+                    self._start(b, self.time[b], self._y[b])
+                elif changed:
                     run.resume(b, fish.stops(run.ws[0][b, 0], self._seg_end[b]))
             elif fish.land_at is not None:
                 fish.land_at = min(target[b], self._seg_end[b])

@@ -1,0 +1,281 @@
+"""Controllers for the stepping simulator: PID with anti-windup and saturation, a heading
+autopilot, a speed controller and line-of-sight way-point guidance (docs/control.md).
+
+A controller is called once per control interval with the simulator (read-only: its time,
+state and commands) and returns a command dict for :meth:`pecfin.solve.stepper.Simulator.step`.
+Units are SI: angles in rad, rates in rad/s, speeds in m/s, frequencies in Hz.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pecfin.errors import ConfigError
+from pecfin.model.config import Config
+from pecfin.solve.stepper import Stroke
+
+
+def wrap(angle: float) -> float:
+    """``angle`` [rad] wrapped to [-pi, pi).
+
+    Parameters
+    ----------
+    angle : float
+        An angle [rad].
+    """
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _gain(name, value, lo=0.0):
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(name, value, "a finite number") from None
+    if not (math.isfinite(x) and x >= lo):
+        raise ConfigError(name, value, f"a finite number >= {lo:g}")
+    return x
+
+
+class PID:
+    """A discrete PID controller with output saturation and anti-windup (the integrator is
+    frozen while the output is saturated in the direction of the error: conditional
+    integration), derivative on the measurement (no kick on set-point steps).
+
+    Parameters
+    ----------
+    kp, ki, kd : float
+        Gains (units: output per error, per error s, per error/s).
+    lo, hi : float
+        Output limits (the actuator's).
+    """
+
+    def __init__(self, kp: float, ki: float = 0.0, kd: float = 0.0, lo: float = -1.0,
+                 hi: float = 1.0):
+        self.kp, self.ki, self.kd = _gain("kp", kp), _gain("ki", ki), _gain("kd", kd)
+        lo, hi = _gain("lo", lo, -math.inf), _gain("hi", hi, -math.inf)
+        if not lo < hi:
+            raise ConfigError("hi", hi, f"an upper output limit above lo = {lo:g}")
+        self.lo, self.hi = lo, hi
+        self.reset()
+
+    def reset(self):
+        """Forget the integral."""
+        self.integral = 0.0
+
+    def update(self, error: float, rate: float, dt: float) -> float:
+        """The saturated output for ``error`` and its rate of change ``rate`` (from the
+        measurement: d(error)/dt), integrating over ``dt`` [s].
+
+        Parameters
+        ----------
+        error : float
+            Set-point minus measurement.
+        rate : float
+            d(error)/dt, e.g. minus the measured rate.
+        dt : float
+            Control interval [s].
+        """
+        u = self.kp * error + self.ki * self.integral + self.kd * rate
+        trial = u + self.ki * error * dt
+        if self.lo < trial < self.hi or (trial >= self.hi and error < 0) or \
+                (trial <= self.lo and error > 0):
+            self.integral += error * dt                 # conditional integration
+            u = trial
+        return min(self.hi, max(self.lo, u))
+
+
+def differential(u: float, frequency: float, start: float, end: float) -> dict:
+    """Stroke-level commands for a differential command ``u`` in [-1, 1]: u > 0 turns left
+    (counter-clockwise, psi increasing), the left fin's stroke amplitude scaled by 1 - u, the
+    right's by 1 + u (each at most 1). u = +1 beats the right fin alone at full amplitude, the
+    left holding its start angle (the paper's left turn); u = 0 swims straight.
+
+    Parameters
+    ----------
+    u : float
+        Differential command, -1 ... 1.
+    frequency : float
+        Power-stroke frequency of both fins [Hz].
+    start, end : float
+        Full stroke start and end angles [rad].
+    """
+    u = min(1.0, max(-1.0, float(u)))
+    kl, kr = min(1.0, 1.0 - u), min(1.0, 1.0 + u)
+    return {"left": Stroke(frequency, start, start + kl * (end - start)),
+            "right": Stroke(frequency, start, start + kr * (end - start))}
+
+
+class HeadingAutopilot:
+    """PID on the heading psi, acting by differential stroke amplitude between the fins
+    (:func:`differential`); the derivative is the gyro's yaw rate r.
+
+    Default gains: tuned on ``aim2013`` at 1.5 Hz for a 90 deg step (tests/test_control.py).
+
+    Parameters
+    ----------
+    config : Config
+        The robot (its stroke angles).
+    kp : float
+        Proportional gain [1/rad].
+    ki : float
+        Integral gain [1/(rad s)].
+    kd : float
+        Derivative gain [s/rad].
+    frequency : float, optional
+        Power-stroke frequency [Hz] (default: the config's).
+    """
+
+    def __init__(self, config: Config, kp: float = 2.0, ki: float = 0.05, kd: float = 4.0,
+                 frequency: float | None = None):
+        a = config.actuation
+        self.frequency = float(a.frequency if frequency is None else frequency)
+        self.start, self.end = math.radians(a.power_start), math.radians(a.power_end)
+        self.pid = PID(kp, ki, kd, -1.0, 1.0)
+        self.u = 0.0
+
+    def __call__(self, sim, psi_ref: float, dt: float) -> dict:
+        """Commands for the interval: heading set-point ``psi_ref`` [rad], interval ``dt`` [s].
+
+        Parameters
+        ----------
+        sim : Simulator
+            The simulator (its psi and r are read).
+        psi_ref : float
+            Heading set-point [rad].
+        dt : float
+            Control interval [s].
+        """
+        self.u = self.pid.update(wrap(psi_ref - sim.psi), -sim.r, dt)
+        return differential(self.u, self.frequency, self.start, self.end)
+
+
+class SpeedController:
+    """PI on the surge speed u, acting on the power-stroke frequency of both fins within
+    [f_min, f_max] (the servo's rate limit caps f_max).
+
+    Parameters
+    ----------
+    kp : float
+        Proportional gain [Hz/(m/s)].
+    ki : float
+        Integral gain [Hz/m].
+    f_min, f_max : float
+        Frequency range [Hz].
+    """
+
+    def __init__(self, kp: float = 40.0, ki: float = 8.0, f_min: float = 0.5,
+                 f_max: float = 2.0):
+        self.pid = PID(kp, ki, 0.0, f_min, f_max)
+
+    def __call__(self, sim, u_ref: float, dt: float) -> float:
+        """The frequency [Hz] for surge speed set-point ``u_ref`` [m/s].
+
+        Parameters
+        ----------
+        sim : Simulator
+        u_ref : float
+            Surge speed set-point [m/s].
+        dt : float
+            Control interval [s].
+        """
+        return self.pid.update(u_ref - sim.u, 0.0, dt)
+
+
+@dataclass(frozen=True)
+class Tank:
+    """A rectangular tank [m] (world frame); the default is 3 m x 2 m about the start.
+
+    Parameters
+    ----------
+    x_min, x_max, y_min, y_max : float
+        Walls [m].
+    """
+    x_min: float = -1.0
+    x_max: float = 2.0
+    y_min: float = -1.0
+    y_max: float = 1.0
+
+    def __post_init__(self):
+        for k in ("x_min", "x_max", "y_min", "y_max"):
+            _gain(f"tank.{k}", getattr(self, k), -math.inf)
+        if not (self.x_min < self.x_max and self.y_min < self.y_max):
+            raise ConfigError("tank", self, "x_min < x_max and y_min < y_max")
+
+    def contains(self, x: float, y: float) -> bool:
+        """Whether (x, y) [m] lies inside.
+
+        Parameters
+        ----------
+        x, y : float
+            Position [m].
+        """
+        return self.x_min <= x <= self.x_max and self.y_min <= y <= self.y_max
+
+
+class LineOfSight:
+    """Line-of-sight way-point guidance (Fossen, *Handbook of Marine Craft Hydrodynamics and
+    Motion Control*, Wiley 2011, Sec. 10.3.2): along the segment from way-point k-1 to k,
+    of direction alpha, the desired heading is psi_d = alpha + atan(-e / Delta), e the
+    cross-track error and Delta the look-ahead distance; the next segment begins when the
+    robot enters the circle of acceptance (radius R) of way-point k.
+
+    Parameters
+    ----------
+    waypoints : array [m, 2]
+        Way-points (x, y) [m], world frame.
+    start : (float, float)
+        Where the first segment begins [m].
+    lookahead : float
+        Delta [m].
+    radius : float
+        Circle of acceptance R [m].
+    tank : Tank, optional
+        Every way-point must lie inside it.
+    """
+
+    def __init__(self, waypoints, start=(0.0, 0.0), lookahead: float = 0.15,
+                 radius: float = 0.08, tank: Tank | None = None):
+        w = np.asarray(waypoints, dtype=float)
+        if w.ndim != 2 or w.shape[1] != 2 or w.shape[0] < 1 or not np.all(np.isfinite(w)):
+            raise ConfigError("waypoints", f"shape {w.shape}", "rows of finite (x, y) in metres")
+        if tank is not None:
+            for x, y in w:
+                if not tank.contains(x, y):
+                    raise ConfigError("waypoints", (float(x), float(y)),
+                                      f"way-points inside the tank {tank}")
+        self.points = np.vstack([np.asarray(start, float).reshape(1, 2), w])
+        self.lookahead = _gain("lookahead", lookahead)
+        self.radius = _gain("radius", radius)
+        if self.lookahead <= 0 or self.radius <= 0:
+            raise ConfigError("lookahead/radius", (lookahead, radius), "both > 0 m")
+        self.k = 1                               # the way-point being approached
+        #: closest approach to each way-point while it was the target [m]
+        self.closest = np.full(w.shape[0], np.inf)
+
+    @property
+    def done(self) -> bool:
+        """Every way-point reached."""
+        return self.k >= self.points.shape[0]
+
+    def __call__(self, x: float, y: float) -> float:
+        """The desired heading [rad] at (x, y) [m] (the last segment's direction once done).
+
+        Parameters
+        ----------
+        x, y : float
+            Position [m].
+        """
+        P = self.points
+        while not self.done:
+            d = math.hypot(P[self.k, 0] - x, P[self.k, 1] - y)
+            self.closest[self.k - 1] = min(self.closest[self.k - 1], d)   # while it is the target
+            if d > self.radius:
+                break
+            self.k += 1
+        k = min(self.k, P.shape[0] - 1)
+        (x0, y0), (x1, y1) = P[k - 1], P[k]
+        alpha = math.atan2(y1 - y0, x1 - x0)
+        e = -(x - x0) * math.sin(alpha) + (y - y0) * math.cos(alpha)
+        return alpha + math.atan(-e / self.lookahead)

@@ -1,0 +1,182 @@
+"""Closing the loop: a controller called every control interval, the simulator stepped, the
+trajectory and the commands recorded (docs/control.md)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pecfin.errors import ConfigError, PecfinError
+from pecfin.model.config import Config
+from pecfin.physics import layout as L
+from pecfin.solve.stepper import Hold, Servo, Simulator, Stroke
+from pecfin.control.controllers import HeadingAutopilot, LineOfSight, SpeedController, Tank
+
+
+class ControllerError(PecfinError, RuntimeError):
+    """The controller raised or returned something that is not a command; ``t`` [s] is the
+    control time, the simulator is left at it."""
+
+    def __init__(self, message, t=None):
+        self.t = t
+        super().__init__(message)
+
+
+@dataclass
+class ClosedLoopResult:
+    """A closed-loop run: times ``t`` [s], states [len(t), n_state] (layout: ``layout``), the
+    commands of every interval per part (``frequency`` [Hz] and ``start``, ``end`` [rad]; NaN
+    frequency for a hold or a servo set-point, whose angle is in ``start``), the controller's
+    reference heading ``psi_ref`` [rad] (NaN if none) and why the run ended."""
+    t: np.ndarray
+    state: np.ndarray
+    layout: L.StateLayout
+    commands: dict
+    psi_ref: np.ndarray
+    ended: str
+    info: dict = field(default_factory=dict)
+
+    def column(self, name: str) -> np.ndarray:
+        """One body state over time: X, Y, psi, u, v or r (SI).
+
+        Parameters
+        ----------
+        name : str
+            State name.
+        """
+        i = {"X": L.X, "Y": L.Y, "psi": L.PSI, "u": L.U, "v": L.V, "r": L.R}.get(name)
+        if i is None:
+            raise ConfigError("name", name, "one of X, Y, psi, u, v, r")
+        return self.state[:, i]
+
+
+def _record(cmd):
+    if isinstance(cmd, Stroke):
+        return cmd.frequency, cmd.start, cmd.end
+    if isinstance(cmd, (Hold, Servo)):
+        return math.nan, cmd.angle, cmd.angle if isinstance(cmd, Hold) else math.nan
+    return math.nan, math.nan, math.nan
+
+
+def run_closed_loop(sim: Simulator, controller, duration: float, dt: float = 0.05,
+                    tank: Tank | None = None) -> ClosedLoopResult:
+    """Step ``sim`` for ``duration`` [s] in intervals ``dt`` [s], each under the command
+    ``controller(sim, dt)`` returns (a dict as :meth:`Simulator.step` takes). Ends early when
+    the controller's ``done`` attribute turns true or the robot leaves ``tank``.
+
+    Parameters
+    ----------
+    sim : Simulator
+        The simulator, from its current state.
+    controller : callable
+        ``controller(sim, dt) -> dict``; may carry ``psi_ref`` [rad] and ``done``.
+    duration : float
+        Longest simulated time [s].
+    dt : float
+        Control interval [s] (20 Hz by default).
+    tank : Tank, optional
+        The run ends if the centre of the robot leaves it.
+    """
+    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
+        raise ConfigError("duration", duration, "a finite duration > 0 s")
+    n = int(round(duration / dt))
+    t = np.empty(n + 1)
+    Y = np.empty((n + 1, sim.layout.n_state))
+    ref = np.full(n + 1, np.nan)
+    cmds = {name: np.full((n + 1, 3), np.nan) for name in sim.parts}
+    t[0], Y[0] = sim.time, sim.state
+    ended, k = "duration", 0
+    for k in range(1, n + 1):
+        try:
+            cmd = controller(sim, dt)
+        except PecfinError:
+            raise
+        except Exception as exc:            # the user's code: say whose and when
+            raise ControllerError(f"the controller {type(controller).__name__} raised at "
+                                  f"t = {sim.time:.6g} s: {type(exc).__name__}: {exc}",
+                                  t=sim.time) from exc
+        if cmd is not None and not isinstance(cmd, dict):
+            raise ControllerError(f"the controller returned {cmd!r} at t = {sim.time:.6g} s: "
+                                  "a dict {part: Stroke | Hold | Servo} or None", t=sim.time)
+        ref[k - 1] = getattr(controller, "psi_ref", math.nan)
+        for name, c in (cmd or {}).items():
+            if name in cmds:
+                cmds[name][k - 1] = _record(c)
+        sim.step(dt, cmd)
+        t[k], Y[k] = sim.time, sim.state
+        if getattr(controller, "done", False):
+            ended = "done"
+            break
+        if tank is not None and not tank.contains(sim.X, sim.Y):
+            ended = "left the tank"
+            break
+    m = k + 1
+    return ClosedLoopResult(t[:m].copy(), Y[:m].copy(), sim.layout,
+                            {kk: v[:m].copy() for kk, v in cmds.items()}, ref[:m].copy(), ended)
+
+
+class HeadingHold:
+    """Controller: hold the heading ``psi_ref`` [rad] (a :class:`HeadingAutopilot`).
+
+    Parameters
+    ----------
+    config : Config
+        The robot.
+    psi_ref : float
+        Heading set-point [rad].
+    **gains
+        Passed to :class:`HeadingAutopilot` (kp, ki, kd, frequency).
+    """
+
+    def __init__(self, config: Config, psi_ref: float, **gains):
+        self.autopilot = HeadingAutopilot(config, **gains)
+        self.psi_ref = float(psi_ref)
+
+    def __call__(self, sim, dt):
+        return self.autopilot(sim, self.psi_ref, dt)
+
+
+class WaypointFollower:
+    """Controller: line-of-sight guidance (:class:`LineOfSight`) feeding the heading autopilot,
+    optionally a speed controller setting the stroke frequency.
+
+    Parameters
+    ----------
+    config : Config
+        The robot.
+    waypoints : array [m, 2]
+        Way-points [m].
+    start : (float, float)
+        Where the first segment begins [m] (the robot's start).
+    tank : Tank, optional
+        The way-points must lie in it.
+    lookahead, radius : float
+        LOS look-ahead distance and circle of acceptance [m].
+    speed : float, optional
+        Surge speed set-point [m/s] (None: the autopilot's fixed frequency).
+    **gains
+        Passed to :class:`HeadingAutopilot`.
+    """
+
+    def __init__(self, config: Config, waypoints, start=(0.0, 0.0), tank: Tank | None = None,
+                 lookahead: float = 0.15, radius: float = 0.08, speed: float | None = None,
+                 **gains):
+        self.los = LineOfSight(waypoints, start, lookahead, radius, tank)
+        self.autopilot = HeadingAutopilot(config, **gains)
+        self.speed = None if speed is None else SpeedController()
+        self.u_ref = speed
+        self.psi_ref = math.nan
+        self._turns = 0.0
+
+    @property
+    def done(self) -> bool:
+        return self.los.done
+
+    def __call__(self, sim, dt):
+        psi_d = self.los(sim.X, sim.Y)
+        # the heading closest to the robot's (psi is unwrapped)
+        self.psi_ref = sim.psi + ((psi_d - sim.psi + math.pi) % (2 * math.pi) - math.pi)
+        if self.speed is not None:
+            self.autopilot.frequency = self.speed(sim, self.u_ref, dt)
+        return self.autopilot(sim, self.psi_ref, dt)
