@@ -1,0 +1,133 @@
+"""``pecfin control``: way-point following in a tank, closed loop at a fixed control rate; writes
+the trajectory, the commands and a figure (docs/control.md)."""
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import os
+
+import numpy as np
+
+from pecfin.control import Simulator, Tank, WaypointFollower, run_closed_loop
+from pecfin.errors import ConfigError
+from pecfin.inputs import read_user_file
+from pecfin.model.config import Config
+
+
+def add_cli_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``pecfin control`` (the CLI adds --preset/--config itself).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+    """
+    parser.description = ("Follow way-points by line-of-sight guidance and the heading "
+                          "autopilot (stroke-level commands at --rate Hz) in a tank; write "
+                          "trajectory.csv, commands.csv and control.png.")
+    parser.add_argument("--waypoints", required=True, metavar="FILE.csv",
+                        help="way-points: columns x_m, y_m (header row; '#' lines are comments)")
+    parser.add_argument("--out", default="control-out", metavar="DIR",
+                        help="output folder (default: control-out)")
+    parser.add_argument("--rate", type=float, default=20.0, metavar="HZ",
+                        help="control rate (default 20 Hz)")
+    parser.add_argument("--duration", type=float, default=600.0, metavar="S",
+                        help="longest simulated time (default 600 s)")
+    parser.add_argument("--tank", default="-1,2,-1,1", metavar="X0,X1,Y0,Y1",
+                        help="tank walls in m (default -1,2,-1,1); the run ends if the robot "
+                        "leaves it")
+    parser.add_argument("--speed", type=float, default=None, metavar="M/S",
+                        help="surge speed set-point: a speed controller sets the stroke "
+                        "frequency (default: the config's frequency)")
+
+
+def read_waypoints(path) -> np.ndarray:
+    """Way-points [m, 2] from a CSV with columns ``x_m, y_m``.
+
+    Parameters
+    ----------
+    path : str or Path
+    """
+    lines = read_user_file(path, "waypoints", "CSV file").splitlines()
+    rows = list(csv.DictReader((ln for ln in lines if not ln.lstrip().startswith("#")),
+                               skipinitialspace=True))
+    if not rows or any(c not in rows[0] for c in ("x_m", "y_m")):
+        raise ConfigError("waypoints", str(path), "a CSV with the columns x_m, y_m")
+    try:
+        return np.array([[float(r["x_m"]), float(r["y_m"])] for r in rows])
+    except (TypeError, ValueError) as exc:
+        raise ConfigError("waypoints", str(path), f"numbers in every row ({exc})") from None
+
+
+def _tank(spec: str) -> Tank:
+    try:
+        x0, x1, y0, y1 = (float(v) for v in spec.split(","))
+    except ValueError:
+        raise ConfigError("--tank", spec, "four numbers X0,X1,Y0,Y1 in metres") from None
+    return Tank(x0, x1, y0, y1)
+
+
+def cli_main(args, config: Config) -> int:
+    """Run ``pecfin control``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+    config : Config
+    """
+    if not (math.isfinite(args.rate) and 0.1 <= args.rate <= 1000.0):
+        raise ConfigError("--rate", args.rate, "a control rate from 0.1 to 1000 Hz")
+    tank = _tank(args.tank)
+    if not tank.contains(0.0, 0.0):
+        raise ConfigError("--tank", args.tank, "a tank around the start (0, 0)")
+    follower = WaypointFollower(config, read_waypoints(args.waypoints), tank=tank,
+                                speed=args.speed)
+    sim = Simulator(config)
+    res = run_closed_loop(sim, follower, args.duration, 1.0 / args.rate, tank=tank)
+    os.makedirs(args.out, exist_ok=True)
+    names = ("X", "Y", "psi", "u", "v", "r")
+    with open(os.path.join(args.out, "trajectory.csv"), "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["time_s", "X_m", "Y_m", "psi_rad", "u_m_s", "v_m_s", "r_rad_s",
+                    "psi_ref_rad"])
+        cols = [res.column(n) for n in names]
+        for k in range(res.t.size):
+            w.writerow([f"{res.t[k]:.6g}"] + [f"{c[k]:.9g}" for c in cols]
+                       + [f"{res.psi_ref[k]:.9g}"])
+    with open(os.path.join(args.out, "commands.csv"), "w", newline="") as fh:
+        w = csv.writer(fh)
+        parts = list(res.commands)
+        w.writerow(["time_s"] + [f"{p}_{q}" for p in parts
+                                 for q in ("frequency_hz", "start_rad", "end_rad")])
+        for k in range(res.t.size - 1):
+            w.writerow([f"{res.t[k]:.6g}"] + [f"{v:.9g}" for p in parts
+                                              for v in res.commands[p][k]])
+    _figure(res, follower, tank, os.path.join(args.out, "control.png"))
+    print(f"pecfin control: {res.ended} at t = {res.t[-1]:.4g} s; closest approach to each "
+          "way-point [m]: " + ", ".join(f"{d:.3f}" for d in follower.los.closest))
+    print(f"  wrote {args.out}/trajectory.csv, {args.out}/commands.csv and "
+          f"{args.out}/control.png")
+    return 0 if res.ended == "done" else 1
+
+
+def _figure(res, follower, tank, path):
+    """Trajectory with way-points and tank; heading and reference over time."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    fig = Figure(figsize=(11, 4.5), constrained_layout=True)
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 2, 1)
+    ax.plot(res.column("X"), res.column("Y"), lw=1, label="path of C")
+    P = follower.los.points
+    ax.plot(P[:, 0], P[:, 1], "o--", ms=5, lw=0.8, label="way-points")
+    ax.plot([tank.x_min, tank.x_max, tank.x_max, tank.x_min, tank.x_min],
+            [tank.y_min, tank.y_min, tank.y_max, tank.y_max, tank.y_min], "k-", lw=1.5)
+    ax.set_aspect("equal")
+    ax.set(xlabel="X [m]", ylabel="Y [m]", title="way-point following")
+    ax.legend(fontsize=8)
+    ax2 = fig.add_subplot(1, 2, 2)
+    ax2.plot(res.t, np.degrees(res.column("psi")), lw=1, label="heading psi")
+    ax2.plot(res.t, np.degrees(res.psi_ref), lw=1, ls="--", label="LOS reference")
+    ax2.set(xlabel="t [s]", ylabel="[deg]", title="heading")
+    ax2.legend(fontsize=8)
+    fig.savefig(path, dpi=110)
