@@ -312,7 +312,7 @@ class _Fish:
         """(theta0, thetadot0) of every part at t from the fields in p."""
         return servo_angles(float(t), self.p)
 
-    def command(self, commands, t, t_int):
+    def command(self, commands, t, t_int, checked=False):
         """Take a dict {part: command} given at the control time t (the integrator at
         t_int >= t). Every command is checked before anything changes. Returns (restart,
         changed): the integrator must restart at t (a servo-level command while it ran
@@ -326,7 +326,8 @@ class _Fish:
                 raise ConfigError("command", name, f"a part name: {', '.join(self.by_name)}")
             if cmd is q.pending or cmd is q.command:
                 continue                            # the same object: checked already
-            cmd = check_command(cmd, name, self.config)
+            if not checked:
+                cmd = check_command(cmd, name, self.config)
             kind = self._kind(q)
             if kind == SERVO_TABLE:
                 raise ConfigError(f"command[{name!r}]", cmd, "no command: this part plays a "
@@ -787,10 +788,11 @@ class BatchSimulator:
         self.time[b] = t0
         self._y[b] = y0
 
-    def step(self, dt: float, commands=None):
+    def step(self, dt: float, commands=None, *, report: bool = False, checked: bool = False):
         """Advance every fish by ``dt`` [s]; ``commands``: None or a sequence of B dicts (or
-        None) as :meth:`Simulator.step`. A fish that fails (diverges) raises SimulationError
-        naming it, after the others have stepped; its state stays at the step's start.
+        None) as :meth:`Simulator.step`. A fish that fails (diverges) stays at the step's start
+        (restarted there); then a SimulationError names it after the others have stepped, or,
+        with ``report``, the step returns {fish: cause} (empty if none failed).
 
         Parameters
         ----------
@@ -798,6 +800,11 @@ class BatchSimulator:
             Control interval [s].
         commands : sequence of dict, optional
             One command dict per fish.
+        report : bool
+            Return the failures instead of raising.
+        checked : bool
+            The commands are known to be valid (:func:`check_command` skipped; an
+            environment whose action space guarantees it).
         """
         dt = _check_dt(dt, float(np.max(self.time)), self.horizon)
         run, P = self._run, self._run.p
@@ -809,7 +816,8 @@ class BatchSimulator:
             cmd = None if commands is None else commands[b]
             fish = self._fish[b]
             if cmd:
-                restart, changed = fish.command(_commands(cmd), self.time[b], t_int[b])
+                restart, changed = fish.command(_commands(cmd), self.time[b], t_int[b],
+                                                checked)
                 if any(fish._kind(q) == SERVO_TRACK for q in fish.parts):
                     fish.land_at = min(target[b], self._seg_end[b])
                     changed = True
@@ -870,6 +878,10 @@ class BatchSimulator:
                 continue
             self._y[b] = y
             self.time[b] = target[b]
+        for b in failed:                        # back to the step's start
+            self._start(b, float(self.time[b]), self._y[b].copy())
+        if report:
+            return failed
         if failed:
             b, cause = next(iter(failed.items()))
             raise SimulationError(f"fish {b} failed in the step to t = {target[b]:.6g} s: {cause} "
