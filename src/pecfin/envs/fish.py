@@ -92,7 +92,8 @@ class _Task:
                 np.array([f0, self.start, f0, self.start], np.float32),
                 np.array([f1, self.full_end, f1, self.full_end], np.float32), dtype=np.float32)
         else:
-            self.action_space = spaces.Box(-SERVO_RANGE, SERVO_RANGE, (2,), dtype=np.float32)
+            r = np.float32(SERVO_RANGE)
+            self.action_space = spaces.Box(-r, r, (2,), dtype=np.float32)
         noise = np.broadcast_to(np.asarray(noise, dtype=float), (n_obs,))
         if not np.all(np.isfinite(noise)) or np.any(noise < 0):
             raise ConfigError("noise", noise, f"standard deviations >= 0 (a number or {n_obs})")
