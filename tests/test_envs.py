@@ -88,3 +88,13 @@ def test_render_draws_the_top_view():
     img = env.render()
     assert img.dtype == np.uint8 and img.ndim == 3 and img.shape[2] == 3
     assert img.std() > 0                               # not a blank canvas
+
+
+def test_the_scripted_policy_example_turns_to_the_target(capsys):
+    import runpy
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / "examples" / "heading_policy.py"
+    runpy.run_path(str(path), run_name="example")["main"](["--steps", "400"])
+    out = capsys.readouterr().out
+    err = float(out.split("the error is ")[1].split(" deg")[0])
+    assert abs(err) < 5.0, out

@@ -120,9 +120,14 @@ INLINE = {
         "regenerates the file in the copy; it must match the shipped one (the model unchanged)"),
 }
 
+INLINE["import pecfin.envs"] = (
+    "python", "import pecfin.envs\nimport gymnasium as gym\nenv = gym.make('pecfin/Heading-v0')\n"
+    "env.reset(seed=0)\n", "then the registered id made and reset")
+
 #: Inline spans that look runnable but are not commands to run: span -> why
 INLINE_NOT_RUN = {
     'python -m pip install -e ".[dask]"': "installing is CI's job (the test extras include dask)",
+    'pip install -e ".[rl]"': "installing is CI's job (the test extras include gymnasium)",
     "pecfin reproduce": "the command's name in prose (its blocks run)",
     "pecfin sweep": "the command's name in prose (its blocks run)",
     "python sweep_frequency.py": "the python block below it is saved as sweep_frequency.py and "
