@@ -136,6 +136,46 @@ class _Task:
             np.clip(o, self.observation_space.low, self.observation_space.high, out=o)
         return o
 
+    def observe_batch(self, Y, layout, targets, rng):
+        """:meth:`observe` for the states Y [B, n] and targets [B] or [B, 2] at once."""
+        n = self.n_fin
+        o = np.empty((Y.shape[0], 5 + 4 * n), dtype=np.float32)
+        o[:, 0], o[:, 1], o[:, 2] = Y[:, L.U], Y[:, L.V], Y[:, L.R]
+        if self.kind == "heading":
+            e = targets - Y[:, L.PSI]
+            o[:, 3], o[:, 4] = np.sin(e), np.cos(e)
+        else:
+            dx, dy = targets[:, 0] - Y[:, L.X], targets[:, 1] - Y[:, L.Y]
+            c, s = np.cos(Y[:, L.PSI]), np.sin(Y[:, L.PSI])
+            o[:, 3] = np.clip(c * dx + s * dy, -10.0, 10.0)
+            o[:, 4] = np.clip(-s * dx + c * dy, -10.0, 10.0)
+        o[:, 5:5 + 2 * n] = Y[:, layout.angles()]
+        o[:, 5 + 2 * n:] = Y[:, layout.rates()]
+        if np.any(self.noise):
+            o += self.noise * rng.standard_normal(o.shape).astype(np.float32)
+            np.clip(o, self.observation_space.low, self.observation_space.high, out=o)
+        return o
+
+    def score_batch(self, Y0, Y1, layout, targets):
+        """:meth:`score` for every fish at once: (rewards [B], terminated [B])."""
+        w = self.reward
+        if self.kind == "heading":
+            e = np.abs((targets - Y1[:, L.PSI] + np.pi) % (2 * np.pi) - np.pi)
+            r = -w.tracking * e
+            done = np.zeros(Y1.shape[0], dtype=bool)
+        else:
+            d0 = np.hypot(targets[:, 0] - Y0[:, L.X], targets[:, 1] - Y0[:, L.Y])
+            d1 = np.hypot(targets[:, 0] - Y1[:, L.X], targets[:, 1] - Y1[:, L.Y])
+            done = d1 <= self.goal_radius
+            r = w.tracking * (d0 - d1) + w.goal * done
+        e = layout.energy_slice
+        if w.energy and e is not None:
+            r = r - w.energy * (Y1[:, e.start + 3] - Y0[:, e.start + 3])
+        t = self.tank
+        out = ~((t.x_min <= Y1[:, L.X]) & (Y1[:, L.X] <= t.x_max) & (t.y_min <= Y1[:, L.Y])
+                & (Y1[:, L.Y] <= t.y_max))
+        return r - w.tank * out, done | out
+
     def _target_obs(self, y, target):
         if self.kind == "heading":
             e = wrap(target - y[L.PSI])
@@ -327,7 +367,7 @@ class FishVectorEnv(gym.vector.VectorEnv):
         self.action_space = gym.vector.utils.batch_space(self.single_action_space,
                                                          self.num_envs)
         self.max_steps = int(max_steps)
-        self.targets = [None] * self.num_envs
+        self.targets = np.zeros((self.num_envs,) if task == "heading" else (self.num_envs, 2))
         self._steps = np.zeros(self.num_envs, dtype=np.int64)
         self._autoreset = np.zeros(self.num_envs, dtype=bool)
         self._last = None
@@ -337,10 +377,6 @@ class FishVectorEnv(gym.vector.VectorEnv):
         self.targets[b] = target
         self.batch.reset(b, _start_state(self.batch.model, x, y, psi))
         self._steps[b] = 0
-
-    def _obs(self, b):
-        return self.task.observe(self.batch.states[b], self.batch.layout, self.targets[b],
-                                 self.np_random)
 
     def reset(self, *, seed=None, options=None):
         """Reset every fish (random starts and targets under ``seed``).
@@ -357,7 +393,8 @@ class FishVectorEnv(gym.vector.VectorEnv):
             self._reset_one(b)
         self._autoreset[:] = False
         self._last = None
-        return np.stack([self._obs(b) for b in range(self.num_envs)]), {}
+        return self.task.observe_batch(self.batch.states, self.batch.layout, self.targets,
+                                       self.np_random), {}
 
     def step(self, actions):
         """One control interval for every fish.
@@ -368,28 +405,30 @@ class FishVectorEnv(gym.vector.VectorEnv):
         """
         actions = np.clip(np.asarray(actions, dtype=float), self.single_action_space.low,
                           self.single_action_space.high)
-        same = self._last is not None and actions.shape == self._last.shape
-        cmds = [None if (self._autoreset[b] or (same and np.array_equal(actions[b],
-                                                                          self._last[b])))
-                else self.task.command(actions[b]) for b in range(self.num_envs)]
+        if self._last is not None and actions.shape == self._last.shape:
+            new = np.any(actions != self._last, axis=1)
+        else:
+            new = np.ones(self.num_envs, dtype=bool)
+        new &= ~self._autoreset
+        cmds = [None] * self.num_envs
+        for b in np.flatnonzero(new):
+            cmds[b] = self.task.command(actions[b])
         self._last = actions
         y0 = self.batch.states.copy()
         failed = self.batch.step(self.task.dt, cmds, report=True, checked=True)
-        obs = np.empty((self.num_envs,) + self.single_observation_space.shape, np.float32)
-        rew = np.zeros(self.num_envs)
-        term = np.zeros(self.num_envs, dtype=bool)
-        trunc = np.zeros(self.num_envs, dtype=bool)
-        for b in range(self.num_envs):
-            if self._autoreset[b]:
-                self._reset_one(b)
-            elif b in failed:
-                rew[b], term[b] = -self.task.reward.tank, True
-            else:
-                rew[b], term[b], _ = self.task.score(y0[b], self.batch.states[b],
-                                                     self.batch.layout, self.targets[b])
-                self._steps[b] += 1
-                trunc[b] = self._steps[b] >= self.max_steps
-            obs[b] = self._obs(b)
+        rew, term = self.task.score_batch(y0, self.batch.states, self.batch.layout,
+                                          self.targets)
+        self._steps += 1
+        trunc = self._steps >= self.max_steps
+        for b in failed:
+            rew[b], term[b] = -self.task.reward.tank, True
+        for b in np.flatnonzero(self._autoreset):
+            self._reset_one(b)
+        rew[self._autoreset] = 0.0
+        term[self._autoreset] = False
+        trunc[self._autoreset] = False
+        obs = self.task.observe_batch(self.batch.states, self.batch.layout, self.targets,
+                                      self.np_random)
         self._autoreset = term | trunc
         return obs, rew, term, trunc, {}
 

@@ -118,6 +118,18 @@ def _output(target, fw, vec, t_out, y_out, out, a0, a1, u_at, v_at, speed, fold)
     return 0
 
 
+@njit(cache=True, fastmath=FASTMATH)
+def _batch_outputs(target, fw, vec, t_out, y_out, out, skip, a0, a1, u_at, v_at, speed, fold,
+                   codes):
+    """:func:`_output` for every run b of a batch not in ``skip``: out[b], codes[b]."""
+    for b in range(out.shape[0]):
+        if skip[b]:
+            codes[b] = 0
+            continue
+        codes[b] = _output(target[b], fw[b], vec[b], t_out[b], y_out[b], out[b], a0, a1, u_at,
+                           v_at, speed, fold)
+
+
 # --- commands ----------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Stroke:
@@ -167,13 +179,15 @@ class Servo:
     angle: float
 
 
-def _angle(name, value):
+def _angle(where, field, value):
+    """``value`` as a float servo angle, or a ConfigError naming ``where.field``."""
     try:
         x = float(value)
     except (TypeError, ValueError):
-        raise ConfigError(name, value, "a servo angle in radians") from None
-    if not (math.isfinite(x) and abs(x) < MAX_ANGLE):
-        raise ConfigError(name, value, f"a finite servo angle, |angle| < {MAX_ANGLE:.4f} rad "
+        raise ConfigError(f"{where}.{field}", value, "a servo angle in radians") from None
+    if not (-MAX_ANGLE < x < MAX_ANGLE):             # also refuses NaN
+        raise ConfigError(f"{where}.{field}", value,
+                          f"a finite servo angle, |angle| < {MAX_ANGLE:.4f} rad "
                           f"({FOLD_ANGLE_DEG:g} deg): beyond it the fin folds into the hull")
     return x
 
@@ -190,28 +204,32 @@ def check_command(cmd, part: str, config: Config):
     config : Config
         The robot (its servo's top speed, its recovery ratio).
     """
+    cls = type(cmd)
+    if cls is Servo:
+        return Servo(_angle(f"command[{part!r}]", "angle", cmd.angle))
+    if cls is Hold:
+        return Hold(_angle(f"command[{part!r}]", "angle", cmd.angle))
     where = f"command[{part!r}]"
-    if isinstance(cmd, Servo):
-        return Servo(_angle(f"{where}.angle", cmd.angle))
-    if isinstance(cmd, Hold):
-        return Hold(_angle(f"{where}.angle", cmd.angle))
-    if not isinstance(cmd, Stroke):
+    if cls is not Stroke:
         raise ConfigError(where, cmd, "a pecfin Stroke, Hold or Servo command")
-    a, b = _angle(f"{where}.start", cmd.start), _angle(f"{where}.end", cmd.end)
-    ratio = config.actuation.recovery_ratio if cmd.ratio is None else cmd.ratio
+    a, b = _angle(where, "start", cmd.start), _angle(where, "end", cmd.end)
+    act = config.actuation
+    ratio = act.recovery_ratio if cmd.ratio is None else cmd.ratio
     try:
         ratio, f = float(ratio), float(cmd.frequency)
     except (TypeError, ValueError):
         raise ConfigError(where, cmd, "numbers: frequency [Hz], start, end [rad], ratio") from None
-    if not (math.isfinite(ratio) and 0.0 < ratio <= 100.0):
+    if not 0.0 < ratio <= 100.0:
         raise ConfigError(f"{where}.ratio", cmd.ratio, "a recovery ratio in (0, 100]")
-    vmax = config.actuation.servo_max_rate
-    f_max = vmax * min(1.0, ratio) / (math.pi * abs(b - a)) if b != a else math.inf
-    if not (math.isfinite(f) and 0.0 < f <= min(f_max, 20.0)):
+    vmax = act.servo_max_rate
+    f_max = min(20.0, vmax * min(1.0, ratio) / (math.pi * abs(b - a))) if b != a else 20.0
+    if not 0.0 < f <= f_max:
         raise ConfigError(f"{where}.frequency", cmd.frequency,
-                          f"a frequency in (0, {min(f_max, 20.0):.4g}] Hz: the strokes' peak "
-                          f"servo rate may not exceed actuation.servo_max_rate = {vmax:g} rad/s "
-                          "(to stop beating, command Hold)")
+                          f"a frequency in (0, {f_max:.4g}] Hz: the strokes' peak servo rate "
+                          f"may not exceed actuation.servo_max_rate = {vmax:g} rad/s (to stop "
+                          "beating, command Hold)")
+    if f == cmd.frequency and a == cmd.start and b == cmd.end and ratio == cmd.ratio:
+        return cmd
     return Stroke(f, a, b, ratio)
 
 
@@ -485,6 +503,7 @@ class Simulator:
         self._rtol = float(sim.rtol)
         self._atol = absolute_tolerances(sim, self.layout)
         self._struct = self.model.newton_structure()
+        self._angles = self.layout.angles()
         self._run = None
         self.reset(state)
 
@@ -608,7 +627,7 @@ class Simulator:
                 continue
             break
         y = np.empty(self._y.shape[0])
-        a = self.layout.angles()
+        a = self._angles
         bad = _output(target, run.ws[0], run.ws[2], run.t_out, run.y_out, y, a.start, a.stop,
                       L.U, L.V, SPEED_LIMIT, FOLD_LIMIT)
         if bad:
@@ -759,6 +778,7 @@ class BatchSimulator:
         self.time = np.zeros(self.n)
         self._y = np.tile(y0, (self.n, 1))
         self._seg_end = np.full(self.n, self.horizon)
+        self._angles = self.layout.angles()
         self._t_until = np.zeros(self.n)
 
     def reset(self, b: int, state=None, time: float = 0.0):
@@ -868,16 +888,20 @@ class BatchSimulator:
                     done[b] = True
             if not left:
                 break
-        for b in range(self.n):
-            if b in failed:
-                continue
-            y = run.y(b) if t_int[b] == target[b] else run.dense(b, target[b])
-            cause = _diverged(target[b], y, self.layout)
-            if cause:
-                failed[b] = cause
-                continue
-            self._y[b] = y
-            self.time[b] = target[b]
+        skip = np.zeros(self.n, dtype=np.bool_)
+        for b in failed:
+            skip[b] = True
+        out = np.empty_like(self._y)
+        codes = np.zeros(self.n, dtype=np.int64)
+        a = self._angles
+        T = run._fixed[0]
+        _batch_outputs(target, run.ws[0], run.ws[2], T, run.y_out, out, skip, a.start, a.stop,
+                       L.U, L.V, SPEED_LIMIT, FOLD_LIMIT, codes)
+        for b in np.flatnonzero(codes):
+            failed[int(b)] = _diverged(target[b], out[b], self.layout)
+        good = ~skip & (codes == 0)
+        self._y[good] = out[good]
+        self.time[good] = target[good]
         for b in failed:                        # back to the step's start
             self._start(b, float(self.time[b]), self._y[b].copy())
         if report:
