@@ -134,6 +134,14 @@ class HeadingHold:
         self.psi_ref = float(psi_ref)
 
     def __call__(self, sim, dt):
+        """The command of the interval.
+
+        Parameters
+        ----------
+        sim : Simulator
+        dt : float
+            Control interval [s].
+        """
         return self.autopilot(sim, self.psi_ref, dt)
 
 
@@ -167,13 +175,21 @@ class WaypointFollower:
         self.speed = None if speed is None else SpeedController()
         self.u_ref = speed
         self.psi_ref = math.nan
-        self._turns = 0.0
 
     @property
     def done(self) -> bool:
+        """Every way-point reached."""
         return self.los.done
 
     def __call__(self, sim, dt):
+        """The command of the interval (guidance, then the autopilot).
+
+        Parameters
+        ----------
+        sim : Simulator
+        dt : float
+            Control interval [s].
+        """
         psi_d = self.los(sim.X, sim.Y)
         # the heading closest to the robot's (psi is unwrapped)
         self.psi_ref = sim.psi + ((psi_d - sim.psi + math.pi) % (2 * math.pi) - math.pi)

@@ -39,7 +39,19 @@ def stroke(t, freq, ratio, th_a, th_b):
 def stroke_cycle(t, freq, ratio, th_a, th_b, th_c):
     """Servo angle and rate at time t of the cycle whose power stroke goes from th_a to th_b and
     whose recovery stroke returns to th_c (th_c = th_a: the periodic strokes, D11; a stepped
-    command that moves the start angle plays one cycle with th_c != th_a)."""
+    command that moves the start angle plays one cycle with th_c != th_a).
+
+    Parameters
+    ----------
+    t : float
+        Time since the cycle's origin [s].
+    freq : float
+        Power-stroke frequency f [Hz].
+    ratio : float
+        Recovery/power duration ratio.
+    th_a, th_b, th_c : float
+        Power stroke start and end, recovery end [rad].
+    """
     tp = 0.5 / freq
     tr = ratio * tp
     phase = t % (tp + tr)
@@ -57,7 +69,21 @@ def servo_track(t, s0, target, lag, rate):
     """Angle and rate of the servo model (docs/model.md D15) a time t >= 0 after it was given the
     set-point ``target`` at the angle ``s0``: the exact solution of
     ds/dt = clip((target - s) / lag, -rate, rate), a ramp at the rate limit while the error
-    exceeds lag * rate, then the first-order lag."""
+    exceeds lag * rate, then the first-order lag.
+
+    Parameters
+    ----------
+    t : float
+        Time since the set-point was given [s], >= 0.
+    s0 : float
+        Servo angle then [rad].
+    target : float
+        Set-point [rad].
+    lag : float
+        Time constant [s], > 0.
+    rate : float
+        Rate limit [rad/s], > 0.
+    """
     e = target - s0
     sg = 1.0 if e >= 0.0 else -1.0
     knee = lag * rate
@@ -73,7 +99,15 @@ def servo_track(t, s0, target, lag, rate):
 
 def servo_knee_time(s0, target, lag, rate):
     """When the servo model leaves its rate limit (its acceleration jumps there), after the
-    set-point was given; 0 if it never reaches it (D15)."""
+    set-point was given; 0 if it never reaches it (D15).
+
+    Parameters
+    ----------
+    s0, target : float
+        Angle when the set-point was given and the set-point [rad].
+    lag, rate : float
+        Time constant [s] and rate limit [rad/s].
+    """
     return max(0.0, (abs(target - s0) - lag * rate) / rate)
 
 

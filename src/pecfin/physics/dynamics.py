@@ -50,7 +50,15 @@ from pecfin.physics.layout import DIAG, DIAGNOSTICS, N_DIAG, PART, PART_CHAIN, P
 @jit_inline
 def current_body_axes(y, p):
     """The uniform water current (world frame, p's current_x, current_y) in body axes at the
-    heading y[PSI] [m/s]: the fluid forces see the velocity relative to it (docs/model.md D14)."""
+    heading y[PSI] [m/s]: the fluid forces see the velocity relative to it (docs/model.md D14).
+
+    Parameters
+    ----------
+    y : float64[n]
+        The state (its heading is read).
+    p : float64[:]
+        The parameter array (its current_x, current_y).
+    """
     cx, cy = p[ROBOT.current_x], p[ROBOT.current_y]
     if cx == 0.0 and cy == 0.0:
         return 0.0, 0.0

@@ -731,7 +731,18 @@ class Simulator:
 
 def servo_torques(fish, t, y, layout):
     """M_1 = -tau_1 = -(K_S (theta_1 - theta_0) + K_D (thetadot_1 - thetadot_0)) per part [N m]
-    (Eq. 24 at joint 1)."""
+    (Eq. 24 at joint 1).
+
+    Parameters
+    ----------
+    fish : _Fish
+        The fish's commands (its parameter row).
+    t : float
+        Time [s].
+    y : array
+        State at t.
+    layout : StateLayout
+    """
     s = fish.servo_at(t)
     out = np.empty(len(fish.parts))
     for q in fish.parts:

@@ -64,7 +64,13 @@ class Integrator:
         """Continue after the problem changed at the current time :attr:`t` (``p`` edited in
         place, the stops ahead replaced by ``t_stops`` if given): f(t, y) and the next step
         boundary are recomputed; step size, Jacobian and LU factors are kept (the Jacobian is
-        refreshed by the usual Newton-rate test if it no longer fits)."""
+        refreshed by the usual Newton-rate test if it no longer fits).
+
+        Parameters
+        ----------
+        t_stops : array, optional
+            The step boundaries from now on (sorted here).
+        """
         p, max_steps, stops, struct = self._fixed
         if t_stops is not None:
             stops = _stops(t_stops)
@@ -73,7 +79,16 @@ class Integrator:
 
     def restart(self, t0, y0, t_out, t_stops=None):
         """Start a new run from (t0, y0) with the output times ``t_out`` in the same workspace
-        (as a new :class:`Integrator` with the same rhs, p, tolerances and structure)."""
+        (as a new :class:`Integrator` with the same rhs, p, tolerances and structure).
+
+        Parameters
+        ----------
+        t0 : float
+        y0 : array
+        t_out : array
+            Output times, as the constructor's.
+        t_stops : array, optional
+        """
         p, max_steps, _, struct = self._fixed
         rtol = float(self.ws[0][F_RTOL])
         atol = self.ws[2][V_ATOL].copy()
@@ -103,7 +118,12 @@ class Integrator:
                 self.t_out.copy(), self.y_out.copy())
 
     def restore(self, snap):
-        """Return the run to a :meth:`snapshot` (of this integrator)."""
+        """Return the run to a :meth:`snapshot` (of this integrator).
+
+        Parameters
+        ----------
+        snap : tuple
+        """
         ws, stats, stops, t_out, y_out = snap
         for a, b in zip(self.ws, ws):
             np.copyto(a, b)
@@ -300,7 +320,13 @@ class BatchIntegrator:
         return tuple(a[b] for a in self.ws)
 
     def resume(self, b, t_stops=None):
-        """:meth:`Integrator.resume` for run b (its stops ahead replaced by ``t_stops``)."""
+        """:meth:`Integrator.resume` for run b (its stops ahead replaced by ``t_stops``).
+
+        Parameters
+        ----------
+        b : int
+        t_stops : array, optional
+        """
         T, n_out, P, max_steps, S, n_stops, s = self._fixed
         if t_stops is not None:
             st = _stops(t_stops)
@@ -314,7 +340,16 @@ class BatchIntegrator:
 
     def restart(self, b, t0, y0, t_out, t_stops=None):
         """Start run b anew from (t0, y0) with output times ``t_out`` (at most as many as the
-        batch was made with) in its own workspace row."""
+        batch was made with) in its own workspace row.
+
+        Parameters
+        ----------
+        b : int
+        t0 : float
+        y0 : array
+        t_out : array
+        t_stops : array, optional
+        """
         T, n_out, P, max_steps, S, n_stops, s = self._fixed
         t_out = np.ascontiguousarray(t_out, dtype=np.float64).reshape(-1)
         if t_out.shape[0] > T.shape[1]:
@@ -338,13 +373,25 @@ class BatchIntegrator:
                      *self._ws(b), self.y_out[b, :n_out[b]], self.stats[b])
 
     def dense(self, b, t, out=None):
-        """Run b's state at t within its last accepted step (:meth:`Integrator.dense`)."""
+        """Run b's state at t within its last accepted step (:meth:`Integrator.dense`).
+
+        Parameters
+        ----------
+        b : int
+        t : float
+        out : array, optional
+        """
         out = np.empty(self.ws[2].shape[2]) if out is None else out
         _dense(float(t), self.ws[0][b], self.ws[2][b], out)
         return out
 
     def y(self, b):
-        """Run b's state at its time (a copy)."""
+        """Run b's state at its time (a copy).
+
+        Parameters
+        ----------
+        b : int
+        """
         return self.ws[2][b, V_Y].copy()
 
     @property
