@@ -138,15 +138,21 @@ SERVO_HOLD, SERVO_STROKES, SERVO_TABLE, SERVO_TRACK = 0.0, 1.0, 2.0, 3.0
 def servo_angle(t, p, a):
     """(theta0, thetadot0) of the servo of the part whose block starts at ``a`` in p."""
     kind = p[a + PART.servo]
-    if kind == SERVO_TABLE:
-        return _table(t, p, int(p[a + PART.table_at]), int(p[a + PART.table_column]))
     if kind == SERVO_STROKES:
         return stroke_cycle(t - p[a + PART.t_origin], p[a + PART.frequency], p[a + PART.ratio],
                             p[a + PART.theta_a], p[a + PART.theta_b], p[a + PART.theta_c])
+    if kind == SERVO_TABLE:
+        return _table(t, p, int(p[a + PART.table_at]), int(p[a + PART.table_column]))
     if kind == SERVO_TRACK:
-        return servo_track(t - p[a + PART.track_t0], p[a + PART.track_s0],
-                           p[a + PART.theta_hold], p[a + PART.servo_lag], p[a + PART.servo_rate])
+        return _track(t, p, a)
     return p[a + PART.theta_hold], p[a + PART.omega_hold]
+
+
+@jit
+def _track(t, p, a):
+    """The servo model's angle and rate of the part at ``a`` (D15), from its fields in p."""
+    return servo_track(t - p[a + PART.track_t0], p[a + PART.track_s0], p[a + PART.theta_hold],
+                       p[a + PART.servo_lag], p[a + PART.servo_rate])
 
 
 @jit
