@@ -126,11 +126,16 @@ INLINE = {
         "regenerates the file in the copy; it must match the shipped one (the model unchanged)"),
 }
 
+INLINE["import pecfin.envs"] = (
+    "python", "import pecfin.envs\nimport gymnasium as gym\nenv = gym.make('pecfin/Heading-v0')\n"
+    "env.reset(seed=0)\n", "then the registered id made and reset")
+
 #: Inline spans that look runnable but are not commands to run: span -> why
 INLINE_NOT_RUN = {
     "pecfin compile": "the command's name in prose (the command-line block runs it)",
     "help(pecfin.simulate)": "interactive help; tests/test_docstrings.py checks what it shows",
     'python -m pip install -e ".[dask]"': "installing is CI's job (the test extras include dask)",
+    'pip install -e ".[rl]"': "installing is CI's job (the test extras include gymnasium)",
     "pecfin reproduce": "the command's name in prose (its blocks run)",
     "pecfin sweep": "the command's name in prose (its blocks run)",
     "python sweep_frequency.py": "the python block below it is saved as sweep_frequency.py and "

@@ -83,6 +83,21 @@ class Model:
         a = self.config.actuation
         return cycle_period(a.frequency, a.recovery_ratio)
 
+    @property
+    def has_current(self) -> bool:
+        """The water moves (fluid.current_x or current_y non-zero, docs/model.md D14)."""
+        return bool(self.p[ROBOT.current_x] != 0.0 or self.p[ROBOT.current_y] != 0.0)
+
+    def newton_structure(self) -> np.ndarray:
+        """The integrator's Newton structure of this model's state
+        (:meth:`~pecfin.physics.layout.StateLayout.newton_structure`).
+
+        Returns
+        -------
+        numpy.ndarray
+        """
+        return self.layout.newton_structure(heading_coupled=self.has_current)
+
     def initial_state(self, velocity: Any = (0.0, 0.0, 0.0)) -> np.ndarray:
         """The state at t = 0: every chain straight at its servo's angle theta_0(0), energy
         integrals zero, at rest or at the given body velocity.
@@ -317,7 +332,9 @@ def _build(cfg: Config, profile: Any, energy: bool) -> Model:
 
     strokes = dict(frequency=act.frequency, ratio=act.recovery_ratio,
                    theta_a=math.radians(act.power_start), theta_b=math.radians(act.power_end),
-                   table_column=0.0)
+                   theta_c=math.radians(act.power_start), t_origin=0.0, table_column=0.0,
+                   track_t0=0.0, track_s0=0.0, servo_lag=act.servo_lag,
+                   servo_rate=act.servo_max_rate)
 
     def servo(beats: bool, hold: float, column: int | None = None) -> dict[str, Any]:
         if column is not None and table is not None:
@@ -338,6 +355,10 @@ def _build(cfg: Config, profile: Any, energy: bool) -> Model:
         chains.append((ap.name, ap.resolved(fin), (ap.mount_x, ap.mount_y, ap.mount_angle,
                                                     ap.sense), servo(ap.beats, ap.hold_angle)))
     plate = fin.kind == "feathering" and fin.present
+    if plate and (cfg.fluid.current_x or cfg.fluid.current_y):
+        raise ConfigError("fluid.current_x", (cfg.fluid.current_x, cfg.fluid.current_y),
+                          "still water (0, 0) with fins.kind = 'feathering': the plate's "
+                          "fluid force does not take a current yet (docs/model.md D14)")
     n_plate = 0 if cfg.feathering.locked else 1
     layout = StateLayout(tuple(c[0] for c in chains),
                          tuple(n_plate if (plate and i < 2) else c[1].segments
@@ -370,7 +391,8 @@ def _build(cfg: Config, profile: Any, energy: bool) -> Model:
                  Y_rdot=am["Y_rdot"] if coupled else 0.0,   # the paper drops it (docs/model.md §2)
                  S_A=co.area, C_D=co.drag, C_L=co.lift, C_M=co.yaw_damping,
                  lift_bounded=1.0 if co.lift_law == "bounded" else 0.0,
-                 tow=0.0 if cfg.simulation.tow_speed is None else 1.0)
+                 tow=0.0 if cfg.simulation.tow_speed is None else 1.0,
+                 current_x=cfg.fluid.current_x, current_y=cfg.fluid.current_y)
     p = L.pack(robot, parts, table)
     n = fin.segments
     l = fin.span / n

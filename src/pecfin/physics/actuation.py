@@ -32,39 +32,59 @@ def cycle_period(frequency: float, ratio: float) -> float:
 @jit
 def stroke(t, freq, ratio, th_a, th_b):
     """Servo angle and rate of the power/recovery stroke cycle at time t (D11)."""
+    return stroke_cycle(t, freq, ratio, th_a, th_b, th_a)
+
+
+@jit
+def stroke_cycle(t, freq, ratio, th_a, th_b, th_c):
+    """Servo angle and rate at time t of the cycle whose power stroke goes from th_a to th_b and
+    whose recovery stroke returns to th_c (th_c = th_a: the periodic strokes, D11; a stepped
+    command that moves the start angle plays one cycle with th_c != th_a).
+
+    Parameters
+    ----------
+    t : float
+        Time since the cycle's origin [s].
+    freq : float
+        Power-stroke frequency f [Hz].
+    ratio : float
+        Recovery/power duration ratio.
+    th_a, th_b, th_c : float
+        Power stroke start and end, recovery end [rad].
+    """
     tp = 0.5 / freq
     tr = ratio * tp
     phase = t % (tp + tr)
-    mid, amp = 0.5 * (th_a + th_b), 0.5 * (th_b - th_a)
     if phase < tp:
+        mid, amp = 0.5 * (th_a + th_b), 0.5 * (th_b - th_a)
         x = math.pi * phase / tp
         return mid - amp * math.cos(x), amp * math.pi / tp * math.sin(x)
+    mid, amp = 0.5 * (th_c + th_b), 0.5 * (th_b - th_c)
     x = math.pi * (phase - tp) / tr
     return mid + amp * math.cos(x), -amp * math.pi / tr * math.sin(x)
 
 
 @jit
-def stroke_acceleration(t, freq, ratio, th_a, th_b):
+def stroke_acceleration(t, freq, ratio, th_a, th_b, th_c):
     """Servo angular acceleration of the stroke cycle at time t [rad/s^2]: the time derivative
-    of :func:`stroke`'s rate (D11); it jumps at every stroke change. A feathering plate is
-    rowed rigidly by the servo and needs it (docs/model.md §10.2).
+    of :func:`stroke_cycle`'s rate (D11); it jumps at every stroke change. A feathering plate
+    is rowed rigidly by the servo and needs it (docs/model.md §10.2).
 
     Parameters
     ----------
     t : float
-        Time [s].
+        Time since the cycle's origin [s].
     freq, ratio : float
         Power-stroke frequency [Hz] and recovery/power duration ratio.
-    th_a, th_b : float
-        Power stroke start and end angles [rad].
+    th_a, th_b, th_c : float
+        Power stroke start and end, recovery end [rad].
     """
     tp = 0.5 / freq
     tr = ratio * tp
     phase = t % (tp + tr)
-    amp = 0.5 * (th_b - th_a)
     if phase < tp:
-        return amp * (math.pi / tp) ** 2 * math.cos(math.pi * phase / tp)
-    return -amp * (math.pi / tr) ** 2 * math.cos(math.pi * (phase - tp) / tr)
+        return 0.5 * (th_b - th_a) * (math.pi / tp) ** 2 * math.cos(math.pi * phase / tp)
+    return -0.5 * (th_b - th_c) * (math.pi / tr) ** 2 * math.cos(math.pi * (phase - tp) / tr)
 
 
 @jit
@@ -78,6 +98,53 @@ def _table_acceleration(t, p, base, column):
     i = min(max(np.searchsorted(knots, t) - 1, 0), m - 2)
     dt = t - knots[i]
     return 6.0 * coef[4 * i] * dt + 2.0 * coef[4 * i + 1]
+
+
+@jit
+def servo_track(t, s0, target, lag, rate):
+    """Angle and rate of the servo model (docs/model.md D15) a time t >= 0 after it was given the
+    set-point ``target`` at the angle ``s0``: the exact solution of
+    ds/dt = clip((target - s) / lag, -rate, rate), a ramp at the rate limit while the error
+    exceeds lag * rate, then the first-order lag.
+
+    Parameters
+    ----------
+    t : float
+        Time since the set-point was given [s], >= 0.
+    s0 : float
+        Servo angle then [rad].
+    target : float
+        Set-point [rad].
+    lag : float
+        Time constant [s], > 0.
+    rate : float
+        Rate limit [rad/s], > 0.
+    """
+    e = target - s0
+    sg = 1.0 if e >= 0.0 else -1.0
+    knee = lag * rate
+    if abs(e) > knee:
+        t1 = (abs(e) - knee) / rate
+        if t < t1:
+            return s0 + sg * rate * t, sg * rate
+        x = math.exp(-(t - t1) / lag)
+        return target - sg * knee * x, sg * rate * x
+    x = math.exp(-t / lag)
+    return target - e * x, e / lag * x
+
+
+def servo_knee_time(s0, target, lag, rate):
+    """When the servo model leaves its rate limit (its acceleration jumps there), after the
+    set-point was given; 0 if it never reaches it (D15).
+
+    Parameters
+    ----------
+    s0, target : float
+        Angle when the set-point was given and the set-point [rad].
+    lag, rate : float
+        Time constant [s] and rate limit [rad/s].
+    """
+    return max(0.0, (abs(target - s0) - lag * rate) / rate)
 
 
 @jit
@@ -99,26 +166,28 @@ def _table(t, p, base, column):
 
 
 #: servo kinds of a part (layout field ``servo``): a commanded angle and rate (held still,
-#: or set step by step), the strokes, a sampled table
-SERVO_HOLD, SERVO_STROKES, SERVO_TABLE = 0.0, 1.0, 2.0
+#: or set step by step), the strokes, a sampled table, a set-point through the servo model
+SERVO_HOLD, SERVO_STROKES, SERVO_TABLE, SERVO_TRACK = 0.0, 1.0, 2.0, 3.0
 
 
 @jit_inline
 def servo_angle(t, p, a):
     """(theta0, thetadot0) of the servo of the part whose block starts at ``a`` in p."""
     kind = p[a + PART.servo]
+    if kind == SERVO_STROKES:
+        return stroke_cycle(t - p[a + PART.t_origin], p[a + PART.frequency], p[a + PART.ratio],
+                            p[a + PART.theta_a], p[a + PART.theta_b], p[a + PART.theta_c])
     if kind == SERVO_TABLE:
         return _table(t, p, int(p[a + PART.table_at]), int(p[a + PART.table_column]))
-    if kind == SERVO_STROKES:
-        return stroke(t, p[a + PART.frequency], p[a + PART.ratio], p[a + PART.theta_a],
-                      p[a + PART.theta_b])
+    if kind == SERVO_TRACK:
+        return _track(t, p, a)
     return p[a + PART.theta_hold], p[a + PART.omega_hold]
 
 
 @jit_inline
 def servo_acceleration(t, p, a):
     """Angular acceleration [rad/s^2] of the servo of the part at ``a`` in p: of the strokes,
-    of a sampled table, zero for a commanded (held) servo.
+    of a sampled table, of the servo model (D15), zero for a held servo.
 
     Parameters
     ----------
@@ -133,9 +202,20 @@ def servo_acceleration(t, p, a):
     if kind == SERVO_TABLE:
         return _table_acceleration(t, p, int(p[a + PART.table_at]), int(p[a + PART.table_column]))
     if kind == SERVO_STROKES:
-        return stroke_acceleration(t, p[a + PART.frequency], p[a + PART.ratio],
-                                   p[a + PART.theta_a], p[a + PART.theta_b])
+        return stroke_acceleration(t - p[a + PART.t_origin], p[a + PART.frequency],
+                                   p[a + PART.ratio], p[a + PART.theta_a], p[a + PART.theta_b],
+                                   p[a + PART.theta_c])
+    if kind == SERVO_TRACK:      # D15: zero on the rate limit, -rate/lag on the lag
+        _, w = _track(t, p, a)
+        return 0.0 if abs(w) >= p[a + PART.servo_rate] else -w / p[a + PART.servo_lag]
     return 0.0
+
+
+@jit
+def _track(t, p, a):
+    """The servo model's angle and rate of the part at ``a`` (D15), from its fields in p."""
+    return servo_track(t - p[a + PART.track_t0], p[a + PART.track_s0], p[a + PART.theta_hold],
+                       p[a + PART.servo_lag], p[a + PART.servo_rate])
 
 
 @jit

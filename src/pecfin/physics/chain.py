@@ -82,7 +82,7 @@ def kirchhoff_wrench(m1, m2, kc, a1, a2, w, b1, b2):
 
 
 @jit_inline
-def segment_loads(W, i, p, a, omi, u, v, r, rho, paper, diag, P1, P2, Sc, Ss):
+def segment_loads(W, i, p, a, omi, u, v, r, cu, cv, rho, paper, diag, P1, P2, Sc, Ss):
     """Segment i's twist, fluid load and inertial wrench, from the chain's part of its pivot
     velocity (P1, P2) = (e1, e2) . pdot_i and the centripetal sums (Sc, Ss) of
     :func:`twist_row` (frame and pivot read from W's rows E1X..PY). Writes the fluid force
@@ -101,7 +101,8 @@ def segment_loads(W, i, p, a, omi, u, v, r, rho, paper, diag, P1, P2, Sc, Ss):
     a1 = e1x * u + e1y * v + j1r * r + P1                # twist relative to still water
     a2 = e2x * u + e2y * v + j2r * r + P2
     w = r + sigma * omi
-    f1, f2, mh, pw = segment_fluid_forces(a1, a2, w, l, chord, rho, p, int(p[a + PART.nodes]),
+    f1, f2, mh, pw = segment_fluid_forces(a1 - e1x * cu - e1y * cv, a2 - e2x * cu - e2y * cv,
+                                          w, l, chord, rho, p, int(p[a + PART.nodes]),
                                           int(p[a + PART.weights]), int(p[a + PART.k]))
     W[F1, i], W[F2, i] = f1, f2
     fxs, fys = f1 * e1x + f2 * e2x, f1 * e1y + f2 * e2y

@@ -29,6 +29,7 @@ from pecfin._jit import jit_inline
 from pecfin.physics import chain as C
 from pecfin.physics.actuation import servo_angle
 from pecfin.physics.chain import segment_frame, segment_loads
+from pecfin.physics.hydro.current import current_body_axes
 from pecfin.physics.joints import joint_torque
 from pecfin.physics.layout import DIAG, PART, ROBOT, R as R_AT, U as U_AT, V as V_AT
 
@@ -159,6 +160,7 @@ def chain_recursive(R, W, y, p, a, th0, thd0, u, v, r, rho, paper, diag, c0):
     cmu, smu, sigma = p[a + PART.mount_cos], p[a + PART.mount_sin], p[a + PART.sigma]
     l = p[a + PART.seg_len]
     m1, m2, kc, ki = p[a + PART.m1], p[a + PART.m2], p[a + PART.kc], p[a + PART.ki]
+    cu, cv = current_body_axes(y, p)                 # D14: the water moves, uniformly
     # outward: frames, pivots, twists, loads; the loads as wrenches about the pivot (W rows
     # G1, G2, GW hold them here: the recursion needs no Jacobian rows)
     ax, ay = p[a + PART.mount_x], p[a + PART.mount_y]
@@ -172,8 +174,8 @@ def chain_recursive(R, W, y, p, a, th0, thd0, u, v, r, rho, paper, diag, c0):
         omi = y[om_at + i]
         P1, P2 = e1x * qx + e1y * qy, e2x * qx + e2y * qy
         Sc, Ss = e1x * cx + e1y * cy, -sigma * (e2x * cx + e2y * cy)
-        f1, f2, mh, W1, W2, W3, _, _ = segment_loads(W, i, p, a, omi, u, v, r, rho, paper,
-                                                     diag, P1, P2, Sc, Ss)
+        f1, f2, mh, W1, W2, W3, _, _ = segment_loads(W, i, p, a, omi, u, v, r, cu, cv, rho,
+                                                     paper, diag, P1, P2, Sc, Ss)
         g1, g2 = f1 - W1, f2 - W2
         W[C.G1, i] = g1 * e1x + g2 * e2x
         W[C.G2, i] = g1 * e1y + g2 * e2y

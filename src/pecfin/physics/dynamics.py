@@ -48,6 +48,7 @@ from pecfin.physics.chain import segment_frame, segment_loads, twist_row
 from pecfin.physics.chain_recursive import parts_recursive
 from pecfin.physics.feathering import N_POST, plate_contribution, plate_servo_power
 from pecfin.physics.hydro.body_forces import body_forces
+from pecfin.physics.hydro.current import current_body_axes
 from pecfin.physics.joints import joint_torque
 from pecfin.physics.layout import DIAG, DIAGNOSTICS, N_DIAG, PART, PART_CHAIN, R, ROBOT, U, V  # noqa: F401
 from pecfin.physics.layout import PART_PLATE
@@ -103,6 +104,7 @@ def chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, rho, paper, diag):
     l = p[a + PART.seg_len]
     m1, m2, kc, ki = p[a + PART.m1], p[a + PART.m2], p[a + PART.kc], p[a + PART.ki]
     nb = 0 if paper else 3
+    cu, cv = current_body_axes(y, p)                 # D14: the water moves, uniformly
     # chain geometry: span e1, normal e2 = z x e1, pivots A_i = root + l sum_{j<i} e1_j
     ax, ay = p[a + PART.mount_x], p[a + PART.mount_y]
     for i in range(n):
@@ -121,8 +123,8 @@ def chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, rho, paper, diag):
         W[C.G1, :], W[C.G2, :], W[C.GW, :] = 0.0, 0.0, 0.0
         P1, P2, Sc, Ss = twist_row(W, i, y, om_at, l, sigma, nb)
         W[C.GW, nb + i] = sigma
-        f1, f2, mh, W1, W2, W3, j1r, j2r = segment_loads(W, i, p, a, omi, u, v, r, rho, paper,
-                                                         diag, P1, P2, Sc, Ss)
+        f1, f2, mh, W1, W2, W3, j1r, j2r = segment_loads(W, i, p, a, omi, u, v, r, cu, cv,
+                                                         rho, paper, diag, P1, P2, Sc, Ss)
         if not paper:
             W[C.G1, 0], W[C.G1, 1], W[C.G1, 2] = e1x, e1y, j1r
             W[C.G2, 0], W[C.G2, 1], W[C.G2, 2] = e2x, e2y, j2r
@@ -268,10 +270,11 @@ def _evaluate(t, y, p, servo):
     # (a non-finite state propagates NaN to dy: the integrator reports the divergence)
 
     # stage 1: the body, drag, lift, yaw moment (Eqs. 29-34) and its inertia
-    fx, fy, md = body_forces(u, v, r, rho, p[ROBOT.S_A], p[ROBOT.C_D], p[ROBOT.C_L],
+    cu, cv = current_body_axes(y, p)               # D14: relative to the water
+    fx, fy, md = body_forces(u - cu, v - cv, r, rho, p[ROBOT.S_A], p[ROBOT.C_D], p[ROBOT.C_L],
                              p[ROBOT.C_M], p[ROBOT.lift_bounded] == 1.0)
     diag[DIAG.body_fx], diag[DIAG.body_fy], diag[DIAG.body_mz] = fx, fy, md
-    diag[DIAG.p_water] = -(fx * u + fy * v + md * r)
+    diag[DIAG.p_water] = -(fx * (u - cu) + fy * (v - cv) + md * r)
     if p[ROBOT.recursive] == 1.0:
         # stages 2-3 in O(n): the articulated-body recursion (docs/model.md §5.6)
         Mb = np.zeros((3, 3))

@@ -67,7 +67,8 @@ def integrate_cycles(models: Sequence[Model], durations: Sequence[float],
     layout = models[0].layout
     atol = absolute_tolerances(sim, layout)
     run = BatchIntegrator(rhs, t0s, y0, times, [m.p for m in models], float(sim.rtol), atol,
-                          0.0, MAX_STEPS, stops, layout.newton_structure())
+                          0.0, MAX_STEPS, stops,
+                          layout.newton_structure(any(m.has_current for m in models)))
     # the problems share the threads: a first chunk of about a single run's
     threads = numba.get_num_threads()
     steps = max(1, first_chunk(y0.shape[1]) * threads // B)
