@@ -6,7 +6,7 @@
 
 The package is layered (docs/architecture.md): ``physics`` -> ``model`` -> ``solve`` ->
 ``analysis`` -> ``studies`` -> ``app``, each importing only from the layers before it. The
-names below are the public interface; the studies (``run_point``, ``run_batch``, the modules
+names below are the public interface; the studies (``steady``, ``run_point``, ``run_batch``, the modules
 ``pecfin.sweep`` and ``pecfin.fit``) load on first use, so ``import pecfin`` stays light.
 """
 __version__ = "0.1.0"
@@ -25,6 +25,7 @@ from pecfin.solve.simulate import simulate
 _LAZY = {
     "run_point": ("pecfin.analysis.points", "run_point"),
     "run_batch": ("pecfin.analysis.points", "run_batch"),
+    "steady": ("pecfin.analysis.points", "steady"),
     "sweep": ("pecfin.studies.sweep", None),
     "fit": ("pecfin.studies.fit", None),
     "reproduce": ("pecfin.app.reproduce", "reproduce"),
@@ -41,5 +42,5 @@ def __getattr__(name):
 
 __all__ = ["Config", "ConfigError", "Model", "PRESETS", "PecfinError", "SimulationError",
            "SimulationResult", "build_model", "field_info", "load_config", "loads_config",
-           "numeric_fields", "preset", "simulate", "run_point", "run_batch", "sweep", "fit",
+           "numeric_fields", "preset", "simulate", "run_point", "run_batch", "steady", "sweep", "fit",
            "reproduce", "__version__"]

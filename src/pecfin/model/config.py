@@ -163,6 +163,15 @@ class Simulation:
                                lo=0.0, hi=1.0e3)
     output_rate: float = _p(100.0, "Hz", "samples per second of the stored time series",
                             lo=0.0, lo_open=True, hi=1.0e5)
+    steady_method: str = _p("orbit", "-", "how steady swimming is found (run_point, run_batch "
+                            "and every study): 'orbit' solves the periodic orbit of the stroke-cycle "
+                            "map directly (docs/model.md §8), 'run' simulates from rest until the "
+                            "per-cycle values settle", choices=("orbit", "run"))
+    steady_rtol: float = _p(1e-5, "-", "orbit solver: the steady metrics' relative change still "
+                            "predicted by the last Newton step; its runs integrate at "
+                            "min(rtol, 10 steady_rtol). 1e-5: within 1e-4 of rtol = 1e-9 runs of "
+                            "300 cycles; 1e-6: within 1e-5 (docs/model.md §8, benchmarks/run.py)",
+                            lo=1e-10, hi=1e-2)
 
 
 @dataclass(frozen=True)

@@ -51,13 +51,19 @@ def integrate_cycles(models, durations, states0=None, t0s=None, rtol=None, atol=
     atol = absolute_tolerances(sim, layout)
     run = BatchIntegrator(rhs, t0s, y0, times, [m.p for m in models], float(sim.rtol), atol,
                           0.0, MAX_STEPS, stops, layout.newton_structure())
-    # the problems share the threads: a first chunk of about a single run's
-    steps = max(1, first_chunk(y0.shape[1]) * numba.get_num_threads() // B)
-    while True:     # chunks: Python runs (signal handlers) between them
-        c0 = time.perf_counter()
-        if run.advance(steps) == 0:
-            break
-        # a problem still running took all its steps: calibrate the per-problem budget
-        steps = next_chunk(steps, time.perf_counter() - c0)
+    threads = numba.get_num_threads()
+    if B == 1:      # one problem: no parallel region (waking idle threads costs ms on a busy machine)
+        numba.set_num_threads(1)
+    try:
+        # the problems share the threads: a first chunk of about a single run's
+        steps = max(1, first_chunk(y0.shape[1]) * numba.get_num_threads() // B)
+        while True:     # chunks: Python runs (signal handlers) between them
+            c0 = time.perf_counter()
+            if run.advance(steps) == 0:
+                break
+            # a problem still running took all its steps: calibrate the per-problem budget
+            steps = next_chunk(steps, time.perf_counter() - c0)
+    finally:
+        numba.set_num_threads(threads)
     status, y_out = run.status, run.y_out
     return [(t, y_out[i, :t.size], int(status[i])) for i, t in enumerate(times)]

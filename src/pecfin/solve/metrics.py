@@ -130,20 +130,34 @@ def cost_of_transport(power_w: float, speed_m_s: float, mass_kg: float) -> float
     return power_w / (mass_kg * G * speed_m_s)
 
 
-def summary(result) -> dict:
+def summary(result, window: int = 3, power_cycles: int = 3, from_rest: bool = True) -> dict:
     """The metrics that apply to the run's mode, as plain numbers (None when not steady),
-    and a list of notes."""
+    and a list of notes.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run whose cycle starts are among its times.
+    window : int
+        Successive cycles over which the per-cycle values must agree (0: the last cycle's
+        values as they are, for a run that starts on the periodic orbit).
+    power_cycles : int
+        Whole cycles the mean powers are taken over.
+    from_rest : bool
+        The run starts from rest, so forward runs also get ``time_to_0_5m_s``.
+    """
     out, notes = {}, []
     if result.mode == "forward":
-        s = steady_speed(result)
+        s = steady_speed(result, window=window)
         out["speed_m_s"] = s.value
         notes += [s.note] if s.note else []
-        out["time_to_0_5m_s"] = time_to_distance(result, 0.5)
+        if from_rest:
+            out["time_to_0_5m_s"] = time_to_distance(result, 0.5)
     else:
-        period, radius = steady_turn(result)
+        period, radius = steady_turn(result, window=window)
         out["turn_period_s"], out["turn_radius_m"] = period.value, radius.value
         notes += [x.note for x in (period, radius) if x.note]
-    powers = mean_powers(result)
+    powers = mean_powers(result, power_cycles)
     if powers is not None:
         out.update(powers)
         mass = result.model.dry_mass

@@ -1,0 +1,425 @@
+"""Steady swimming as the periodic orbit of the stroke-cycle map, solved directly.
+
+The dynamics do not depend on the position X, Y or the heading psi (translation and rotation
+invariance), so one stroke cycle maps the reduced state z = (u, v, r, fin angles, fin rates)
+at a cycle start to the reduced state one cycle later: z -> F(z). Steady forward swimming is
+a fixed point of F; steady turning is one too (a relative equilibrium: X, Y and psi advance
+by the same rigid motion every cycle, whose rotation and displacement give the turning period
+and radius). docs/model.md §8 ("The steady orbit") gives the method and the measurements
+behind it: a Newton-Picard iteration - Newton on the three body velocities, whose Floquet
+multipliers are 0.1-0.8 per cycle, and plain iteration (Picard) on the fin states, whose
+multipliers are below 0.05 - with a chord Jacobian of three finite-difference columns
+re-used while the iteration contracts. Many configurations are solved at once, every
+one-cycle integration of an iteration in one call of the batch kernel
+(:func:`pecfin.solve.batch.integrate_cycles`).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pecfin.physics import layout as L
+from pecfin.solve.batch import integrate_cycles
+from pecfin.solve.metrics import summary
+from pecfin.solve.result import SimulationResult
+
+#: the slow directions solved by Newton: the body velocities (u, v, r)
+BODY = np.array([L.U, L.V, L.R])
+#: cycles simulated from rest before the first Newton step (measured: 2 minimises the total
+#: one-cycle integrations over 0.5-2 Hz, both modes and formulations; docs/model.md §8)
+WARM_CYCLES = 2
+#: Newton-Picard iterations before the solver gives up (the caller then runs until steady)
+MAX_ITERATIONS = 12
+#: finite-difference increment of the Jacobian columns, relative to the speed (u, v) and to
+#: speed / body length (r): large against the integration's noise (~rtol), small against
+#: the map's curvature (docs/model.md §8)
+FD_STEP = 1e-2
+#: a Newton step that shrank by less than this factor from the last one asks for a new Jacobian
+RECOMPUTE_BELOW = 1.0
+#: the fin states' residual may be this many times steady_rtol (relative to their scales:
+#: 1 rad, fin_rate_scale): they enter the metrics only through the body
+FIN_SLACK = 10.0
+#: the orbit's integrations run at rtol = min(simulation.rtol, INTEGRATION_FACTOR steady_rtol)
+INTEGRATION_FACTOR = 1.0
+#: update the Jacobian between evaluations by Broyden's formula
+BROYDEN = True
+
+
+class CycleRun(SimulationResult):
+    """A run known by its states at the cycle starts (or on a grid) and the solver's status."""
+    status: int = 0
+
+
+def cycle_run(model, t, state, status=0) -> CycleRun:
+    """A :class:`CycleRun` of ``model`` with times ``t`` [s] and states ``state``."""
+    r = CycleRun(t=np.asarray(t, float), state=np.asarray(state, float), model=model,
+                 wall_s=0.0, solver="radau5")
+    r.status = int(status)
+    return r
+
+
+def orbit_tolerances(sim) -> tuple[float, float]:
+    """(rtol, atol) of the orbit solver's integrations: rtol = min(simulation.rtol,
+    steady_rtol), atol scaled with it (docs/model.md §8)."""
+    rtol = min(float(sim.rtol), INTEGRATION_FACTOR * float(sim.steady_rtol))
+    return rtol, float(sim.atol) * rtol / float(sim.rtol)
+
+
+@dataclass
+class OrbitReport:
+    """How the orbit solver went.
+
+    ``converged``: the predicted change of the metrics fell below ``tol``; ``iterations``:
+    Newton-Picard iterations; ``jacobians``: Jacobians evaluated; ``cycles``: one-cycle
+    integrations in all (warm-up and Jacobian columns included); ``changes``: the predicted
+    relative change of the metrics at each iteration; ``message``: why it stopped.
+    """
+    converged: bool = False
+    iterations: int = 0
+    jacobians: int = 0
+    cycles: int = 0
+    changes: list = field(default_factory=list)
+    tol: float = 0.0
+    message: str = ""
+
+
+@dataclass
+class Orbit:
+    """The periodic orbit of one configuration.
+
+    ``state``: the full state at a cycle start (t = 0; X = Y = psi = 0 and energies 0),
+    ``end``: one cycle later; ``jacobian``: the map's Jacobian on the body velocities (3 x 3,
+    at the last Jacobian's point); ``multipliers``: its eigenvalues, the Floquet multipliers
+    of the slow modes (sorted by decreasing modulus; :func:`monodromy` gives all of them).
+    """
+    model: object
+    state: np.ndarray
+    end: np.ndarray
+    jacobian: np.ndarray
+    multipliers: np.ndarray
+    report: OrbitReport
+
+    @property
+    def stable(self) -> bool:
+        """No multiplier of modulus 1 or more."""
+        return bool(np.max(np.abs(self.multipliers)) < 1.0)
+
+    def run(self) -> CycleRun:
+        """The orbit's one cycle as a run (its two cycle starts)."""
+        return cycle_run(self.model, [0.0, self.model.cycle], [self.state, self.end])
+
+    def metrics(self) -> dict:
+        """The metrics of ``summary`` (:mod:`pecfin.solve.metrics`) over the orbit's cycle,
+        with notes on instability or non-convergence."""
+        met = summary(self.run(), window=0, power_cycles=1, from_rest=False)
+        met["notes"] = list(met["notes"]) + self.notes()
+        return met
+
+    def notes(self) -> list[str]:
+        """What the metrics' reader must know: the solver did not converge, or the orbit is
+        unstable."""
+        out = []
+        if not self.report.converged:
+            out.append(f"orbit solver: {self.report.message}")
+        mu = float(np.max(np.abs(self.multipliers))) if self.multipliers.size else 0.0
+        if mu >= 1.0:
+            out.append(f"unstable orbit: Floquet multiplier |mu| = {mu:.4g} >= 1 (grows by "
+                       f"{math.log(mu) / self.model.cycle:.3g} /s); the robot would leave it")
+        return out
+
+
+def _reset(y, layout):
+    """The state with position, heading and energy integrals zeroed (the map is blind to them)."""
+    y = np.array(y, float)
+    y[:L.U] = 0.0
+    e = layout.energy_slice
+    if e is not None:
+        y[e] = 0.0
+    return y
+
+
+def _outputs(model, y0, y1):
+    """Per-cycle values the metrics are made of, with the scales of their relative change:
+    chord |dP|, heading change dpsi (turns only) and positive servo work."""
+    chord = math.hypot(y1[L.X] - y0[L.X], y1[L.Y] - y0[L.Y])
+    vals = [chord]
+    if model.config.actuation.mode != "forward":
+        vals.append(y1[L.PSI] - y0[L.PSI])
+    e = model.layout.energy_slice
+    if e is not None:
+        vals.append(y1[e][3] - y0[e][3])
+    return np.array(vals)
+
+
+def _steps(model, z):
+    """Finite-difference increments of u, v, r at z."""
+    speed = max(math.hypot(z[L.U], z[L.V]), 1e-4)
+    # signed as v and r: the mirror image of a run then takes the mirrored steps
+    return FD_STEP * speed * np.array([1.0, math.copysign(1.0, z[L.V]),
+                                       math.copysign(1.0, z[L.R]) / model.config.body.length])
+
+
+def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
+                 max_iterations: int = MAX_ITERATIONS) -> list[Orbit]:
+    """The periodic orbits of many models (one state layout and tolerance set).
+
+    Parameters
+    ----------
+    models : sequence of Model
+        Built with strokes (periodic actuation), all with the same state layout and
+        simulation tolerances.
+    tol : float
+        Converged when the last Newton step changes every metric (chord, heading change,
+        positive servo work per cycle) by less than ``tol`` relative, and the fin states'
+        residual is below FIN_SLACK tol of their scales.
+    starts : sequence of arrays (or None), optional
+        A state at a cycle start of each model (t = k T_c); where None (default): ``warm``
+        cycles from rest.
+    warm : int
+        Cycles from rest before the first step (without ``starts``).
+    max_iterations : int
+        Newton-Picard iterations before giving up.
+
+    Returns
+    -------
+    list of Orbit
+        One per model, in order; ``report.converged`` False where the solver gave up
+        (``report.message`` says why).
+    """
+    models = list(models)
+    B = len(models)
+    if B == 0:
+        return []
+    lay = models[0].layout
+    rtol, atol = orbit_tolerances(models[0].config.simulation)
+    red = np.arange(L.U, lay.mechanical.stop)           # the reduced state z
+    fins = np.arange(L.R + 1, lay.mechanical.stop)
+    fin_scale = np.ones(fins.size)
+    fin_scale[lay.rates().start - fins[0]:] = max(models[0].config.simulation.fin_rate_scale, 1.0)
+    reports = [OrbitReport(tol=tol) for _ in models]
+    starts = [None] * B if starts is None else list(starts)
+    cold = [i for i in range(B) if starts[i] is None]
+    if cold:
+        res = integrate_cycles([models[i] for i in cold], [warm * models[i].cycle for i in cold],
+                               rtol=rtol, atol=atol)
+        for i, (_, s, _) in zip(cold, res):
+            starts[i] = s[-1]
+            reports[i].cycles = warm
+    z = [_reset(y, lay) for y in starts]
+    jac = [None] * B                    # (A, C, G) per model
+    need = [True] * B
+    last = [math.inf] * B
+    done: list[Orbit | None] = [None] * B
+    best: list = [None] * B             # the last base run, for an unconverged report
+    prev: list = [None] * B             # the base run before it (start, end, outputs)
+    active = [i for i in range(B) if np.all(np.isfinite(z[i]))]
+    for i in set(range(B)) - set(active):
+        reports[i].message = "the run from rest failed"
+    for _ in range(max_iterations):
+        if not active:
+            break
+        runs = []                       # (model index, column or -1, start state)
+        for i in active:
+            runs.append((i, -1, z[i]))
+            if need[i]:
+                for c, h in zip(BODY, _steps(models[i], z[i])):
+                    y = z[i].copy()
+                    y[c] += h
+                    runs.append((i, c, y))
+        out = integrate_cycles([models[i] for i, _, _ in runs],
+                               [models[i].cycle for i, _, _ in runs],
+                               states0=[y for _, _, y in runs], t0s=np.zeros(len(runs)),
+                               rtol=rtol, atol=atol)
+        ends: dict[int, dict] = {}
+        for (i, c, y), (_, s, status) in zip(runs, out):
+            ends.setdefault(i, {})[c] = (y, s[-1], status)
+        still = []
+        for i in active:
+            m, rep = models[i], reports[i]
+            rep.iterations += 1
+            rep.cycles += len(ends[i])
+            if any(st != 0 or not np.all(np.isfinite(e)) for _, e, st in ends[i].values()):
+                rep.message = "a one-cycle integration failed"
+                continue
+            y0, F, _ = ends[i][-1]
+            best[i] = (y0, F)
+            o0 = _outputs(m, y0, F)
+            if need[i]:
+                A = np.empty((3, 3))
+                C = np.empty((fins.size, 3))
+                G = np.empty((o0.size, 3))
+                for k, c in enumerate(BODY):
+                    yc, Fc, _ = ends[i][c]
+                    h = yc[c] - y0[c]
+                    A[:, k] = (Fc[BODY] - F[BODY]) / h
+                    C[:, k] = (Fc[fins] - F[fins]) / h
+                    G[:, k] = (_outputs(m, yc, Fc) - o0) / h
+                jac[i] = (A, C, G)
+                rep.jacobians += 1
+                need[i] = False
+            elif BROYDEN and best[i] is not None and prev[i] is not None:
+                # Broyden's update from the last two base runs: their starts differ along the
+                # slaved direction (dp, C dp), so the secant captures the fins' feedback on
+                # the body (A + B C) that the body-only columns miss (docs/model.md §8)
+                (ya, Fa, oa), (A, C, G) = prev[i], jac[i]
+                s_ = y0[BODY] - ya[BODY]
+                ss = float(s_ @ s_)
+                if ss > 0.0:
+                    A = A + np.outer(F[BODY] - Fa[BODY] - A @ s_, s_) / ss
+                    C = C + np.outer(F[fins] - Fa[fins] - C @ s_, s_) / ss
+                    G = G + np.outer(o0 - oa - G @ s_, s_) / ss
+                    jac[i] = (A, C, G)
+            prev[i] = (y0, F, o0)
+            A, C, G = jac[i]
+            try:
+                dp = np.linalg.solve(np.eye(3) - A, F[BODY] - y0[BODY])
+            except np.linalg.LinAlgError:
+                rep.message = "the Jacobian I - A is singular (a multiplier 1)"
+                continue
+            change = float(np.max(np.abs(G @ dp) / np.maximum(np.abs(o0), 1e-300)))
+            fin_res = float(np.max(np.abs(F[fins] - y0[fins]) / fin_scale)) if fins.size else 0.0
+            rep.changes.append(change)
+            if change < tol and fin_res < FIN_SLACK * tol:
+                rep.converged = True
+                rep.message = f"converged: predicted change {change:.2g} < {tol:g}"
+                done[i] = Orbit(m, y0, F, A, _sorted_eigs(A), rep)
+                continue
+            if not (np.isfinite(change) and change < 1.0):
+                # far from the orbit (or diverging): a plain cycle is the safer step
+                zn = F.copy()
+                need[i] = True
+            else:
+                zn = F.copy()
+                zn[BODY] = y0[BODY] + dp
+                zn[fins] = F[fins] + C @ dp
+                if change > RECOMPUTE_BELOW * last[i]:
+                    need[i] = True
+            last[i] = change
+            z[i] = _reset(zn, lay)
+            still.append(i)
+        active = still
+    for i in range(B):
+        if done[i] is None:
+            rep = reports[i]
+            if not rep.message or rep.message.startswith("converged"):
+                rep.message = (f"not converged in {max_iterations} iterations (last predicted "
+                               f"change {rep.changes[-1] if rep.changes else math.nan:.2g}, "
+                               f"tolerance {tol:g})")
+            y0, F = best[i] if best[i] is not None else (z[i], np.full_like(z[i], np.nan))
+            A = jac[i][0] if jac[i] is not None else np.full((3, 3), np.nan)
+            done[i] = Orbit(models[i], y0, F, A, _sorted_eigs(A), rep)
+    return done
+
+
+def _sorted_eigs(A):
+    if not np.all(np.isfinite(A)):
+        return np.full(A.shape[0], np.nan)
+    mu = np.linalg.eigvals(A)
+    return mu[np.argsort(-np.abs(mu))]
+
+
+def monodromy(model, state, rtol: float = 1e-10, eps: float = 1e-6) -> np.ndarray:
+    """The whole Jacobian of the stroke-cycle map at the orbit's state (the monodromy matrix
+    on z = (u, v, r, fin angles, fin rates)), by central differences in one batch.
+
+    Parameters
+    ----------
+    model : Model
+        The model.
+    state : array
+        A state on the orbit at a cycle start (t = 0 mod T_c).
+    rtol : float
+        Relative tolerance of the integrations (absolute: rtol 1e-3).
+    eps : float
+        Increment relative to each component (at least 1e-3 m/s, rad/s for the body, 0.1
+        rad, rad/s for the fins).
+    """
+    m, y = model, _reset(state, model.layout)
+    idx = np.arange(L.U, m.layout.mechanical.stop)
+    starts, steps = [], []
+    for j in idx:
+        h = eps * max(abs(y[j]), 1e-3 if j < L.N_BODY else 1e-1)
+        for s in (h, -h):
+            yp = y.copy()
+            yp[j] += s
+            starts.append(yp)
+        steps.append(h)
+    out = integrate_cycles([m] * len(starts), [m.cycle] * len(starts), states0=starts,
+                           t0s=np.zeros(len(starts)), rtol=rtol, atol=rtol * 1e-3)
+    ends = [s[-1] for _, s, _ in out]
+    Phi = np.empty((idx.size, idx.size))
+    for c, h in enumerate(steps):
+        Phi[:, c] = (ends[2 * c][idx] - ends[2 * c + 1][idx]) / (2 * h)
+    return Phi
+
+
+def from_rest_until(models, distance: float, output_rate: float, max_cycles: int = 120,
+                    rtol=None, atol=None):
+    """Each model from rest until its centre C is ``distance`` from its start.
+
+    Parameters
+    ----------
+    models : sequence of Model
+        One state layout and tolerance set.
+    distance : float
+        Distance [m] (the paper's 0.5 m).
+    output_rate : float
+        Samples per second [Hz] of the cycle in which the distance is passed, re-run densely
+        to time the crossing (:func:`pecfin.solve.metrics.time_to_distance`).
+    max_cycles : int
+        Cycles after which a model that has not got there gets None.
+    rtol, atol : float, optional
+        Tolerances of the integrations (default: the config's).
+
+    Returns
+    -------
+    (times, states)
+        The time [s] (or None) per model, and its state at the first cycle start past the
+        crossing (a good start for :func:`solve_orbits`).
+    """
+    from pecfin.solve.metrics import time_to_distance
+    models = list(models)
+    B = len(models)
+    times: list = [None] * B
+    ends: list = [None] * B
+    y = [m.initial_state() for m in models]
+    t0 = np.zeros(B)
+    done_cycles = np.zeros(B, int)
+    todo = list(range(B))
+    chunk = 8
+    while todo:
+        n = [min(chunk, max_cycles - done_cycles[i]) for i in todo]
+        out = integrate_cycles([models[i] for i in todo], [k * models[i].cycle
+                                                           for k, i in zip(n, todo)],
+                               states0=[y[i] for i in todo], t0s=t0[todo], rtol=rtol, atol=atol)
+        again, cross = [], []
+        for i, k, (t, s, st) in zip(todo, n, out):
+            if st != 0 or not np.all(np.isfinite(s)):
+                ends[i] = None
+                continue
+            d = np.hypot(s[:, L.X], s[:, L.Y])
+            j = np.flatnonzero(d >= distance)
+            ends[i] = s[-1]
+            if j.size:
+                cross.append((i, t[j[0] - 1], s[j[0] - 1]))
+            elif done_cycles[i] + k < max_cycles:
+                done_cycles[i] += k
+                y[i], t0[i] = s[-1], t[-1]
+                again.append(i)
+        if cross:
+            dense = integrate_cycles([models[i] for i, _, _ in cross],
+                                     [models[i].cycle for i, _, _ in cross],
+                                     states0=[s for _, _, s in cross],
+                                     t0s=[t for _, t, _ in cross], rtol=rtol, atol=atol,
+                                     output_rate=output_rate)
+            for (i, _, _), (t, s, st) in zip(cross, dense):
+                if st == 0:
+                    m = models[i]
+                    rest = m.initial_state()
+                    run = cycle_run(m, np.concatenate([[0.0], t]), np.vstack([rest, s]))
+                    times[i] = time_to_distance(run, distance)
+        todo = again
+        chunk = 4
+    return times, ends
