@@ -162,7 +162,7 @@ def _steps(model, z):
 
 
 def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
-                 max_iterations: int = MAX_ITERATIONS) -> list[Orbit]:
+                 max_iterations: int | None = None) -> list[Orbit]:
     """The periodic orbits of many models (one state layout and tolerance set).
 
     Parameters
@@ -179,8 +179,8 @@ def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
         cycles from rest.
     warm : int
         Cycles from rest before the first step (without ``starts``).
-    max_iterations : int
-        Newton-Picard iterations before giving up.
+    max_iterations : int, optional
+        Newton-Picard iterations before giving up (default MAX_ITERATIONS).
 
     Returns
     -------
@@ -192,6 +192,7 @@ def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
     B = len(models)
     if B == 0:
         return []
+    max_iterations = MAX_ITERATIONS if max_iterations is None else int(max_iterations)
     lay = models[0].layout
     rtol, atol = orbit_tolerances(models[0].config.simulation)
     red = np.arange(L.U, lay.mechanical.stop)           # the reduced state z

@@ -2,7 +2,8 @@
 
 Straight swimming is a periodic orbit of the body velocities and fin states. Perturbing its
 state at a cycle start and integrating one cycle gives the monodromy matrix; its eigenvalues
-are the Floquet multipliers. X, Y and psi are left out: the dynamics do not depend on them
+are the Floquet multipliers. The orbit comes from :func:`pecfin.analysis.points.steady`,
+which already gives the slow (body) multipliers; this module differentiates every state. X, Y and psi are left out: the dynamics do not depend on them
 (translation and rotation invariance), so each would only add a multiplier 1. A multiplier
 of modulus above 1 is an instability growing at ln|mu| / T_c per second. docs/model.md §3 asks
 that such an instability be measured and reported, never hidden by an artificial yaw spring.
@@ -15,8 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from pecfin.physics import layout as L
-from pecfin.analysis.points import run_point
-from pecfin.solve.simulate import simulate
+from pecfin.analysis.orbit import monodromy
+from pecfin.analysis.points import steady
 
 
 @dataclass(frozen=True)
@@ -42,30 +43,39 @@ class Floquet:
 
 def floquet(config, frequency: float = 1.5, formulation: str | None = None,
             eps: float = 1e-6, rtol: float = 1e-10) -> Floquet:
-    """Floquet multipliers of steady forward swimming (both fins beating)."""
-    _, res = run_point(config, "forward", frequency, formulation)
-    cfg = res.config
-    tc = res.cycle
-    k = math.floor(res.t[-1] / tc + 1e-9)
-    i = int(np.argmin(np.abs(res.t - k * tc)))
-    y_star, t_star = res.state[i], res.t[i]
-    lay = res.model.layout
+    """Floquet multipliers of steady forward swimming (both fins beating).
+
+    Parameters
+    ----------
+    config : Config
+        The robot.
+    frequency : float
+        Power-stroke frequency [Hz].
+    formulation : str, optional
+        'coupled' or 'paper' (default: the config's).
+    eps : float
+        Central-difference increment, relative (:func:`pecfin.analysis.orbit.monodromy`).
+    rtol : float
+        Relative tolerance of the differenced one-cycle integrations.
+
+    Returns
+    -------
+    Floquet
+        The eigenvalues of the monodromy matrix at the orbit found by
+        :func:`pecfin.analysis.points.steady` (all its columns in one batch).
+    """
+    st = steady(config, "forward", frequency, formulation, timed=False)
+    if st.orbit is not None and st.orbit.report.converged:
+        model, y_star = st.orbit.model, st.orbit.state
+    else:                                   # the run until steady: its last cycle start
+        res = st.result
+        tc = res.cycle
+        k = math.floor(res.t[-1] / tc + 1e-9)
+        model, y_star = res.model, res.state[int(np.argmin(np.abs(res.t - k * tc)))]
+    lay = model.layout
     n_base = lay.mechanical.stop
-    # reduced state: u, v, r and the fins (everything but X, Y, psi and the energy integrals)
     idx = np.arange(L.U, n_base)
-
-    def one_cycle(y0):
-        out = simulate(cfg, duration=tc, state0=y0, t0=t_star, rtol=rtol, atol=rtol * 1e-3,
-                       t_eval=[t_star, t_star + tc])
-        return out.state[-1]
-
-    Phi = np.zeros((idx.size, idx.size))
-    for c, j in enumerate(idx):
-        scale = eps * max(abs(y_star[j]), 1e-3 if j < L.N_BODY else 1e-1)
-        yp, ym = y_star.copy(), y_star.copy()
-        yp[j] += scale
-        ym[j] -= scale
-        Phi[:, c] = (one_cycle(yp)[idx] - one_cycle(ym)[idx]) / (2 * scale)
+    Phi = monodromy(model, y_star, rtol=rtol, eps=eps)
     mu, vec = np.linalg.eig(Phi)
     order = np.argsort(-np.abs(mu))
     mu, vec = mu[order], vec[:, order]
@@ -80,4 +90,4 @@ def floquet(config, frequency: float = 1.5, formulation: str | None = None,
         sym = np.abs(full[L.U]) ** 2 + np.sum(np.abs(fins_l + fins_r) ** 2) / 2
         asym = np.abs(full[L.V]) ** 2 + np.abs(full[L.R]) ** 2 + np.sum(np.abs(fins_l - fins_r) ** 2) / 2
         anti[m] = asym > sym
-    return Floquet(multipliers=mu, antisymmetric=anti, cycle=tc)
+    return Floquet(multipliers=mu, antisymmetric=anti, cycle=model.cycle)
