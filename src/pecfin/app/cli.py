@@ -1,4 +1,4 @@
-"""Command line: ``pecfin simulate | presets | config show | reproduce | fit | sweep``.
+"""Command line: ``pecfin simulate | presets | config show | reproduce | fit | sweep | optimize``.
 
 Errors a user can cause print as one line on stderr with a non-zero exit, never a traceback.
 """
@@ -18,6 +18,7 @@ EXTERNAL = {
     "reproduce": ("pecfin.app.reproduce", "run the paper's experiments (Figs. 6-8) and write a report"),
     "fit": ("pecfin.app.fit", "identify parameters (C_D, C_L, C_M, ...) from measured data"),
     "sweep": ("pecfin.app.sweep", "design sweeps over config fields, saved as NetCDF"),
+    "optimize": ("pecfin.app.optimize", "the fastest, cheapest or given-radius design"),
 }
 
 

@@ -127,3 +127,28 @@ def plot_figures(res, out_dir) -> dict:
         plt.close(fig)
         paths[q] = path
     return paths
+
+
+def plot_optimum(result, path) -> None:
+    """PNG of an :class:`~pecfin.studies.optimize.Optimum`: the objective along each variable
+    through the optimum (the others held there), the optimum marked, one panel per variable."""
+    from pecfin.studies.optimize import OBJECTIVES
+    plt = _pyplot(keep_backend=True)
+    names = list(result.scans)
+    fig, axes = plt.subplots(1, max(len(names), 1), figsize=(4.0 * max(len(names), 1), 3.4),
+                             squeeze=False)
+    for ax, name in zip(axes[0], names):
+        v, f = result.scans[name]
+        ax.plot(v, f, ".-", color="C0")
+        ax.axvline(result.values[name], color="C3", ls="--", lw=1)
+        ax.plot([result.values[name]], [result.objective], "o", color="C3", label="optimum")
+        if next(var for var in result.variables if var.name == name).log:
+            ax.set_xscale("log")
+        ax.set_xlabel(name)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel(OBJECTIVES[result.objective_name][1])
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle(f"pecfin optimize: {result.objective_name}", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)

@@ -297,6 +297,19 @@ def _commented(header: str, section) -> list[str]:
     return lines
 
 
+def stroke_peak_rate(act) -> float:
+    """The strokes' peak servo rate [rad/s]: pi f (power_end - power_start) / min(1, ratio)
+    (docs/model.md D11).
+
+    Parameters
+    ----------
+    act : Actuation
+        The actuation section (angles in degrees, frequency in Hz).
+    """
+    stroke = math.radians(act.power_end - act.power_start)
+    return math.pi * act.frequency * stroke / min(1.0, act.recovery_ratio)
+
+
 def field_info(dotted: str) -> dict:
     """Unit, source and allowed range of a dotted field."""
     section, key = _split(dotted)
@@ -473,7 +486,7 @@ def validate(cfg: Config) -> None:
                           f"must exceed actuation.power_start = {act.power_start:g} deg "
                           "(the power stroke moves the tip aft)")
     stroke = math.radians(act.power_end - act.power_start)
-    peak = math.pi * act.frequency * stroke / min(1.0, act.recovery_ratio)   # D11
+    peak = stroke_peak_rate(act)
     if peak > act.servo_max_rate:
         f_max = act.servo_max_rate * min(1.0, act.recovery_ratio) / (math.pi * stroke)
         raise ConfigError("actuation.frequency", act.frequency,
