@@ -91,6 +91,62 @@ def best(f, repeat=5):
     return min(times)
 
 
+def steady_bench(cfg, quick):
+    """The orbit solver against the run until steady, side by side: one point at 1.5 Hz
+    (forward: pecfin.run_point with its time to 0.5 m, and the orbit alone; turn), the grid of
+    pecfin reproduce, and a batch of designs to steady."""
+    import numpy as np
+
+    from pecfin.analysis import orbit as O
+    from pecfin.analysis.points import run_batch, run_point, steady
+    from pecfin.model.build import build_model
+    from pecfin.solve.batch import integrate_cycles
+    from pecfin.solve.metrics import summary
+    from pecfin.studies.experiments import run_grid
+
+    run_cfg = cfg.replace({"simulation.steady_method": "run"})
+    cycles, rtol = (100, 1e-8) if quick else (300, 1e-9)
+    keys = {"forward": "speed_m_s", "turn-left": "turn_radius_m"}
+    points = {}
+    for mode, key in keys.items():
+        c = cfg.replace({"actuation.mode": mode, "actuation.frequency": 1.5})
+        m = build_model(c)
+        (t, s, _), = integrate_cycles([m], [cycles * m.cycle], rtol=rtol, atol=rtol * 1e-3)
+        ref = summary(O.cycle_run(m, t, s), from_rest=False)[key]
+        cases = {f"{mode} (run_point)": (lambda: run_point(run_cfg, mode, 1.5)[0],
+                                         lambda: run_point(cfg, mode, 1.5)[0])}
+        if mode == "forward":
+            cases["forward (steady, no t(0.5 m))"] = (
+                lambda: run_point(run_cfg, mode, 1.5)[0],
+                lambda: steady(cfg, mode, 1.5, timed=False).metrics)
+        for label, (old, new) in cases.items():
+            a, b = old(), new()
+            points[label] = {"run_s": best(old, 9), "orbit_s": best(new, 9),
+                             "err_run": abs(a[key] / ref - 1), "err_orbit": abs(b[key] / ref - 1)}
+    run_grid(cfg)                                           # warm-up
+    grid = {"points": 28, "orbit_s": best(lambda: run_grid(cfg), 3),
+            "run_s": best(lambda: run_grid(run_cfg), 3)}
+    N = 1000 if quick else 10000
+    N_run = N // 10
+    rng = np.random.default_rng(1)
+    f = rng.uniform(0.75, 2.0, N)
+    ei = 7.8e-5 * 10 ** rng.uniform(-0.5, 0.5, N)
+    ang = rng.uniform(30.0, 60.0, N)
+    configs = [cfg.replace({"actuation.frequency": float(f[i]), "fins.bending_stiffness": float(ei[i]),
+                            "actuation.power_end": float(ang[i])}) for i in range(N)]
+    t0 = time.perf_counter()
+    out = run_batch(configs)
+    t_orbit = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    run_batch([c.replace({"simulation.steady_method": "run"}) for c in configs[:N_run]])
+    t_run = time.perf_counter() - t0
+    fallback = sum(1 for o in out if any("did not converge" in n for n in o.get("notes", [])))
+    return {"load": os.getloadavg()[0], "ref": f"{cycles} cycles at rtol {rtol:g}",
+            "points": points, "grid": grid,
+            "batch": {"N": N, "orbit_s": t_orbit, "N_run": N_run, "run_s": t_run,
+                      "fallback": fallback}}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true")
@@ -163,7 +219,10 @@ def main(argv=None):
         reproduce(cfg, out_dir=d, sensitivity=False, printed=False, progress=False)
         rep = time.perf_counter() - t
 
+    steady = steady_bench(cfg, args.quick)
+
     out = {
+        "steady": steady,
         "baseline_wall_s_60s": base_60, "fast_wall_s_60s": fast,
         "realtime_factor": T / fast, "speedup_vs_baseline": base_60 / fast,
         "steps": res.n_steps, "rhs_calls": res.n_rhs,
@@ -201,6 +260,22 @@ def main(argv=None):
     print(f"  batch per core / single run: {out['batch_vs_single_per_core']:.2f} (the batch runs "
           f"0.75-2 Hz, the single run 1.5 Hz)")
     print(f"pecfin reproduce, full default grid, both formulations, after warm-up: {rep:.2f} s")
+    st = steady
+    print(f"steady swimming: orbit solver (default) vs run until steady, same process, load "
+          f"{st['load']:.1f} on {os.cpu_count()} cores")
+    print(f"  {'steady point, 1.5 Hz':34s} {'run [s]':>9s} {'orbit [s]':>9s} {'ratio':>6s} "
+          f"{'err run':>8s} {'err orbit':>9s}   (err: vs {st['ref']})")
+    for k, v in st["points"].items():
+        print(f"  {k:34s} {v['run_s']:9.4f} {v['orbit_s']:9.4f} {v['run_s'] / v['orbit_s']:6.1f} "
+              f"{v['err_run']:8.1e} {v['err_orbit']:9.1e}")
+    g = st["grid"]
+    print(f"  reproduce's grid ({g['points']} points, after warm-up): run {g['run_s']:.2f} s, "
+          f"orbit {g['orbit_s']:.2f} s ({g['run_s'] / g['orbit_s']:.1f}x)")
+    b = st["batch"]
+    print(f"  {b['N']} designs to steady: orbit {b['orbit_s']:.2f} s; run until steady "
+          f"{b['run_s']:.2f} s for {b['N_run']} ({b['run_s'] * b['N'] / b['N_run']:.1f} s for "
+          f"{b['N']}, {b['run_s'] * b['N'] / b['N_run'] / b['orbit_s']:.1f}x); "
+          f"{b['fallback']} fell back")
 
 
 if __name__ == "__main__":

@@ -67,6 +67,11 @@ SUBSTITUTIONS = [
     ("python examples/stiffness_map.py          #",
      "python examples/stiffness_map.py --quick  #",
      "the example's own 3 x 3 grid"),
+    # examples/design_study.py: 14 optimisations of 4 variables (~10 min); --quick is its
+    # documented short run (one frequency, one short local run each)
+    ("python examples/design_study.py            #",
+     "python examples/design_study.py --quick    #",
+     "the example's own short run"),
     # the 9 x 7 design sweep: 3 x 2 points, same ranges and spacing
     ("--set fins.bending_stiffness=7.8e-6:7.8e-4:9:log --set actuation.frequency=0.5:2:7",
      "--set fins.bending_stiffness=7.8e-6:7.8e-4:3:log --set actuation.frequency=0.5:2:2",
@@ -122,6 +127,7 @@ INLINE = {
 
 #: Inline spans that look runnable but are not commands to run: span -> why
 INLINE_NOT_RUN = {
+    "pecfin optimize": "the command's name in prose (its block runs)",
     'python -m pip install -e ".[dask]"': "installing is CI's job (the test extras include dask)",
     "pecfin reproduce": "the command's name in prose (its blocks run)",
     "pecfin sweep": "the command's name in prose (its blocks run)",

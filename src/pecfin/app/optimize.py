@@ -35,6 +35,9 @@ def add_cli_arguments(parser) -> None:
                         help="limit on the mean positive servo power")
     parser.add_argument("--max-stroke-rate", type=float, default=None, metavar="RAD_S",
                         help="limit on the strokes' peak servo rate")
+    parser.add_argument("--min-speed", type=float, default=None, metavar="M_S",
+                        help="limit from below on the steady forward speed (with --objective "
+                             "cost: the cheapest design at least this fast)")
     parser.add_argument("--method", choices=("local", "global"), default="local",
                         help="local: SLSQP from --starts starts; global: differential "
                              "evolution, then SLSQP (default: %(default)s)")
@@ -61,7 +64,8 @@ def cli_main(args, config: Config) -> int:
         base = config.replace(over) if over else config
         res = optimize(base, args.objective, args.vary, target_radius=args.target_radius,
                        max_servo_power=args.max_servo_power,
-                       max_stroke_rate=args.max_stroke_rate, method=args.method,
+                       max_stroke_rate=args.max_stroke_rate, min_speed=args.min_speed,
+                       method=args.method,
                        starts=args.starts, seed=args.seed)
     except ConfigError as exc:
         print(f"pecfin optimize: error: {exc}", file=sys.stderr)

@@ -29,7 +29,8 @@ OBJECTIVES = {
 }
 #: constraint -> (what it bounds, unit)
 CONSTRAINTS = {"max_servo_power": ("servo_power_positive_W", "W"),
-               "max_stroke_rate": ("the strokes' peak servo rate (docs/model.md D11)", "rad/s")}
+               "max_stroke_rate": ("the strokes' peak servo rate (docs/model.md D11)", "rad/s"),
+               "min_speed": ("speed_m_s (forward)", "m/s")}
 #: forward-difference step of the gradients, in the scaled variables
 FD_STEP = 1e-3
 #: objective of a design whose run failed or is not allowed (worse than any real one)
@@ -195,6 +196,9 @@ class _Problem:
             if cname == "max_servo_power":
                 p = met.get("servo_power_positive_W")
                 slack.append(-1.0 if p is None else (limit - p) / limit)
+            elif cname == "min_speed":
+                u = met.get("speed_m_s")
+                slack.append(-1.0 if u is None else (u - limit) / limit)
             else:
                 slack.append((limit - stroke_peak_rate(cfg.actuation)) / limit)
         if value is None:
@@ -222,7 +226,7 @@ class _Problem:
 
 def optimize(config: Config, objective: str, variables, *, target_radius: float | None = None,
              max_servo_power: float | None = None, max_stroke_rate: float | None = None,
-             method: str = "local", starts: int = 4, seed: int = 0, maxiter: int = 40,
+             min_speed: float | None = None, method: str = "local", starts: int = 4, seed: int = 0, maxiter: int = 40,
              scan_points: int = 15, evaluate=None) -> Optimum:
     """Optimise a design over numeric config fields.
 
@@ -241,6 +245,9 @@ def optimize(config: Config, objective: str, variables, *, target_radius: float 
         Upper limit on the mean positive servo power [W].
     max_stroke_rate : float, optional
         Upper limit on the strokes' peak servo rate [rad/s].
+    min_speed : float, optional
+        Lower limit on the steady forward speed [m/s] (with 'cost': the cheapest design that
+        still swims this fast; without it the cheapest stroke is the smallest).
     method : str
         'local' (SLSQP from ``starts`` starts) or 'global' (differential evolution, then SLSQP).
     starts : int
@@ -272,7 +279,8 @@ def optimize(config: Config, objective: str, variables, *, target_radius: float 
     if not (isinstance(starts, int) and starts >= 1):
         raise ConfigError("starts", starts, "a whole number >= 1")
     limits = {}
-    for name, lim in (("max_servo_power", max_servo_power), ("max_stroke_rate", max_stroke_rate)):
+    for name, lim in (("max_servo_power", max_servo_power), ("max_stroke_rate", max_stroke_rate),
+                      ("min_speed", min_speed)):
         if lim is not None:
             if not (isinstance(lim, (int, float)) and 0 < lim < math.inf):
                 raise ConfigError(name, lim, f"a limit > 0 {CONSTRAINTS[name][1]}")
