@@ -85,3 +85,12 @@ def test_one_parameter_model_problem_matches_a_fine_scan():
     step = math.log(ei[1] / ei[0])
     assert abs(math.log(res.values["fins.bending_stiffness"] / ei[k])) <= step
     assert -res.objective >= speeds.max() * (1 - 1e-5)
+
+
+def test_cli_bad_input_is_one_line_and_exit_2(capsys):
+    from pecfin.app.cli import main
+    assert main(["optimize", "--vary", "fins.nope=1:2", "--out", "unused"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "fins.nope" in err[0]
+    assert main(["optimize", "--objective", "radius", "--vary",
+                 "fins.bending_stiffness=1e-5:1e-4"]) == 2

@@ -203,8 +203,8 @@ def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
     starts = [None] * B if starts is None else list(starts)
     cold = [i for i in range(B) if starts[i] is None]
     if cold:
-        res = integrate_cycles([models[i] for i in cold], [warm * models[i].cycle for i in cold],
-                               rtol=rtol, atol=atol)
+        res = integrate_cycles([models[i] for i in cold], [warm * models[i].cycle for i in cold])
+        # (at the config's tolerances: only a start)
         for i, (_, s, _) in zip(cold, res):
             starts[i] = s[-1]
             reports[i].cycles = warm

@@ -37,15 +37,24 @@ class SteadyState:
     """Steady swimming of one configuration (:func:`steady`).
 
     ``metrics``: the steady metrics (:func:`pecfin.solve.metrics.summary`'s keys and
-    ``notes``); ``result``: one cycle of the orbit, densely (or the whole run until steady);
+    ``notes``); ``result``: one cycle of the orbit on the output grid, simulated when first
+    asked for (or the whole run until steady);
     ``method``: 'orbit' or 'run'; ``orbit``: the solver's orbit, Floquet multipliers and
     convergence report (None if it was not tried); ``simulated_s``: simulated time in all [s].
     """
     metrics: dict
-    result: SimulationResult
     method: str
     orbit: Orbit | None
     simulated_s: float
+    _result: object = None                  # a SimulationResult, or a function making it
+
+    @property
+    def result(self) -> SimulationResult:
+        """The run behind the metrics: one cycle of the orbit on the output grid (simulated
+        on first use), or the run until steady."""
+        if callable(self._result):
+            self._result = self._result()
+        return self._result
 
     @property
     def multipliers(self) -> np.ndarray | None:
@@ -105,7 +114,7 @@ def steady(config: Config, mode: str | None = None, frequency: float | None = No
     if cfg.simulation.steady_method == "run" or other or cfg.simulation.solver != "radau5" \
             or not _periodic(model):
         met, res = _run_point(cfg, min_cycles, max_cycles, **kw)
-        return SteadyState(met, res, "run", None, float(res.t[-1]))
+        return SteadyState(met, "run", None, float(res.t[-1]), res)
     rtol, atol = orbit_tolerances(cfg_o.simulation)
     t_half, start, cycles = None, [None], 0
     if timed and cfg.actuation.mode == "forward":
@@ -118,13 +127,15 @@ def steady(config: Config, mode: str | None = None, frequency: float | None = No
     if not orbit.report.converged:
         met, res = _run_point(cfg, min_cycles, max_cycles, **kw)
         met["notes"] = [_fallback_note(orbit)] + list(met["notes"])
-        return SteadyState(met, res, "run", orbit, simulated + float(res.t[-1]))
-    res = simulate(cfg_o, duration=model.cycle, state0=orbit.state, t0=0.0, rtol=rtol,
-                   atol=atol)
+        return SteadyState(met, "run", orbit, simulated + float(res.t[-1]), res)
+
+    def dense():
+        return simulate(cfg_o, duration=model.cycle, state0=orbit.state, t0=0.0, rtol=rtol,
+                        atol=atol)
     met = orbit.metrics()
     if timed and cfg.actuation.mode == "forward":
         met = {"speed_m_s": met.pop("speed_m_s"), "time_to_0_5m_s": t_half, **met}
-    return SteadyState(met, res, "orbit", orbit, simulated)
+    return SteadyState(met, "orbit", orbit, simulated, dense)
 
 
 def run_point(config: Config, mode: str, frequency: float, formulation: str | None = None,

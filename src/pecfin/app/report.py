@@ -79,9 +79,14 @@ def write_report(res, path, fig_paths) -> None:
            f"Written {now}; the whole run took {res.wall_s:.0f} s of wall time.", ""]
     if res.command:
         out += ["```", res.command, "```", ""]
-    out += ["Every point is simulated from rest (`pecfin.studies.experiments.run_point`) until the "
-            "metrics of its experiment are steady: per-cycle values that change by less than "
-            "0.2 % over 3 successive stroke cycles. Forward speed is the cycle-averaged speed "
+    steady_how = ("is the periodic orbit of the stroke-cycle map, solved directly "
+                  "(`pecfin.steady`, docs/model.md §8: Newton-Picard to a predicted relative "
+                  f"change below steady_rtol = {res.config.simulation.steady_rtol:g}; the time "
+                  "to 0.5 m from a run from rest)" if res.config.simulation.steady_method == "orbit"
+                  else "is simulated from rest until the metrics of its experiment are steady: "
+                  "per-cycle values that change by less than 0.2 % over 3 successive stroke "
+                  "cycles")
+    out += [f"Every point {steady_how}. Forward speed is the cycle-averaged speed "
             "|ΔP|/T_c of the centre of mass C; turning period and radius are stroboscopic, from "
             "the heading change Δψ and displacement ΔP of C over one whole steady cycle: "
             "T = 2π T_c/|Δψ|, R = |ΔP|/(2|sin(Δψ/2)|) (docs/model.md §8). Turning is `turn-left`: the "
@@ -338,7 +343,9 @@ def _sensitivity_section(res, rel_step, min_cycles) -> list[str]:
            "unit = [ln y(p+Δp) - ln y(p-Δp)] / (2Δp), the fractional change of y per degree or per "
            "cm, with Δp = " + ", ".join(f"{h / u:g} {unit} ({n})" for n, (h, u, unit) in
                                           OFFSET_PARAMETERS.items())
-           + f". Each run is at least {min_cycles} stroke cycles from rest, until steady.", ""]
+           + (". Each point is a steady orbit (docs/model.md §8)." if
+              res.config.simulation.steady_method == "orbit" else
+              f". Each run is at least {min_cycles} stroke cycles from rest, until steady."), ""]
     b = s.base
     out.append("Base values: " + ", ".join(
         f"{q} = {_value(b.get(q))}" for q in s.quantities) + ".")
