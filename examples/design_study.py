@@ -1,7 +1,7 @@
 """The fastest and the most efficient pectoral-fin design of the aim2013 robot at each
 fin-beat frequency, against the paper's design.
 
-At each frequency (0.5 to 2.0 Hz) ``pecfin.studies.optimize`` searches the fin's bending
+At each frequency (0.5, 1, 1.5 and 2 Hz) ``pecfin.studies.optimize`` searches the fin's bending
 stiffness EI, the stroke's start and end angles and the recovery ratio (the recovery stroke
 is ``ratio`` times slower) for
 
@@ -12,7 +12,7 @@ within the servo's top speed (``actuation.servo_max_rate``), every evaluation a 
 orbit (docs/model.md §8). Prints a Markdown table and writes ``design_study.json``.
 
     python examples/design_study.py --quick     # 2 Hz only, one short local run
-    python examples/design_study.py             # 0.5 to 2 Hz, three starts each
+    python examples/design_study.py             # 0.5 to 2 Hz, two starts each
 """
 from __future__ import annotations
 
@@ -31,10 +31,19 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="2 Hz only, one short local run")
     args = ap.parse_args(argv)
-    freqs = (2.0,) if args.quick else (0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0)
-    starts, maxiter = (1, 6) if args.quick else (3, 40)
+    freqs = (2.0,) if args.quick else (0.5, 1.0, 1.5, 2.0)
+    starts, maxiter = (1, 6) if args.quick else (2, 15)
     base = pecfin.preset("aim2013")
     rows = []
+
+    def design(o):
+        v = o.values
+        return (f"EI {v['fins.bending_stiffness']:.2g}, {v['actuation.power_start']:.0f} to "
+                f"{v['actuation.power_end']:.0f} deg, ratio {v['actuation.recovery_ratio']:.2g}"
+                + ("" if o.feasible else " (not feasible)"))
+    print("| f [Hz] | paper: speed [mm/s], CoT | fastest design | its speed [mm/s], CoT | "
+          "cheapest design (>= paper's speed) | its speed [mm/s], CoT |")
+    print("|---|---|---|---|---|---|", flush=True)
     for f in freqs:
         cfg = base.replace({"actuation.frequency": f})
         paper = run_batch([cfg])[0]
@@ -44,20 +53,12 @@ def main(argv=None):
         cheap = optimize(cfg, "cost", VARY, max_stroke_rate=rate, min_speed=paper["speed_m_s"],
                          starts=starts, maxiter=maxiter, scan_points=0)
         rows.append({"frequency_hz": f, "paper": paper, "fastest": fast, "cheapest": cheap})
-
-    def design(o):
-        v = o.values
-        return (f"EI {v['fins.bending_stiffness']:.2g}, {v['actuation.power_start']:.0f} to "
-                f"{v['actuation.power_end']:.0f} deg, ratio {v['actuation.recovery_ratio']:.2g}")
-    print("| f [Hz] | paper: speed [mm/s], CoT | fastest design | its speed [mm/s], CoT | "
-          "cheapest design (>= paper's speed) | its speed [mm/s], CoT |")
-    print("|---|---|---|---|---|---|")
-    for r in rows:
-        p, a, b = r["paper"], r["fastest"], r["cheapest"]
-        print(f"| {r['frequency_hz']:g} | {1e3 * p['speed_m_s']:.1f}, {p['cost_of_transport']:.4f} "
+        p, a, b = paper, fast, cheap
+        print(f"| {f:g} | {1e3 * p['speed_m_s']:.1f}, {p['cost_of_transport']:.4f} "
               f"| {design(a)} | {1e3 * a.metrics['speed_m_s']:.1f}, "
               f"{a.metrics['cost_of_transport']:.4f} | {design(b)} | "
-              f"{1e3 * b.metrics['speed_m_s']:.1f}, {b.metrics['cost_of_transport']:.4f} |")
+              f"{1e3 * b.metrics['speed_m_s']:.1f}, {b.metrics['cost_of_transport']:.4f} |",
+              flush=True)
     with open("design_study.json", "w", encoding="utf-8") as fh:
         json.dump([{"frequency_hz": r["frequency_hz"],
                     "paper": {k: r["paper"][k] for k in ("speed_m_s", "cost_of_transport")},

@@ -53,7 +53,19 @@ class CycleRun(SimulationResult):
 
 
 def cycle_run(model, t, state, status=0) -> CycleRun:
-    """A :class:`CycleRun` of ``model`` with times ``t`` [s] and states ``state``."""
+    """A :class:`CycleRun` of ``model`` with times ``t`` and states ``state``.
+
+    Parameters
+    ----------
+    model : Model
+        The model run.
+    t : array [s]
+        Times (the cycle starts, or a grid).
+    state : array
+        One state per time.
+    status : int
+        The integrator's status (0: success).
+    """
     r = CycleRun(t=np.asarray(t, float), state=np.asarray(state, float), model=model,
                  wall_s=0.0, solver="radau5")
     r.status = int(status)
@@ -62,7 +74,13 @@ def cycle_run(model, t, state, status=0) -> CycleRun:
 
 def orbit_tolerances(sim) -> tuple[float, float]:
     """(rtol, atol) of the orbit solver's integrations: rtol = min(simulation.rtol,
-    steady_rtol), atol scaled with it (docs/model.md §8)."""
+    steady_rtol), atol scaled with it (docs/model.md §8).
+
+    Parameters
+    ----------
+    sim : Simulation
+        The config's simulation section.
+    """
     rtol = min(float(sim.rtol), INTEGRATION_FACTOR * float(sim.steady_rtol))
     return rtol, float(sim.atol) * rtol / float(sim.rtol)
 

@@ -131,7 +131,15 @@ def plot_figures(res, out_dir) -> dict:
 
 def plot_optimum(result, path) -> None:
     """PNG of an :class:`~pecfin.studies.optimize.Optimum`: the objective along each variable
-    through the optimum (the others held there), the optimum marked, one panel per variable."""
+    through the optimum (the others held there), the optimum marked, one panel per variable.
+
+    Parameters
+    ----------
+    result : Optimum
+        What :func:`pecfin.studies.optimize.optimize` returned (with ``scans``).
+    path : str or Path
+        The PNG to write.
+    """
     from pecfin.studies.optimize import OBJECTIVES
     plt = _pyplot(keep_backend=True)
     names = list(result.scans)

@@ -53,14 +53,26 @@ class Variable:
         return self.lo > 0 and self.hi / self.lo >= 10.0
 
     def value(self, s: float) -> float:
-        """Field value at the scaled coordinate s in [0, 1]."""
+        """Field value at the scaled coordinate s.
+
+        Parameters
+        ----------
+        s : float
+            Scaled coordinate in [0, 1] (clipped).
+        """
         s = min(max(float(s), 0.0), 1.0)
         if self.log:
             return float(self.lo * (self.hi / self.lo) ** s)
         return float(self.lo + s * (self.hi - self.lo))
 
     def scaled(self, v: float) -> float:
-        """Scaled coordinate of the field value v."""
+        """Scaled coordinate of the field value v.
+
+        Parameters
+        ----------
+        v : float
+            Field value (config units).
+        """
         if self.log:
             return math.log(v / self.lo) / math.log(self.hi / self.lo)
         return (v - self.lo) / (self.hi - self.lo)
@@ -68,7 +80,17 @@ class Variable:
 
 def parse_variables(spec) -> list[Variable]:
     """Design variables from ``"field=lo:hi,field=lo:hi"`` or a {field: (lo, hi)} mapping;
-    each bound within the field's allowed range, lo < hi."""
+    each bound within the field's allowed range, lo < hi.
+
+    Parameters
+    ----------
+    spec : str or mapping
+        The variables and their bounds in config units.
+
+    Returns
+    -------
+    list of Variable
+    """
     if isinstance(spec, str):
         items = []
         for part in (p.strip() for p in spec.split(",") if p.strip()):
