@@ -18,10 +18,15 @@ import numba
 import numpy as np
 
 from pecfin.physics.dynamics import rhs
-from pecfin.solve.radau import BatchIntegrator
+from pecfin.solve.radau import RUNNING, BatchIntegrator, Integrator
 from pecfin.solve.radau.integrator import first_chunk, next_chunk
 from pecfin.solve.simulate import (MAX_STEPS, absolute_tolerances, output_times,
                                    stroke_switch_times)
+
+
+#: batches of at most this many problems run one after the other (the orbit solver's single
+#: points: a base run and three Jacobian columns)
+SERIAL_UP_TO = 4
 
 
 def integrate_cycles(models, durations, states0=None, t0s=None, rtol=None, atol=None,
@@ -49,21 +54,32 @@ def integrate_cycles(models, durations, states0=None, t0s=None, rtol=None, atol=
     sim = dataclasses.replace(sim, **over) if over else sim
     layout = models[0].layout
     atol = absolute_tolerances(sim, layout)
+    struct = layout.newton_structure()
+    if B <= SERIAL_UP_TO:
+        # a few problems: one after the other through the single-run integrator, which gives
+        # exactly the batch kernel's rows, without starting (or waking) its thread pool
+        out = []
+        for i, m in enumerate(models):
+            one = Integrator(rhs, float(t0s[i]), y0[i], times[i], m.p, float(sim.rtol), atol,
+                             0.0, MAX_STEPS, stops[i], struct)
+            steps = first_chunk(y0.shape[1])
+            while True:     # chunks, as below: Ctrl-C stops a long run within a second
+                c0 = time.perf_counter()
+                if one.advance(n_steps=steps) != RUNNING:
+                    break
+                steps = next_chunk(steps, time.perf_counter() - c0)
+            st, y, _, _, _ = one.result()
+            out.append((times[i], y, int(st)))
+        return out
     run = BatchIntegrator(rhs, t0s, y0, times, [m.p for m in models], float(sim.rtol), atol,
-                          0.0, MAX_STEPS, stops, layout.newton_structure())
-    threads = numba.get_num_threads()
-    if B == 1:      # one problem: no parallel region (waking idle threads costs ms on a busy machine)
-        numba.set_num_threads(1)
-    try:
-        # the problems share the threads: a first chunk of about a single run's
-        steps = max(1, first_chunk(y0.shape[1]) * numba.get_num_threads() // B)
-        while True:     # chunks: Python runs (signal handlers) between them
-            c0 = time.perf_counter()
-            if run.advance(steps) == 0:
-                break
-            # a problem still running took all its steps: calibrate the per-problem budget
-            steps = next_chunk(steps, time.perf_counter() - c0)
-    finally:
-        numba.set_num_threads(threads)
+                          0.0, MAX_STEPS, stops, struct)
+    # the problems share the threads: a first chunk of about a single run's
+    steps = max(1, first_chunk(y0.shape[1]) * numba.get_num_threads() // B)
+    while True:     # chunks: Python runs (signal handlers) between them
+        c0 = time.perf_counter()
+        if run.advance(steps) == 0:
+            break
+        # a problem still running took all its steps: calibrate the per-problem budget
+        steps = next_chunk(steps, time.perf_counter() - c0)
     status, y_out = run.status, run.y_out
     return [(t, y_out[i, :t.size], int(status[i])) for i, t in enumerate(times)]
