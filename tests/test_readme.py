@@ -69,6 +69,11 @@ SUBSTITUTIONS = [
     ("python examples/stiffness_map.py          #",
      "python examples/stiffness_map.py --quick  #",
      "the example's own 3 x 3 grid"),
+    # examples/design_study.py: 14 optimisations of 4 variables (~10 min); --quick is its
+    # documented short run (one frequency, one short local run each)
+    ("python examples/design_study.py            #",
+     "python examples/design_study.py --quick    #",
+     "the example's own short run"),
     # the 9 x 7 design sweep: 3 x 2 points, same ranges and spacing
     # the passive-joint study: 9 frequencies x (13 stiffnesses + 9 lengths); --quick is its 3 x 3
     ("pecfin reproduce --study passive-joint --out docs/passive_joint",
@@ -134,6 +139,7 @@ INLINE["import pecfin.envs"] = (
 INLINE_NOT_RUN = {
     "pecfin compile": "the command's name in prose (the command-line block runs it)",
     "help(pecfin.simulate)": "interactive help; tests/test_docstrings.py checks what it shows",
+    "pecfin optimize": "the command's name in prose (its block runs)",
     'python -m pip install -e ".[dask]"': "installing is CI's job (the test extras include dask)",
     'pip install -e ".[rl]"': "installing is CI's job (the test extras include gymnasium)",
     "pecfin reproduce": "the command's name in prose (its blocks run)",

@@ -1,5 +1,5 @@
 """Command line: ``pecfin simulate | presets | config show | compile | reproduce | fit | sweep |
-animate | control``.
+optimize | animate | control``.
 
 Errors a user can cause print as one line on stderr with a non-zero exit, never a traceback.
 """
@@ -19,6 +19,7 @@ EXTERNAL = {
     "reproduce": ("pecfin.app.reproduce", "run the paper's experiments (Figs. 6-8) and write a report"),
     "fit": ("pecfin.app.fit", "identify parameters (C_D, C_L, C_M, ...) from measured data"),
     "sweep": ("pecfin.app.sweep", "design sweeps over config fields, saved as NetCDF"),
+    "optimize": ("pecfin.app.optimize", "the fastest, cheapest or given-radius design"),
     "animate": ("pecfin.app.animate", "animate the robot seen from above (MP4, GIF, HTML)"),
     "control": ("pecfin.app.control", "follow way-points in a tank, closed loop"),
 }

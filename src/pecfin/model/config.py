@@ -271,6 +271,15 @@ class Simulation:
                                "0.02-2 s; a stalled one, e.g. 64 very stiff segments, hours); "
                                "single simulations take --max-wall instead",
                                lo=0.0, lo_open=True, hi=1.0e7)
+    steady_method: str = _p("orbit", "-", "how steady swimming is found (run_point, run_batch "
+                            "and every study): 'orbit' solves the periodic orbit of the stroke-cycle "
+                            "map directly (docs/model.md §8), 'run' simulates from rest until the "
+                            "per-cycle values settle", choices=("orbit", "run"))
+    steady_rtol: float = _p(1e-5, "-", "orbit solver: the steady metrics' relative change still "
+                            "predicted by the last Newton step; its runs integrate at "
+                            "min(rtol, 10 steady_rtol). 1e-5: within 1e-4 of rtol = 1e-9 runs of "
+                            "300 cycles; 1e-6: within 1e-5 (docs/model.md §8, benchmarks/run.py)",
+                            lo=1e-10, hi=1e-2)
 
 
 @dataclass(frozen=True)
@@ -502,6 +511,19 @@ def _commented(header: str, section: Any) -> list[str]:
         lines.append(f"# {f.name} = ...  # {note}" if v is None
                      else f"{tomli_w.dumps({f.name: v}).strip()}  # {note}")
     return lines
+
+
+def stroke_peak_rate(act: Actuation) -> float:
+    """The strokes' peak servo rate [rad/s]: pi f (power_end - power_start) / min(1, ratio)
+    (docs/model.md D11).
+
+    Parameters
+    ----------
+    act : Actuation
+        The actuation section (angles in degrees, frequency in Hz).
+    """
+    stroke = math.radians(act.power_end - act.power_start)
+    return math.pi * act.frequency * stroke / min(1.0, act.recovery_ratio)
 
 
 def field_info(dotted: str) -> dict[str, Any]:
@@ -777,7 +799,7 @@ def validate(cfg: Config) -> None:
                           f"must exceed actuation.power_start = {act.power_start:g} deg "
                           "(the power stroke moves the tip aft)")
     stroke = math.radians(act.power_end - act.power_start)
-    peak = math.pi * act.frequency * stroke / min(1.0, act.recovery_ratio)   # D11
+    peak = stroke_peak_rate(act)
     if peak > act.servo_max_rate:
         f_max = act.servo_max_rate * min(1.0, act.recovery_ratio) / (math.pi * stroke)
         raise ConfigError("actuation.frequency", act.frequency,

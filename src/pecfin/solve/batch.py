@@ -13,39 +13,38 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from typing import NamedTuple, Sequence
+from typing import Sequence
 
 import numba
 import numpy as np
 
 from pecfin.model.build import Model
 from pecfin.physics.dynamics import rhs
-from pecfin.solve.radau import BatchIntegrator
-from pecfin.solve.radau.workspace import RUNNING
+from pecfin.solve.radau import RUNNING, BatchIntegrator, Integrator
 from pecfin.solve.radau.integrator import first_chunk, next_chunk
 from pecfin.solve.simulate import (MAX_STEPS, absolute_tolerances, output_times,
                                    stroke_switch_times)
 
 
-class CycleRun(NamedTuple):
-    """One model's run in a batch: output times [s], states there, the solver's status and,
-    if the run was stopped for using up its wall-time budget, why (else None)."""
-    t: np.ndarray
-    states: np.ndarray
-    status: int
-    cause: str | None = None
+#: batches of at most this many problems run one after the other (the orbit solver's single
+#: points: a base run and three Jacobian columns)
+SERIAL_UP_TO = 4
 
 
 def integrate_cycles(models: Sequence[Model], durations: Sequence[float],
                      states0: Sequence[np.ndarray] | None = None,
                      t0s: Sequence[float] | None = None, rtol: float | None = None,
                      atol: float | None = None, output_rate: float | None = None,
-                     ) -> list[CycleRun]:
+                     causes: list[str | None] | None = None,
+                     ) -> list[tuple[np.ndarray, np.ndarray, int]]:
     """Integrate models (all with the same state layout) and return their states at every cycle
-    start in [t0, t0 + duration] (and on a grid at ``output_rate`` [Hz] if given).
+    start in [t0, t0 + duration] (and on a grid at ``output_rate`` [Hz] if given): a list of
+    (times, states, status) per model.
 
     Each run may use ``simulation.point_max_wall`` seconds of one core (its share of every
-    chunk's wall time while it runs); a run over budget is stopped and the others go on."""
+    chunk's wall time while it runs); a run over budget is stopped (status STOPPED) and the
+    others go on. ``causes``, if given, receives per model why its run was stopped (None if it
+    was not)."""
     B = len(models)
     t0s = np.zeros(B) if t0s is None else np.asarray(t0s, float)
     y0 = np.array([m.initial_state() if states0 is None else states0[i]
@@ -66,15 +65,42 @@ def integrate_cycles(models: Sequence[Model], durations: Sequence[float],
     sim = dataclasses.replace(sim, **over) if over else sim
     layout = models[0].layout
     atol = absolute_tolerances(sim, layout)
+    struct = layout.newton_structure(any(m.has_current for m in models))
+    budget = np.array([m.config.simulation.point_max_wall for m in models])
+    why: list[str | None] = [None] * B
+    if causes is not None:
+        causes[:] = why
+    if B <= SERIAL_UP_TO:
+        # a few problems: one after the other through the single-run integrator, which gives
+        # exactly the batch kernel's rows, without starting (or waking) its thread pool
+        out = []
+        for i, m in enumerate(models):
+            one = Integrator(rhs, float(t0s[i]), y0[i], times[i], m.p, float(sim.rtol), atol,
+                             0.0, MAX_STEPS, stops[i], struct)
+            steps = first_chunk(y0.shape[1])
+            began = time.perf_counter()
+            while True:     # chunks, as below: Ctrl-C stops a long run within a second
+                c0 = time.perf_counter()
+                if one.advance(n_steps=steps) != RUNNING:
+                    break
+                steps = next_chunk(steps, time.perf_counter() - c0)
+                used = time.perf_counter() - began
+                if used > budget[i]:
+                    why[i] = _over_budget(one.stats, one.t, one.h, t0s[i], durations[i], used,
+                                          budget[i])
+                    one.stop()
+                    break
+            st, y, _, _, _ = one.result()
+            out.append((times[i], y, int(st)))
+        if causes is not None:
+            causes[:] = why
+        return out
     run = BatchIntegrator(rhs, t0s, y0, times, [m.p for m in models], float(sim.rtol), atol,
-                          0.0, MAX_STEPS, stops,
-                          layout.newton_structure(any(m.has_current for m in models)))
+                          0.0, MAX_STEPS, stops, struct)
     # the problems share the threads: a first chunk of about a single run's
     threads = numba.get_num_threads()
     steps = max(1, first_chunk(y0.shape[1]) * threads // B)
-    used = np.zeros(B)          # core-seconds each run has had, and may have:
-    budget = np.array([m.config.simulation.point_max_wall for m in models])
-    causes: list[str | None] = [None] * B
+    used = np.zeros(B)          # core-seconds each run has had
     while True:     # chunks: Python runs (signal handlers) between them
         running = run.status == RUNNING
         c0 = time.perf_counter()
@@ -83,20 +109,24 @@ def integrate_cycles(models: Sequence[Model], durations: Sequence[float],
         wall = time.perf_counter() - c0
         used[running] += wall * min(threads, running.sum()) / running.sum()
         for b in np.flatnonzero((used > budget) & (run.status == RUNNING)):
-            causes[b] = _over_budget(run, b, t0s[b], durations[b], used[b], budget[b])
+            why[b] = _over_budget(run.stats[b], run.t[b], run.h[b], t0s[b], durations[b],
+                                  used[b], budget[b])
             run.stop(b)
         # a problem still running took all its steps: calibrate the per-problem budget
         steps = next_chunk(steps, wall)
     status, y_out = run.status, run.y_out
-    return [CycleRun(t, y_out[i, :t.size], int(status[i]), causes[i])
-            for i, t in enumerate(times)]
+    if causes is not None:
+        causes[:] = why
+    return [(t, y_out[i, :t.size], int(status[i])) for i, t in enumerate(times)]
 
 
-def _over_budget(run, b, t0, duration, used, budget) -> str:
-    """Why run ``b`` of a batch was stopped: how far it got, and what each step costs."""
-    attempts = max(int(run.stats[b, 0] + run.stats[b, 1]), 1)
-    reached = float(run.t[b]) - t0
+def _over_budget(stats: np.ndarray, t: float, h: float, t0: float, duration: float,
+                 used: float, budget: float) -> str:
+    """Why a run was stopped at time t with step size h: how far it got, and what each step
+    costs (``stats``: the run's solver counters)."""
+    attempts = max(int(stats[0] + stats[1]), 1)
+    reached = float(t) - t0
     return (f"wall-time budget simulation.point_max_wall = {budget:g} s used up at "
-            f"{reached:.4g} of {duration:.4g} s simulated; step size {run.h[b]:.3g} s, "
+            f"{reached:.4g} of {duration:.4g} s simulated; step size {h:.3g} s, "
             f"{1e3 * used / attempts:.3g} ms per step: the point would take about "
             f"{used * duration / max(reached, 1e-12):.3g} s")

@@ -173,6 +173,12 @@ class Integrator:
         """The step size the next step will try."""
         return float(self.ws[0][F_H])
 
+    def stop(self) -> None:
+        """End the run here if it is unfinished (status STOPPED; a wall-time budget, say): its
+        outputs so far stay."""
+        if self.ws[1][I_STATUS] == RUNNING:
+            self.ws[1][I_STATUS] = STOPPED
+
     def dense(self, t):
         """The state at t within the last accepted step [t - hold, t] from its collocation
         polynomial (what :func:`~pecfin.solve.radau.solve` writes into y_out)."""
