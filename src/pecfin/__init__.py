@@ -41,8 +41,8 @@ except KeyboardInterrupt:
     # the command line (``pecfin``, ``python -m pecfin``) ends as after any Ctrl-C: exit 130,
     # one line, no traceback; in Python, the KeyboardInterrupt goes on as usual
     if _sys.argv[:1] == ["-m"] or _os.path.basename(_sys.argv[0]) == "pecfin":
-        print("pecfin: interrupted", file=_sys.stderr)
-        raise SystemExit(130) from None
+        print("pecfin: interrupted", file=_sys.stderr, flush=True)
+        _os._exit(130)      # nothing is loaded yet that needs closing; no shutdown to interrupt
     raise
 
 
