@@ -87,6 +87,7 @@ def _fallback_note(orbit: Orbit) -> str:
             "steady instead")
 
 
+@fill_fields
 def steady(config: Config, mode: str | None = None, frequency: float | None = None,
            formulation: str | None = None, *, min_cycles: int = 15, max_cycles: int = 120,
            timed: bool = True, **kw: Any) -> SteadyState:
@@ -97,9 +98,12 @@ def steady(config: Config, mode: str | None = None, frequency: float | None = No
     config : Config
         The robot; ``simulation.steady_method`` chooses the orbit solver ('orbit') or the run
         until steady ('run'), ``simulation.steady_rtol`` the orbit solver's tolerance.
-    mode, frequency, formulation : str, float [Hz], str, optional
-        Override the config's ``actuation.mode``, ``actuation.frequency`` and
-        ``simulation.formulation``.
+    mode : str, optional
+        {field:actuation.mode} Default: the config's.
+    frequency : float, optional
+        {field:actuation.frequency} Default: the config's.
+    formulation : str, optional
+        {field:simulation.formulation} Default: the config's.
     min_cycles, max_cycles : int
         The run until steady's policy (:class:`pecfin.solve.steady.SteadyPolicy`).
     timed : bool

@@ -8,7 +8,7 @@ import os
 
 import numpy as np
 
-from pecfin.app.plotting import _pyplot
+from pecfin.app.plotting import _figure
 from pecfin.studies import passive_joint as study
 
 #: the shorter grid of ``--quick``
@@ -80,8 +80,8 @@ def plot_speed(res, path) -> None:
     path : str
         The PNG file to write.
     """
-    plt = _pyplot()
-    fig, ax = plt.subplots(1, 2, figsize=(12, 4.5), constrained_layout=True)
+    fig = _figure(figsize=(12, 4.5), layout="constrained")
+    ax = fig.subplots(1, 2)
     f = np.array(res.frequencies)
     ratio = {"rigid joint, AIM 2013 stroke (ratio 5)": 5.0, "flexible chain aim2013 (ratio 5)": 5.0}
     for name, sp in res.designs.items():
@@ -99,7 +99,6 @@ def plot_speed(res, path) -> None:
     ax[1].set_title("same stroke cycle")
     ax[1].legend(fontsize=7)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def plot_optimum(res, path) -> None:
@@ -112,8 +111,8 @@ def plot_optimum(res, path) -> None:
     path : str
         The PNG file to write.
     """
-    plt = _pyplot()
-    fig, ax = plt.subplots(2, 2, figsize=(12, 8), constrained_layout=True)
+    fig = _figure(figsize=(12, 8), layout="constrained")
+    ax = fig.subplots(2, 2)
     for row, (values, grid, label, scale) in enumerate((
             (res.stiffnesses, res.speed_k, "joint stiffness K_phi [N m/rad]", 1.0),
             (res.lengths, res.speed_l, "joint length L_j [mm] (E, w, t fixed)", 1e3))):
@@ -132,7 +131,6 @@ def plot_optimum(res, path) -> None:
         for a in ax[row]:
             a.grid(alpha=0.3, which="both")
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def plot_stroke(res, path) -> None:
@@ -145,8 +143,8 @@ def plot_stroke(res, path) -> None:
     path : str
         The PNG file to write.
     """
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    fig = _figure(figsize=(7, 4.5), layout="constrained")
+    ax = fig.subplots()
     for f, (ph, th, phi) in res.stroke.items():
         line, = ax.plot(ph, np.degrees(phi), label=f"feathering angle phi, {f:g} Hz")
         ax.plot(ph, np.degrees(th), ls=":", color=line.get_color(), lw=1)
@@ -157,7 +155,6 @@ def plot_stroke(res, path) -> None:
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def _cm(speed) -> str:

@@ -288,10 +288,9 @@ def plot_optimum(result, path) -> None:
         The PNG to write.
     """
     from pecfin.studies.optimize import OBJECTIVES
-    plt = _pyplot(keep_backend=True)
     names = list(result.scans)
-    fig, axes = plt.subplots(1, max(len(names), 1), figsize=(4.0 * max(len(names), 1), 3.4),
-                             squeeze=False)
+    fig = _figure(figsize=(4.0 * max(len(names), 1), 3.4))
+    axes = fig.subplots(1, max(len(names), 1), squeeze=False)
     for ax, name in zip(axes[0], names):
         v, f = result.scans[name]
         ax.plot(v, f, ".-", color="C0")
@@ -306,4 +305,3 @@ def plot_optimum(result, path) -> None:
     fig.suptitle(f"pecfin optimize: {result.objective_name}", fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
