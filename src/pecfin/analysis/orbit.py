@@ -218,7 +218,9 @@ def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
     red = np.arange(L.U, lay.mechanical.stop)           # the reduced state z
     fins = np.arange(L.R + 1, lay.mechanical.stop)
     fin_scale = np.ones(fins.size)
-    fin_scale[lay.rates().start - fins[0]:] = max(models[0].config.simulation.fin_rate_scale, 1.0)
+    if fins.size:       # (a robot of locked plates has no fin states)
+        fin_scale[lay.rates().start - fins[0]:] = max(models[0].config.simulation.fin_rate_scale,
+                                                      1.0)
     reports = [OrbitReport(tol=tol) for _ in models]
     starts = [None] * B if starts is None else list(starts)
     cold = [i for i in range(B) if starts[i] is None]
