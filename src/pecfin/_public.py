@@ -32,7 +32,7 @@ MODULES: dict[str, tuple[str, ...] | None] = {
     "pecfin.solve.geometry": ("chain_points", "span_axis", "mount", "span_length",
                               "hull_outline", "to_world", "body_pose", "bending"),
     "pecfin.solve.warmup": ("warm_model", "warm_batch", "compile_all"),
-    "pecfin.analysis.points": ("run_point", "run_batch", "configs_for"),
+    "pecfin.analysis.points": ("steady", "run_point", "run_batch", "configs_for"),
     "pecfin.studies.sweep": ("sweep", "SweepInterrupted", "SweepIncomplete", "parse_set",
                              "read_points", "MAX_POINTS"),
     "pecfin.studies.fit": ("fit", "FitResult", "FitError", "DataRow", "load_data",
