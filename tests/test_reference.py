@@ -43,6 +43,23 @@ def test_loop_and_dense_implementations_agree_for_feathering_plates(upd):
     _agree(pecfin.preset().replace(upd))
 
 
+CAUDAL = {"caudal.present": True, "caudal.bias": 10.0}
+
+
+@pytest.mark.parametrize("upd", [dict(CAUDAL), dict(CAUDAL, **{"simulation.formulation": "paper"}),
+                                 dict(CAUDAL, **{"caudal.segments": 5, "caudal.reactive": False}),
+                                 dict(CAUDAL, **{"caudal.kind": "rigid"}),
+                                 dict(CAUDAL, **{"caudal.kind": "rigid",
+                                                 "simulation.tow_speed": 0.05}),
+                                 dict(CAUDAL, **{"simulation.chain_algorithm": "dense",
+                                                 "fins.present": False})])
+def test_loop_and_dense_implementations_agree_for_the_caudal_fin(upd):
+    """The caudal fin of docs/model.md §11: Lighthill's edge force in the segment frame
+    against its body-axes form, and the rigid root's imposed acceleration against Lagrange
+    multipliers."""
+    _agree(pecfin.preset().replace(upd))
+
+
 def _agree(cfg):
     model = pecfin.build_model(cfg)
     lay = model.layout

@@ -14,11 +14,12 @@ from typing import Any
 import numpy as np
 
 from pecfin.physics import layout as L
-from pecfin.physics.actuation import (SERVO_HOLD, SERVO_STROKES, SERVO_TABLE, CallableProfile,
-                                      SampledProfile, cycle_period, servo_angles)
+from pecfin.physics.actuation import (SERVO_HOLD, SERVO_SINE, SERVO_STROKES, SERVO_TABLE,
+                                      CallableProfile, SampledProfile, cycle_period,
+                                      servo_angles)
 from pecfin.physics.layout import PART, PART_CHAIN, PART_PLATE, ROBOT, StateLayout, part_offsets
 from pecfin.vocabulary import MODES
-from pecfin.model.config import Config, Fins, feathering_hinge
+from pecfin.model.config import Appendage, Config, Fins, caudal_mount_x, feathering_hinge
 from pecfin.errors import ConfigError
 from pecfin.physics.chain import segment_inertia
 from pecfin.physics.hydro.added_mass import body_added_mass, fin_added_mass_per_segment
@@ -119,6 +120,8 @@ class Model:
         for i, a in enumerate(part_offsets(self.p)):
             if self.p[a + PART.kind] == PART_CHAIN:
                 y[self.layout.angles(i)] = s[2 * i]
+                if self.p[a + PART.rigid_root] == 1.0:     # a rigid fin moves with its servo
+                    y[self.layout.rates(i)] = s[2 * i + 1]
             else:                      # a feathering plate starts at its stopper (or at 0)
                 y[self.layout.angles(i)] = max(0.0, self.p[a + PART.phi_stop])
         return y
@@ -208,15 +211,18 @@ def quadrature_points(fins: Any, n: int) -> int:
 
 
 def _part_values(name: str, fins: Any, chain: Any, mount: tuple[float, float, float, int],
-                 servo: dict[str, Any], cfg: Config) -> dict[str, Any]:
-    """The layout values of one chain (see pecfin.physics.layout.PART_FIELDS)."""
+                 servo: dict[str, Any], cfg: Config,
+                 added_mass_model: str | None = None) -> dict[str, Any]:
+    """The layout values of one chain (see pecfin.physics.layout.PART_FIELDS); its added mass
+    by ``added_mass_model`` (default ``fins.added_mass_model``)."""
     rho = cfg.fluid.density
     n = chain.segments
     k = quadrature_points(fins, n)
     nodes, weights = _gauss_legendre(k)
     l = chain.span / n
     m_s = chain.mass / n
-    m_a = fin_added_mass_per_segment(rho, chain.chord, l, fins.added_mass_model)
+    m_a = fin_added_mass_per_segment(rho, chain.chord, l,
+                                     added_mass_model or fins.added_mass_model)
     m1, m2, c, I = segment_inertia(m_s, m_a, l, cfg.simulation.formulation,
                                    fins.paper_segment_inertia)
     KS = np.full(n, chain.bending_stiffness / l)    # Eq. (25): K_S = E d h^3/(12 l) = EI/l (D12)
@@ -228,7 +234,46 @@ def _part_values(name: str, fins: Any, chain: Any, mount: tuple[float, float, fl
                 mount_sin=_exact_trig(math.sin(math.radians(angle))), sigma=float(sense),
                 chord=chain.chord, seg_len=l, m1=m1, m2=m2, kc=c, ki=I,
                 m_p=m_s + m_a,                      # Eq. (27)
-                m_seg=m_s, K_S=KS, K_D=KD, nodes=nodes, weights=weights, **_NO_PLATE, **servo)
+                m_seg=m_s, K_S=KS, K_D=KD, nodes=nodes, weights=weights, **_NO_PLATE,
+                **_NO_CAUDAL, **servo)
+
+
+#: a pectoral fin's or an appendage's values of the caudal fin's fields: no trailing-edge
+#: reactive force, spring-damper roots, not reported as the caudal fin
+_NO_CAUDAL = dict(te_mass=0.0, rigid_root=0.0, caudal=0.0)
+
+
+def caudal_values(cfg: Config) -> tuple[Appendage, dict[str, Any], dict[str, Any]]:
+    """The caudal fin as a chain pointing aft (docs/model.md §11): its structure (an
+    :class:`~pecfin.model.config.Appendage` of the fin's length, height, mass, stiffness and
+    damping), its servo (a sine) and the values beyond a chain's (Lighthill's edge mass, the
+    rigid root).
+
+    Parameters
+    ----------
+    cfg : Config
+        The configuration (``[caudal]``, ``fluid``, ``body``).
+
+    Returns
+    -------
+    (Appendage, dict, dict)
+        The chain, its servo's layout values, and the part's further layout values.
+    """
+    cd = cfg.caudal
+    rigid = cd.kind == "rigid"
+    chain = Appendage(name="caudal", mount_x=caudal_mount_x(cfg), mount_y=0.0,
+                      mount_angle=180.0, sense=-1, segments=1 if rigid else cd.segments,
+                      span=cd.length, chord=cd.height, mass=cd.mass,
+                      bending_stiffness=0.0 if rigid else cd.bending_stiffness,
+                      damping=0.0 if rigid else cd.damping, root_stiffness_scale=1.0)
+    servo = dict(servo=SERVO_SINE, frequency=cd.frequency,
+                 beat_amplitude=math.radians(cd.amplitude), beat_bias=math.radians(cd.bias),
+                 theta_hold=math.radians(cd.bias), omega_hold=0.0)
+    # §11.3: Lighthill's virtual mass per length at the edge, beta pi rho h^2 / 4
+    m_te = cd.reactive_factor * 0.25 * math.pi * cfg.fluid.density * cd.height ** 2
+    extra = dict(te_mass=m_te if cd.reactive else 0.0, rigid_root=1.0 if rigid else 0.0,
+                 caudal=1.0)
+    return chain, servo, extra
 
 
 #: a chain's values of the feathering plate's fields (unused by its kernels)
@@ -309,7 +354,8 @@ def use_recursion(parts: list[dict[str, Any]], algorithm: str = "auto",
     -------
     bool
     """
-    if algorithm == "dense" or tow or not parts or any(d["kind"] != PART_CHAIN for d in parts):
+    if algorithm == "dense" or tow or not parts or any(d["kind"] != PART_CHAIN for d in parts) \
+            or any(d["rigid_root"] == 1.0 for d in parts):
         return False
     return algorithm == "recursive" or max(int(d["n"]) for d in parts) >= RECURSIVE_FROM
 
@@ -324,13 +370,16 @@ def _build(cfg: Config, profile: Any, energy: bool) -> Model:
     rho = cfg.fluid.density
     fin, co, act, body = cfg.fins, cfg.coefficients, cfg.actuation, cfg.body
     am = body_added_mass(cfg)
-    beat_l, beat_r = MODES[act.mode]
+    beat_l, beat_r = MODES[act.mode] if act.pectoral == "mode" else (False, False)
+    hold_l = act.idle_angle if act.hold_left is None else act.hold_left
+    hold_r = act.idle_angle if act.hold_right is None else act.hold_right
     coupled = cfg.simulation.formulation == "coupled"
     if profile is not None and not isinstance(profile, (SampledProfile, CallableProfile)):
         profile = CallableProfile(profile)
     table = profile.table() if isinstance(profile, SampledProfile) else None
 
-    strokes = dict(frequency=act.frequency, ratio=act.recovery_ratio,
+    strokes = dict(frequency=act.frequency, ratio=act.recovery_ratio, beat_amplitude=0.0,
+                   beat_bias=0.0,
                    theta_a=math.radians(act.power_start), theta_b=math.radians(act.power_end),
                    theta_c=math.radians(act.power_start), t_origin=0.0, table_column=0.0,
                    track_t0=0.0, track_s0=0.0, servo_lag=act.servo_lag,
@@ -348,9 +397,14 @@ def _build(cfg: Config, profile: Any, energy: bool) -> Model:
     chains: list[tuple[str, Any, tuple[float, float, float, int], dict[str, Any]]] = []
     if fin.present:
         chains.append(("left", fin, (fin.root_x, fin.root_y, 90.0, 1),
-                       servo(beat_l, act.idle_angle, 0)))
+                       servo(beat_l, hold_l, 0)))
         chains.append(("right", fin, (fin.root_x, -fin.root_y, -90.0, -1),
-                       servo(beat_r, act.idle_angle, 1)))
+                       servo(beat_r, hold_r, 1)))
+    caudal_extra: dict[str, Any] = {}
+    if cfg.caudal.present:             # the tail, pointing aft (docs/model.md §11)
+        tail, tail_servo, caudal_extra = caudal_values(cfg)
+        chains.append(("caudal", tail, (tail.mount_x, tail.mount_y, tail.mount_angle,
+                                        tail.sense), dict(strokes, **tail_servo)))
     for ap in cfg.appendages:
         chains.append((ap.name, ap.resolved(fin), (ap.mount_x, ap.mount_y, ap.mount_angle,
                                                     ap.sense), servo(ap.beats, ap.hold_angle)))
@@ -374,7 +428,10 @@ def _build(cfg: Config, profile: Any, energy: bool) -> Model:
         plate_values, plate_derived = feathering_values(cfg, fin)
         nodes_p, weights_p = _gauss_legendre(plate_values["k"])
     for i, (name, chain, mount, sv) in enumerate(chains):
-        d = _part_values(name, fin, chain, mount, sv, cfg)
+        d = _part_values(name, fin, chain, mount, sv, cfg,
+                         "strip" if name == "caudal" and cfg.caudal.present else None)
+        if name == "caudal" and cfg.caudal.present:
+            d.update(caudal_extra)
         if plate and i < 2:            # the pectoral fins are feathering plates
             d.update(plate_values, nodes=nodes_p, weights=weights_p)
         d.update(theta_at=layout.angles(i).start, omega_at=layout.rates(i).start, col=col)
@@ -407,4 +464,9 @@ def _build(cfg: Config, profile: Any, energy: bool) -> Model:
         "cycle T_c [s]": cycle_period(act.frequency, act.recovery_ratio),
         **plate_derived,
     }
+    if caudal_extra:
+        derived["caudal edge virtual mass [kg/m]"] = caudal_extra["te_mass"]
+        derived["caudal segment added mass [kg]"] = fin_added_mass_per_segment(
+            rho, cfg.caudal.height, cfg.caudal.length / layout.segments[layout.index("caudal")],
+            "strip")
     return Model(config=cfg, p=p, layout=layout, derived=derived, profile=profile)

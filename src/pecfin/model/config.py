@@ -227,6 +227,15 @@ class Actuation:
                           "a stepped set-point (docs/model.md D15; datasheets give no lag: an "
                           "assumed value, a hobby servo's position loop settles in tens of ms)",
                           lo=1e-4, hi=10.0)
+    pectoral: str = _p("mode", "-", "which pectoral fins beat: 'mode' the fins of actuation.mode; "
+                       "'held' neither (both held at hold_left, hold_right: the caudal fin "
+                       "swims alone, the mode only says what is measured, docs/model.md §11)",
+                       choices=("mode", "held"))
+    hold_left: float | None = _p(None, "deg", "angle the left fin is held at when it does not "
+                                 "beat (default: idle_angle; 0 broadside, a brake; about 80 "
+                                 "folded back along the hull)", lo=-85.0, hi=85.0, optional=True)
+    hold_right: float | None = _p(None, "deg", "angle the right fin is held at when it does not "
+                                  "beat (default: idle_angle)", lo=-85.0, hi=85.0, optional=True)
     servo_stall_torque: float = _p(0.16, "N m", "the servo's stall torque (the paper's "
                                    "servo is a Traxxas 2065, Sec. III-A; its datasheet value is "
                                    "not in the paper: an assumed sub-micro servo's ~0.16 N m, "
@@ -283,6 +292,52 @@ class Simulation:
 
 
 @dataclass(frozen=True)
+class Caudal:
+    """The caudal fin: a vertical plate at the tail, beaten by a servo about the vertical axis,
+    rigid or a flexible chain pointing aft (docs/model.md §11). The paper's robot has one
+    but leaves it out; its dimensions here are estimates, each with its reasoning."""
+
+    present: bool = _p(False, "-", "True mounts the caudal fin (the paper's robot has one, not "
+                       "modelled there: Sec. III-A)")
+    kind: str = _p("flexible", "-", "'flexible': a chain of segments with joint springs and "
+                   "dampers, as the pectoral fins (docs/model.md §5); 'rigid': one rigid plate "
+                   "turned by the servo (§11.4)", choices=("flexible", "rigid"))
+    segments: int = _p(3, "-", "n of the flexible fin (a rigid fin is one segment)", lo=1, hi=64)
+    length: float = _p(0.05, "m", "chordwise length aft of the servo shaft, the chain's span: "
+                       "a third of the 15 cm body, as on tail-actuated robotic fish of this "
+                       "size (docs/model.md §11.1)", lo=1e-6, hi=10.0)
+    height: float = _p(0.06, "m", "vertical extent, the chain's chord: half the 12 cm body "
+                       "height (docs/model.md §11.1)", lo=1e-6, hi=10.0)
+    mass: float = _p(2.76e-3, "kg", "structural mass: LDPE 920 kg/m^3 x 50 x 60 x 1 mm (the "
+                     "pectoral fins' material, twice as thick, §11.1)", lo=0.0, hi=1e4)
+    bending_stiffness: float = _p(1.25e-3, "N m^2", "EI = E h t^3 / 12 with E = 0.25 GPa "
+                                  "(the pectoral fins' value), h = 60 mm, t = 1 mm: first "
+                                  "bending mode in water about 5 Hz, above the beat (§11.1)",
+                                  lo=0.0, hi=1e6)
+    damping: float = _p(1.37e-4, "N m^2 s", "b: the pectoral fins' ratio b/EI = 0.11 s "
+                        "(docs/model.md D12, §11.1)", lo=0.0, hi=1e6)
+    mount_x: float | None = _p(None, "m", "servo shaft (joint 1) in body axes, x forward of C; "
+                               "at or behind the rear end (default: -body.length/2)",
+                               lo=-10.0, hi=10.0, optional=True)
+    frequency: float = _p(1.5, "Hz", "tail-beat frequency f_c", lo=0.0, lo_open=True, hi=20.0)
+    amplitude: float = _p(30.0, "deg", "beat amplitude A: theta_c = bias + A sin(2 pi f_c t)",
+                          lo=0.0, hi=85.0)
+    bias: float = _p(0.0, "deg", "bias angle, positive swinging the tail to port (the robot "
+                     "turns to port, docs/model.md §11.2)", lo=-85.0, hi=85.0)
+    servo_range: float = _p(60.0, "deg", "the tail servo's range: |bias| + amplitude may not "
+                            "exceed it (a standard hobby servo turns +-60 deg)", lo=0.0,
+                            lo_open=True, hi=85.0)
+    servo_max_rate: float = _p(13.09, "rad/s", "the tail servo's top speed (as "
+                               "actuation.servo_max_rate): 2 pi f_c A may not exceed it",
+                               lo=0.0, lo_open=True, hi=1.0e4)
+    reactive: bool = _p(True, "-", "Lighthill's reactive force at the trailing edge "
+                        "(docs/model.md §11.3); false: blade elements and strip added mass only")
+    reactive_factor: float = _p(1.0, "-", "Lighthill's beta: the edge's virtual mass per length "
+                                "is beta pi rho height^2 / 4 (1: a flat plate's strip value, "
+                                "Lighthill 1970)", lo=0.0, hi=10.0)
+
+
+@dataclass(frozen=True)
 class Appendage:
     """A further chain mounted on the body, beyond the two pectoral fins (``[[appendages]]``
     tables in TOML): its mount, its structure (unset fields take the ``[fins]`` values) and
@@ -336,8 +391,9 @@ class Appendage:
 
 #: TOML section name -> its dataclass, in file order
 SECTIONS: dict[str, Any] = {"fluid": Fluid, "body": Body, "added_mass": AddedMass, "fins": Fins,
-                            "feathering": Feathering, "coefficients": Coefficients,
-                            "actuation": Actuation, "simulation": Simulation}
+                            "feathering": Feathering, "caudal": Caudal,
+                            "coefficients": Coefficients, "actuation": Actuation,
+                            "simulation": Simulation}
 
 
 @dataclass(frozen=True)
@@ -351,9 +407,9 @@ class Config:
 
     Parameters
     ----------
-    fluid, body, added_mass, fins, feathering, coefficients, actuation, simulation : section
+    fluid, body, added_mass, fins, feathering, caudal, coefficients, actuation, simulation : section
         The sections (:class:`~pecfin.model.config.Fluid`, :class:`~pecfin.model.config.Body`, :class:`~pecfin.model.config.AddedMass`, :class:`~pecfin.model.config.Fins`,
-        :class:`~pecfin.model.config.Feathering`, :class:`~pecfin.model.config.Coefficients`, :class:`~pecfin.model.config.Actuation`, :class:`~pecfin.model.config.Simulation`); defaults: the
+        :class:`~pecfin.model.config.Feathering`, :class:`~pecfin.model.config.Caudal`, :class:`~pecfin.model.config.Coefficients`, :class:`~pecfin.model.config.Actuation`, :class:`~pecfin.model.config.Simulation`); defaults: the
         ``aim2013`` values.
     appendages : tuple of Appendage, default ()
         Further chains beyond the two pectoral fins, in order (docs/model.md §5.3).
@@ -378,6 +434,7 @@ class Config:
     added_mass: AddedMass = field(default_factory=AddedMass)
     fins: Fins = field(default_factory=Fins)
     feathering: Feathering = field(default_factory=Feathering)
+    caudal: Caudal = field(default_factory=Caudal)
     coefficients: Coefficients = field(default_factory=Coefficients)
     actuation: Actuation = field(default_factory=Actuation)
     simulation: Simulation = field(default_factory=Simulation)
@@ -775,7 +832,8 @@ def validate(cfg: Config) -> None:
             _coerce(f"{s}.{f.name}", f, getattr(sec, f.name))
     if not isinstance(cfg.appendages, tuple):
         raise ConfigError("appendages", cfg.appendages, "a tuple of Appendage")
-    names = ["left", "right"] if cfg.fins.present else []
+    names = (["left", "right"] if cfg.fins.present else []) + (["caudal"] if cfg.caudal.present
+                                                                else [])
     for i, a in enumerate(cfg.appendages):
         if not isinstance(a, Appendage):
             raise ConfigError(f"appendages[{i}]", a, "an Appendage")
@@ -813,6 +871,8 @@ def validate(cfg: Config) -> None:
                           "must lie between 1/100 and 100")
     if fin.kind == "feathering":
         _validate_feathering(cfg)
+    if cfg.caudal.present:
+        _validate_caudal(cfg)
     if am.strip_front <= am.strip_rear:
         raise ConfigError("added_mass.strip_front", am.strip_front,
                           f"must exceed added_mass.strip_rear = {am.strip_rear:g} m")
@@ -845,6 +905,46 @@ def _validate_feathering(cfg: Config) -> None:
             raise ConfigError("feathering.added_inertia", fe.added_inertia,
                               f">= {floor:.4g} kg m^2, the added mass's own moment about the "
                               "hinge (the plate's inertia must stay positive definite)")
+
+
+def caudal_mount_x(cfg: Config) -> float:
+    """The caudal fin's servo shaft, x in body axes [m]: ``caudal.mount_x``, or the body's
+    rear end -length/2.
+
+    Parameters
+    ----------
+    cfg : Config
+        The configuration.
+    """
+    mx = cfg.caudal.mount_x
+    return -0.5 * cfg.body.length if mx is None else mx
+
+
+def _validate_caudal(cfg: Config) -> None:
+    """The caudal fin's limits that involve several fields (docs/model.md §11)."""
+    cd = cfg.caudal
+    rear = -0.5 * cfg.body.length
+    if caudal_mount_x(cfg) > rear * (1 - 1e-9) + 1e-12:
+        raise ConfigError("caudal.mount_x", cd.mount_x,
+                          f"at or behind the body's rear end: <= -body.length/2 = {rear:g} m "
+                          "(a tail fin inside the hull would cut through it)")
+    if abs(cd.bias) + cd.amplitude > cd.servo_range * (1 + 1e-12):
+        field_name = "caudal.amplitude" if cd.amplitude > abs(cd.bias) else "caudal.bias"
+        value = cd.amplitude if field_name == "caudal.amplitude" else cd.bias
+        raise ConfigError(field_name, value,
+                          f"|bias| + amplitude <= caudal.servo_range = {cd.servo_range:g} deg "
+                          f"(now {abs(cd.bias):g} + {cd.amplitude:g}): past the servo's range")
+    peak = 2.0 * math.pi * cd.frequency * math.radians(cd.amplitude)
+    if peak > cd.servo_max_rate:
+        f_max = cd.servo_max_rate / (2.0 * math.pi * math.radians(cd.amplitude))
+        raise ConfigError("caudal.frequency", cd.frequency,
+                          f"at most {f_max:.4g} Hz: the beat's peak servo rate {peak:.4g} rad/s "
+                          f"must not exceed caudal.servo_max_rate = {cd.servo_max_rate:g} rad/s")
+    if cd.kind == "rigid" and cfg.simulation.formulation != "coupled":
+        raise ConfigError("simulation.formulation", cfg.simulation.formulation,
+                          "'coupled' with caudal.kind = 'rigid': the rigid fin's servo "
+                          "constraint is defined in the momentum-consistent formulation only "
+                          "(docs/model.md §11.4)")
 
 
 def feathering_hinge(fe: Feathering, chord: float) -> float:

@@ -165,9 +165,29 @@ def _table(t, p, base, column):
     return ang, rate
 
 
+@jit
+def sine_beat(t, freq, amplitude, bias):
+    """Angle, rate and acceleration of the caudal fin's servo, theta_0 = bias + A sin(2 pi f t)
+    (docs/model.md §11.2).
+
+    Parameters
+    ----------
+    t : float
+        Time since the beat's origin [s].
+    freq : float
+        Tail-beat frequency f [Hz].
+    amplitude, bias : float
+        A and the bias [rad].
+    """
+    w = 2.0 * math.pi * freq
+    s, c = math.sin(w * t), math.cos(w * t)
+    return bias + amplitude * s, amplitude * w * c, -amplitude * w * w * s
+
+
 #: servo kinds of a part (layout field ``servo``): a commanded angle and rate (held still,
-#: or set step by step), the strokes, a sampled table, a set-point through the servo model
-SERVO_HOLD, SERVO_STROKES, SERVO_TABLE, SERVO_TRACK = 0.0, 1.0, 2.0, 3.0
+#: or set step by step), the strokes, a sampled table, a set-point through the servo model,
+#: a sine (the caudal fin)
+SERVO_HOLD, SERVO_STROKES, SERVO_TABLE, SERVO_TRACK, SERVO_SINE = 0.0, 1.0, 2.0, 3.0, 4.0
 
 
 @jit_inline
@@ -181,6 +201,9 @@ def servo_angle(t, p, a):
         return _table(t, p, int(p[a + PART.table_at]), int(p[a + PART.table_column]))
     if kind == SERVO_TRACK:
         return _track(t, p, a)
+    if kind == SERVO_SINE:
+        th, w, _ = _sine(t, p, a)
+        return th, w
     return p[a + PART.theta_hold], p[a + PART.omega_hold]
 
 
@@ -208,7 +231,16 @@ def servo_acceleration(t, p, a):
     if kind == SERVO_TRACK:      # D15: zero on the rate limit, -rate/lag on the lag
         _, w = _track(t, p, a)
         return 0.0 if abs(w) >= p[a + PART.servo_rate] else -w / p[a + PART.servo_lag]
+    if kind == SERVO_SINE:
+        return _sine(t, p, a)[2]
     return 0.0
+
+
+@jit
+def _sine(t, p, a):
+    """The sine servo's angle, rate and acceleration of the part at ``a`` (§11.2)."""
+    return sine_beat(t - p[a + PART.t_origin], p[a + PART.frequency],
+                     p[a + PART.beat_amplitude], p[a + PART.beat_bias])
 
 
 @jit

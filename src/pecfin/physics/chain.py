@@ -14,6 +14,7 @@ quantities independently with dense matrices.
 """
 from pecfin._jit import jit_inline
 from pecfin.physics.hydro.blade_element import segment_fluid_forces
+from pecfin.physics.hydro.lighthill import trailing_edge_force
 from pecfin.physics.layout import DIAG, PART
 
 
@@ -91,7 +92,9 @@ def segment_loads(W, i, p, a, omi, u, v, r, cu, cv, rho, paper, diag, P1, P2, Sc
     Returns (f1, f2, mh): the fluid force in the segment frame and its moment about the
     pivot (Eqs. 20-23), (W1, W2, W3): the inertial wrench K b + ad*(xi) K xi (D7, D13; in the
     paper formulation from the twist relative to the body, D8), and (j1r, j2r): the yaw
-    rate's column of the twist Jacobian, e1 . (z x p_i) and e2 . (z x p_i).
+    rate's column of the twist Jacobian, e1 . (z x p_i) and e2 . (z x p_i). The last segment
+    of a chain with a trailing edge (``te_mass`` > 0) carries Lighthill's reactive force there
+    in its fluid load (docs/model.md §11.3).
     """
     e1x, e1y, e2x, e2y = W[E1X, i], W[E1Y, i], W[E2X, i], W[E2Y, i]
     px, py = W[PX, i], W[PY, i]
@@ -101,15 +104,32 @@ def segment_loads(W, i, p, a, omi, u, v, r, cu, cv, rho, paper, diag, P1, P2, Sc
     a1 = e1x * u + e1y * v + j1r * r + P1                # twist relative to still water
     a2 = e2x * u + e2y * v + j2r * r + P2
     w = r + sigma * omi
-    f1, f2, mh, pw = segment_fluid_forces(a1 - e1x * cu - e1y * cv, a2 - e2x * cu - e2y * cv,
-                                          w, l, chord, rho, p, int(p[a + PART.nodes]),
-                                          int(p[a + PART.weights]), int(p[a + PART.k]))
+    a1w, a2w = a1 - e1x * cu - e1y * cv, a2 - e2x * cu - e2y * cv     # through the water
+    f1, f2, mh, pw = segment_fluid_forces(a1w, a2w, w, l, chord, rho, p,
+                                          int(p[a + PART.nodes]), int(p[a + PART.weights]),
+                                          int(p[a + PART.k]))
+    m_te = p[a + PART.te_mass]
+    if m_te > 0.0 and i == int(p[a + PART.n]) - 1:       # docs/model.md §11.3
+        g1, g2, gm, gp = trailing_edge_force(a1w, a2w, w, l, m_te)
+        f1 += g1
+        f2 += g2
+        mh += gm
+        pw += gp
+        gx, gy = g1 * e1x + g2 * e2x, g1 * e1y + g2 * e2y
+        diag[DIAG.reactive_fx] += gx
+        diag[DIAG.reactive_fy] += gy
+        diag[DIAG.reactive_mz] += gm + px * gy - py * gx
     W[F1, i], W[F2, i] = f1, f2
     fxs, fys = f1 * e1x + f2 * e2x, f1 * e1y + f2 * e2y
+    mzs = mh + px * fys - py * fxs
     diag[DIAG.fin_fx] += fxs
     diag[DIAG.fin_fy] += fys
-    diag[DIAG.fin_mz] += mh + px * fys - py * fxs
+    diag[DIAG.fin_mz] += mzs
     diag[DIAG.p_water] -= pw
+    if p[a + PART.caudal] == 1.0:
+        diag[DIAG.caudal_fx] += fxs
+        diag[DIAG.caudal_fy] += fys
+        diag[DIAG.caudal_mz] += mzs
     if paper:
         A1, A2, Wz, rr = P1, P2, sigma * omi, 0.0
     else:

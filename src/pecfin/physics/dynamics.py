@@ -49,7 +49,8 @@ from pecfin.physics.chain_recursive import parts_recursive
 from pecfin.physics.feathering import N_POST, plate_contribution, plate_servo_power
 from pecfin.physics.hydro.body_forces import body_forces
 from pecfin.physics.hydro.current import current_body_axes
-from pecfin.physics.joints import joint_torque
+from pecfin.physics.joints import (constraint_torque, joint_torque, prescribe_coordinate,
+                                   rigid_joint_acceleration)
 from pecfin.physics.layout import DIAG, DIAGNOSTICS, N_DIAG, PART, PART_CHAIN, R, ROBOT, U, V  # noqa: F401
 from pecfin.physics.layout import PART_PLATE
 
@@ -201,6 +202,7 @@ def _parts_dense(t, y, p, servo, dy, diag, u, v, r, rho, paper, fx, fy, md):
     Mc = np.empty((nc, nc))
     Kp = np.empty((7, 6))                 # a feathering plate's inertia (and a spare row)
     post = np.empty((n_parts, N_POST))    # what a plate's servo power needs after the solve
+    rigid = np.zeros((n_parts, ndof + 1))  # a rigid root's row of M and Q (§11.4)
     F0x, F0y, M0 = 0.0, 0.0, 0.0          # paper formulation: the parts' load on the body
     for ip in range(n_parts):
         a = int(p[first + ip])
@@ -208,6 +210,10 @@ def _parts_dense(t, y, p, servo, dy, diag, u, v, r, rho, paper, fx, fy, md):
             th0, thd0 = servo_angle(t, p, a)
         else:
             th0, thd0 = servo[2 * ip], servo[2 * ip + 1]
+        if p[a + PART.rigid_root] == 1.0:  # the acceleration it imposes, kept in Q's place
+            post[ip, 0] = rigid_joint_acceleration(y[int(p[a + PART.theta_at])],
+                                                   y[int(p[a + PART.omega_at])], th0, thd0,
+                                                   servo_acceleration(t, p, a))
         if p[a + PART.kind] == PART_CHAIN:
             chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, rho, paper, diag)
         elif p[a + PART.kind] == PART_PLATE:       # coupled formulation only (build_model)
@@ -232,6 +238,10 @@ def _parts_dense(t, y, p, servo, dy, diag, u, v, r, rho, paper, fx, fy, md):
         if tow:
             dy[U], dy[V], dy[R] = 0.0, 0.0, 0.0
     else:
+        for ip in range(n_parts):          # rigid roots: the servo's motion imposed (§11.4)
+            a = int(p[first + ip])
+            if p[a + PART.rigid_root] == 1.0:
+                prescribe_coordinate(M, Q, int(p[a + PART.col]), post[ip, 0], ndof, rigid[ip])
         if tow:
             hold_body_velocity(M, Q, ndof)
         nudot = _spd_solve(M, Q, ndof)
@@ -243,6 +253,10 @@ def _parts_dense(t, y, p, servo, dy, diag, u, v, r, rho, paper, fx, fy, md):
                 dy[om_at + i] = nudot[col + i]
             if p[a + PART.kind] == PART_PLATE:
                 plate_servo_power(diag, post, ip, nudot, col, int(p[a + PART.n]))
+            elif p[a + PART.rigid_root] == 1.0:     # the servo's torque on the rigid fin
+                p_servo = constraint_torque(rigid[ip], nudot, ndof) * y[om_at]
+                diag[DIAG.p_servo] += p_servo
+                diag[DIAG.p_servo_positive] += max(p_servo, 0.0)
 
 
 @jit

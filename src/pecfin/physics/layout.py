@@ -83,8 +83,12 @@ PART_FIELDS = (
     Field("m_p", "kg", "m_p of Eq. (27), the root force of the paper formulation (D8)"),
     Field("m_seg", "kg", "structural mass of one segment"),
     Field("servo", "-", "0: commanded (theta_hold, omega_hold), 1: strokes (D11), 2: sampled "
-          "table, 3: a set-point theta_hold followed by the servo model (D15)"),
-    Field("frequency", "Hz", "power-stroke frequency f (D11)"),
+          "table, 3: a set-point theta_hold followed by the servo model (D15), 4: a sine "
+          "beat_bias + beat_amplitude sin(2 pi f (t - t_origin)) (the caudal fin, docs/model.md "
+          "§11.2)"),
+    Field("frequency", "Hz", "frequency f: of the power stroke (D11) or of the sine (servo 4)"),
+    Field("beat_amplitude", "rad", "amplitude of the sine (servo 4)"),
+    Field("beat_bias", "rad", "bias of the sine (servo 4): the angle it oscillates about"),
     Field("ratio", "-", "recovery/power stroke duration ratio"),
     Field("theta_a", "rad", "power stroke start angle"),
     Field("theta_b", "rad", "power stroke end angle"),
@@ -114,6 +118,14 @@ PART_FIELDS = (
     Field("phi_limit", "rad", "feathering limit: phi <= phi_limit"),
     Field("contact_k", "N m/rad", "stiffness of the stopper and limit contacts (penalty)"),
     Field("contact_c", "N m s/rad", "damping of the stopper and limit contacts"),
+    # the caudal fin (docs/model.md §11)
+    Field("te_mass", "kg/m", "Lighthill's virtual mass per unit length at the trailing edge "
+          "(the last segment's tip), beta pi rho c^2 / 4: the reactive force there "
+          "(docs/model.md §11.3); 0: no reactive term"),
+    Field("rigid_root", "-", "1: joint 1 is rigid, the first segment turns with the servo "
+          "(a rigid fin, docs/model.md §11.4); 0: a spring-damper joint"),
+    Field("caudal", "-", "1: the part is the caudal fin, its fluid force is also reported as "
+          "the caudal diagnostics"),
     Field("K_S", "N m/rad", "joint stiffness per joint, Eq. (25), D12", "n"),
     Field("K_D", "N m s/rad", "joint damping per joint, D12", "n"),
     Field("nodes", "-", "quadrature nodes on [0, 1]", "k"),
@@ -168,6 +180,14 @@ DIAGNOSTIC_FIELDS = (
           "the body stays planar, docs/model.md §10.4)"),
     Field("fin_mx", "N m", "its roll moment about C (diagnostic)"),
     Field("fin_my", "N m", "its pitch moment about C (diagnostic)"),
+    Field("caudal_fx", "N", "the caudal fin's hydrodynamic force on the robot, body x "
+          "(blade elements and reactive force; part of fin_fx, docs/model.md §11)"),
+    Field("caudal_fy", "N", "the caudal fin's hydrodynamic force, body y"),
+    Field("caudal_mz", "N m", "its moment about C"),
+    Field("reactive_fx", "N", "Lighthill's reactive force at the trailing edges, body x "
+          "(part of fin_fx, docs/model.md §11.3)"),
+    Field("reactive_fy", "N", "the reactive force, body y"),
+    Field("reactive_mz", "N m", "its moment about C"),
 )
 
 

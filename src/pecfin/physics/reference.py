@@ -21,8 +21,8 @@ from pecfin.physics.chain import kirchhoff_wrench
 from pecfin.physics.feathering import contact_torque
 from pecfin.physics.hydro.blade_element import element_forces, element_forces_3d
 from pecfin.physics.hydro.body_forces import body_forces
-from pecfin.physics.joints import joint_torque
-from pecfin.physics.layout import N_DIAG, PART, PART_PLATE, PSI, R, ROBOT, U, V, X, Y
+from pecfin.physics.joints import joint_torque, rigid_joint_acceleration
+from pecfin.physics.layout import DIAG, N_DIAG, PART, PART_PLATE, PSI, R, ROBOT, U, V, X, Y
 
 
 @jit
@@ -316,6 +316,8 @@ def evaluate_reference(t, y, p, servo):
     servo_g = np.zeros((n_parts, ndof))        # feathering plates: servo force g . nudot + h0
     servo_h = np.zeros(n_parts)
     plates = np.zeros(n_parts, dtype=np.bool_)
+    rigid = np.zeros(n_parts, dtype=np.bool_)  # rigid roots: nudot_col = the imposed acc.
+    rigid_acc = np.zeros(n_parts)
     for ip in range(n_parts):
         a = int(p[first + ip])
         n, th_at, om_at, col, KS, KD, nodes, weights = _part(p, a)
@@ -337,6 +339,29 @@ def evaluate_reference(t, y, p, servo):
         J1, J2, Jw = twist_jacobian(e1x, e1y, e2x, e2y, px, py, S, C, sigma, col, ndof, True)
         a1, a2, w = J1 @ nu, J2 @ nu, Jw @ nu                  # twists relative to still water
         f1, f2, mh, pw = segment_forces(a1, a2, w, l, chord, rho, nodes, weights)
+        if p[a + PART.te_mass] > 0.0:     # Lighthill's edge force, body axes (model.md §11.3)
+            j = n - 1
+            tx, ty = -e1x[j], -e1y[j]                          # forward tangent at the edge
+            nx, ny = e2x[j], e2y[j]
+            Vx = a1[j] * e1x[j] + (a2[j] + l * w[j]) * e2x[j]  # the edge's velocity
+            Vy = a1[j] * e1y[j] + (a2[j] + l * w[j]) * e2y[j]
+            ue, we, mte = Vx * tx + Vy * ty, Vx * nx + Vy * ny, p[a + PART.te_mass]
+            Fx = 0.5 * mte * we * we * tx - mte * we * ue * nx
+            Fy = 0.5 * mte * we * we * ty - mte * we * ue * ny
+            g1, g2 = Fx * e1x[j] + Fy * e1y[j], Fx * e2x[j] + Fy * e2y[j]
+            f1[j] += g1
+            f2[j] += g2
+            mh[j] += l * g2
+            pw[j] += Fx * Vx + Fy * Vy
+            ex, ey = px[j] + l * e1x[j], py[j] + l * e1y[j]    # the edge, body axes
+            diag[DIAG.reactive_fx] += Fx
+            diag[DIAG.reactive_fy] += Fy
+            diag[DIAG.reactive_mz] += ex * Fy - ey * Fx
+        if p[a + PART.rigid_root] == 1.0:
+            rigid[ip] = True
+            rigid_acc[ip] = rigid_joint_acceleration(th[0], om[0], servo[2 * ip],
+                                                     servo[2 * ip + 1],
+                                                     servo_acceleration(t, p, a))
         prev = np.empty(n)
         prevd = np.empty(n)
         prev[0], prevd[0] = th0, thd0
@@ -348,6 +373,10 @@ def evaluate_reference(t, y, p, servo):
         diag[0] += np.sum(fxs)
         diag[1] += np.sum(fys)
         diag[2] += np.sum(mh + px * fys - py * fxs)
+        if p[a + PART.caudal] == 1.0:
+            diag[DIAG.caudal_fx] += np.sum(fxs)
+            diag[DIAG.caudal_fy] += np.sum(fys)
+            diag[DIAG.caudal_mz] += np.sum(mh + px * fys - py * fxs)
         p_servo = -tau[0] * thd0                                # servo torque M_1 = -tau_1
         diag[6] += p_servo
         diag[9] += max(p_servo, 0.0)                            # a servo recovers no energy
@@ -396,7 +425,28 @@ def evaluate_reference(t, y, p, servo):
             M[:, :3] = 0.0
             M[0, 0], M[1, 1], M[2, 2] = 1.0, 1.0, 1.0
             Q[:3] = 0.0
-        nudot = np.linalg.solve(M, Q)
+        # rigid roots (§11.4): the constraints by Lagrange multipliers, [M G^T; G 0]
+        nc = int(np.sum(rigid))
+        K = np.zeros((ndof + nc, ndof + nc))
+        rhs = np.zeros(ndof + nc)
+        K[:ndof, :ndof] = M
+        rhs[:ndof] = Q
+        k = ndof
+        for ip in range(n_parts):
+            if rigid[ip]:
+                col = int(p[int(p[first + ip]) + PART.col])
+                K[k, col], K[col, k], rhs[k] = 1.0, -1.0, rigid_acc[ip]
+                k += 1
+        sol = np.linalg.solve(K, rhs)
+        nudot = sol[:ndof]
+        k = ndof
+        for ip in range(n_parts):
+            if rigid[ip]:                     # the constraint torque's power: the servo's
+                a = int(p[first + ip])
+                ps = sol[k] * y[int(p[a + PART.omega_at])]
+                diag[6] += ps
+                diag[9] += max(ps, 0.0)
+                k += 1
         for ip in range(n_parts):
             if plates[ip]:
                 ps = (servo_g[ip] @ nudot + servo_h[ip]) * servo[2 * ip + 1]
