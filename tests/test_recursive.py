@@ -27,7 +27,9 @@ def _states(model, rng, count):
 @pytest.mark.parametrize("upd", [{"fins.segments": 1}, {"fins.segments": 3},
                                  {"fins.segments": 24},
                                  {"fins.segments": 6, "appendages": [TAIL]},
-                                 {"fins.segments": 4, "fins.paper_segment_inertia": "structural"}])
+                                 {"fins.segments": 4, "fins.paper_segment_inertia": "structural"},
+                                 {"caudal.present": True, "caudal.bias": 8.0,
+                                  "caudal.segments": 5}])
 def test_recursion_equals_dense_assembly_and_reference(formulation, upd):
     cfg = pecfin.preset().replace({"simulation.formulation": formulation, **upd})
     model = pecfin.build_model(cfg)

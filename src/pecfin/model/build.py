@@ -267,6 +267,7 @@ def caudal_values(cfg: Config) -> tuple[Appendage, dict[str, Any], dict[str, Any
                       bending_stiffness=0.0 if rigid else cd.bending_stiffness,
                       damping=0.0 if rigid else cd.damping, root_stiffness_scale=1.0)
     servo = dict(servo=SERVO_SINE, frequency=cd.frequency,
+                 t_origin=-math.radians(cd.phase) / (2.0 * math.pi * cd.frequency),
                  beat_amplitude=math.radians(cd.amplitude), beat_bias=math.radians(cd.bias),
                  theta_hold=math.radians(cd.bias), omega_hold=0.0)
     # §11.3: Lighthill's virtual mass per length at the edge, beta pi rho h^2 / 4

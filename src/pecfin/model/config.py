@@ -324,6 +324,9 @@ class Caudal:
                           lo=0.0, hi=85.0)
     bias: float = _p(0.0, "deg", "bias angle, positive swinging the tail to port (the robot "
                      "turns to port, docs/model.md §11.2)", lo=-85.0, hi=85.0)
+    phase: float = _p(0.0, "deg", "phase phi of the beat: theta_c = bias + A sin(2 pi f_c t + "
+                      "phi), t from the start of the run and of the pectoral strokes",
+                      lo=-360.0, hi=360.0)
     servo_range: float = _p(60.0, "deg", "the tail servo's range: |bias| + amplitude may not "
                             "exceed it (a standard hobby servo turns +-60 deg)", lo=0.0,
                             lo_open=True, hi=85.0)
