@@ -46,6 +46,19 @@ PRESETS: dict[str, tuple[str, dict[str, Any]]] = {
         {"fins.kind": "feathering", "actuation.recovery_ratio": 1.0,
          "feathering.joint_length": 10e-3},
     ),
+    "aim2013-caudal": (
+        "The paper's robot with its caudal fin, which the paper leaves out (Sec. III-A) and "
+        "names as future work: the aim2013 body and pectoral fins and a flexible 50 x 60 mm, "
+        "1 mm LDPE tail beating +-30 deg at 1.5 Hz with Lighthill's reactive force. The paper "
+        "gives no tail dimensions: each value is pecfin's estimate (docs/model.md §11.1).",
+        {"caudal.present": True},
+    ),
+    "aim2013-tail": (
+        "aim2013-caudal swimming by its tail alone: both pectoral fins held folded back along "
+        "the hull at 80 deg (docs/model.md §11).",
+        {"caudal.present": True, "actuation.pectoral": "held", "actuation.hold_left": 80.0,
+         "actuation.hold_right": 80.0},
+    ),
 }
 
 
