@@ -19,10 +19,10 @@ import numpy as np
 from pecfin.analysis.orbit import (CycleRun, Orbit, OrbitReport, cycle_run, from_rest_until,
                                    orbit_tolerances, solve_orbits)
 from pecfin.errors import Interrupted, SimulationError
-from pecfin.model.build import Model, build_model
+from pecfin.model.build import Model, actuation_period, build_model
 from pecfin.model.config import Config
 from pecfin.model.docfields import fill_fields
-from pecfin.physics.actuation import SERVO_STROKES, cycle_period
+from pecfin.physics.actuation import SERVO_SINE, SERVO_STROKES
 from pecfin.physics.layout import PART, part_offsets
 from pecfin.solve.batch import integrate_cycles
 from pecfin.solve.metrics import summary
@@ -77,8 +77,10 @@ class SteadyState:
 
 
 def _periodic(model: Model) -> bool:
-    """Every part is driven by the strokes or held: the forcing repeats every cycle."""
-    return model.profile is None and all(model.p[a + PART.servo] in (0, SERVO_STROKES)
+    """Every part is driven by the strokes, a sine (the caudal fin) or held: the forcing
+    repeats every cycle (:attr:`Model.cycle`, the common period)."""
+    return model.profile is None and all(model.p[a + PART.servo] in (0, SERVO_STROKES,
+                                                                      SERVO_SINE)
                                          for a in part_offsets(model.p))
 
 
@@ -214,7 +216,7 @@ def _run_point(cfg: Config, min_cycles: int, max_cycles: int,
                **kw: Any) -> tuple[dict[str, Any], SimulationResult]:
     """Run from rest until steady (docs/model.md §8): ``(metrics, result)``, within the
     point's wall-time budget (``max_wall`` in ``kw``, else ``simulation.point_max_wall``)."""
-    cycle = cycle_period(cfg.actuation.frequency, cfg.actuation.recovery_ratio)
+    cycle = actuation_period(cfg)
     given = kw.pop("max_wall", None)
     budget, budget_name = ((given, "max_wall") if given is not None else
                            (cfg.simulation.point_max_wall, "simulation.point_max_wall"))

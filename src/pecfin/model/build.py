@@ -19,7 +19,8 @@ from pecfin.physics.actuation import (SERVO_HOLD, SERVO_SINE, SERVO_STROKES, SER
                                       servo_angles)
 from pecfin.physics.layout import PART, PART_CHAIN, PART_PLATE, ROBOT, StateLayout, part_offsets
 from pecfin.vocabulary import MODES
-from pecfin.model.config import Appendage, Config, Fins, caudal_mount_x, feathering_hinge
+from pecfin.model.config import (Appendage, Config, Fins, caudal_mount_x, common_period,
+                                 feathering_hinge)
 from pecfin.errors import ConfigError
 from pecfin.physics.chain import segment_inertia
 from pecfin.physics.hydro.added_mass import body_added_mass, fin_added_mass_per_segment
@@ -79,10 +80,18 @@ class Model:
                                       else 1.0) for a in part_offsets(self.p)))
 
     @property
-    def cycle(self) -> float:
-        """Stroke cycle T_c [s] (for a sampled or callable profile: the config's value)."""
+    def stroke_cycle(self) -> float:
+        """The pectoral fins' stroke cycle T_c [s] (D11; for a sampled or callable profile:
+        the config's value)."""
         a = self.config.actuation
         return cycle_period(a.frequency, a.recovery_ratio)
+
+    @property
+    def cycle(self) -> float:
+        """The period of the whole actuation [s], over which steady swimming repeats: the
+        stroke cycle T_c, or with the caudal fin beating the common period of T_c and the
+        tail's 1/f_c (:func:`actuation_period`)."""
+        return actuation_period(self.config)
 
     @property
     def has_current(self) -> bool:
@@ -143,6 +152,30 @@ class Model:
         if isinstance(self.profile, CallableProfile):
             out[:4] = self.profile.servo(t)
         return out
+
+
+def actuation_period(cfg: Config) -> float:
+    """The period of the whole actuation [s] (docs/model.md §11.2): the pectoral stroke cycle
+    T_c (D11); with the caudal fin beating, 1/f_c while the pectoral fins are held, else the
+    common period of T_c and 1/f_c (the configuration checks that they have one,
+    :func:`pecfin.model.config.common_period`).
+
+    Parameters
+    ----------
+    cfg : Config
+        The configuration.
+
+    Returns
+    -------
+    float
+    """
+    act, cd = cfg.actuation, cfg.caudal
+    tc = cycle_period(act.frequency, act.recovery_ratio)
+    if not cd.present or cd.amplitude == 0.0:
+        return tc
+    if act.pectoral == "held" or not cfg.fins.present:
+        return 1.0 / cd.frequency
+    return common_period(tc, 1.0 / cd.frequency) or tc
 
 
 def build_model(cfg: Config, profile: Any = None, energy: bool = True) -> Model:

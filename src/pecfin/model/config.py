@@ -923,6 +923,28 @@ def caudal_mount_x(cfg: Config) -> float:
     return -0.5 * cfg.body.length if mx is None else mx
 
 
+#: the largest number of tail beats (or stroke cycles) in the common period of the pectoral
+#: strokes and the tail beat (docs/model.md §11.2)
+MAX_BEATS_PER_PERIOD = 12
+
+
+def common_period(a: float, b: float) -> float | None:
+    """The shortest time that is a whole number of both periods a and b [s] with at most
+    :data:`MAX_BEATS_PER_PERIOD` of the shorter one, or None.
+
+    Parameters
+    ----------
+    a, b : float
+        Two periods [s].
+    """
+    lo, hi = min(a, b), max(a, b)
+    for k in range(1, MAX_BEATS_PER_PERIOD + 1):
+        beats = k * hi / lo
+        if abs(beats - round(beats)) < 1e-9 * beats and round(beats) <= MAX_BEATS_PER_PERIOD:
+            return k * hi
+    return None
+
+
 def _validate_caudal(cfg: Config) -> None:
     """The caudal fin's limits that involve several fields (docs/model.md §11)."""
     cd = cfg.caudal
@@ -943,6 +965,16 @@ def _validate_caudal(cfg: Config) -> None:
         raise ConfigError("caudal.frequency", cd.frequency,
                           f"at most {f_max:.4g} Hz: the beat's peak servo rate {peak:.4g} rad/s "
                           f"must not exceed caudal.servo_max_rate = {cd.servo_max_rate:g} rad/s")
+    act = cfg.actuation
+    tc = (1.0 + act.recovery_ratio) / (2.0 * act.frequency)         # D11
+    if (cd.amplitude > 0.0 and cfg.fins.present and act.pectoral == "mode"
+            and common_period(tc, 1.0 / cd.frequency) is None):
+        raise ConfigError("caudal.frequency", cd.frequency,
+                          f"a tail beat with a common period with the pectoral strokes' cycle "
+                          f"T_c = {tc:.6g} s: f_c T_c = {cd.frequency * tc:.6g} must be a ratio "
+                          f"of whole numbers up to {MAX_BEATS_PER_PERIOD} (e.g. f_c = "
+                          f"{round(cd.frequency * tc) / tc:.6g} Hz), or the swimming has no "
+                          "steady period")
     if cd.kind == "rigid" and cfg.simulation.formulation != "coupled":
         raise ConfigError("simulation.formulation", cfg.simulation.formulation,
                           "'coupled' with caudal.kind = 'rigid': the rigid fin's servo "

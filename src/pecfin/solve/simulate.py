@@ -242,7 +242,7 @@ def stroke_switch_times(model: Model, t0: float, t1: float) -> np.ndarray:
     so the integrator steps exactly onto them."""
     if not any(model.p[a + PART.servo] == SERVO_STROKES for a in part_offsets(model.p)):
         return np.empty(0)
-    tc, tp = model.cycle, 0.5 / model.config.actuation.frequency
+    tc, tp = model.stroke_cycle, 0.5 / model.config.actuation.frequency
     k = np.arange(math.floor(t0 / tc), math.ceil(t1 / tc) + 1) * tc
     s = np.sort(np.concatenate([k, k + tp]))
     return s[(s > t0) & (s < t1)]
