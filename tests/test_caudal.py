@@ -128,7 +128,8 @@ def test_towed_tail_thrust_does_not_see_the_pectoral_fins():
     """The model has no wake: with the body's motion held (tow mode) the tail's force history
     is the same whether the pectoral fins beat or not. Free swimming, they change it only
     through the body's motion (docs/model.md §11.5)."""
-    kw = dict(duration=4.0, rtol=1e-10, atol=1e-13, progress=False)
+    kw = dict(duration=4.0, rtol=1e-10, atol=1e-13, progress=False,
+              t_eval=np.linspace(0.0, 4.0, 401))
     towed = TAIL.replace({"simulation.tow_speed": 0.05})
     alone = pecfin.simulate(towed, **kw).diagnostics
     beating = pecfin.simulate(towed.replace({"actuation.pectoral": "mode"}), **kw).diagnostics
