@@ -4,6 +4,7 @@
     python benchmarks/run.py --json     # one JSON object
     python benchmarks/run.py --quick    # shorter baseline and smaller batches
     python benchmarks/run.py --segments # only the table by segments per fin, new vs dense
+    python benchmarks/run.py --caudal   # only the caudal-fin robots vs the two-fin robot
 
 Baseline: the same equations as vectorised NumPy (pecfin.physics.reference with numba disabled)
 integrated by scipy's solve_ivp(method="BDF", rtol=1e-6), in a subprocess
@@ -146,6 +147,34 @@ def best(f, repeat=5):
     return min(times)
 
 
+def caudal_bench(T=60.0, repeat=15):
+    """The three-fin robot (aim2013-caudal: pectoral fins and the flexible tail, Lighthill's
+    reactive force) and the tail alone against the two-fin aim2013, one 60 s swim at 1.5 Hz
+    each, best of ``repeat``, measured in turn in the same process (issue 14: >= 1000x)."""
+    import pecfin
+    cfgs = {"two-fin aim2013": pecfin.preset("aim2013"),
+            "three-fin aim2013-caudal": pecfin.preset("aim2013-caudal"),
+            "tail alone aim2013-tail": pecfin.preset("aim2013-tail"),
+            "rigid tail alone": pecfin.preset("aim2013-tail").replace({"caudal.kind": "rigid"})}
+    out = {}
+    for name, cfg in cfgs.items():
+        pecfin.simulate(cfg, duration=2.0, progress=False)          # warm up (compile)
+        wall = best(lambda: pecfin.simulate(cfg, duration=T, progress=False), repeat=repeat)
+        res = pecfin.simulate(cfg, duration=T, progress=False)
+        out[name] = {"wall_s": wall, "x_real_time": T / wall, "steps": res.n_steps}
+    return out
+
+
+def print_caudal(c):
+    print(f"{'caudal fin (issue 14), one 60 s swim, 1.5 Hz':44s} {'wall [s]':>10s} "
+          f"{'x real time':>12s} {'steps':>7s}")
+    for name, v in c.items():
+        print(f"  {name:42s} {v['wall_s']:10.4f} {v['x_real_time']:12.0f} {v['steps']:7d}")
+    two = c["two-fin aim2013"]["wall_s"]
+    print(f"  three-fin / two-fin wall time: {c['three-fin aim2013-caudal']['wall_s'] / two:.2f} "
+          "(goal: three-fin >= 1000x real time)")
+
+
 def control_loops(T=60.0, n_fish=64, repeat=3):
     """Closed loop at 20 Hz for T s (heading autopilot, Python controller included) and the
     vector environment with n_fish fish stepped for T s of each fish's time on one thread, both
@@ -261,7 +290,13 @@ def main(argv=None):
                     help="only the table by segments per fin (new vs dense path)")
     ap.add_argument("--control", action="store_true",
                     help="only the closed-loop and vector-environment figures")
+    ap.add_argument("--caudal", action="store_true",
+                    help="only the caudal-fin robots against the two-fin robot")
     args = ap.parse_args(argv)
+    if args.caudal:
+        c = caudal_bench()
+        print(json.dumps(c)) if args.json else print_caudal(c)
+        return
     if args.segments:
         rows = segments_table()
         if args.json:
@@ -301,6 +336,7 @@ def main(argv=None):
                   "chain_wall_s_60s": chain_again, "chain_realtime_factor": T / chain_again,
                   "steps_per_cycle": fres.n_steps / (T / fres.cycle),
                   "chain_steps_per_cycle": res.n_steps / (T / res.cycle)}
+    caudal = caudal_bench(T, repeat=5 if args.quick else 15)   # the tail (docs/model.md §11)
 
     # accuracy of the defaults against rtol = 1e-9: at 1.5 Hz, and the worst case over
     # 0.5-2 Hz in both formulations (steady metrics, from rest until steady)
@@ -372,6 +408,7 @@ def main(argv=None):
         "batch_vs_single_per_core": batch[sizes[-1]]["realtime_per_core"] / (T / fast),
         "segments": seg_rows,
         "feathering": feathering,
+        "caudal": caudal,
     }
     if args.json:
         print(json.dumps(out))
@@ -396,6 +433,7 @@ def main(argv=None):
     print(f"  against the flexible chain in the same run: {fe['chain_realtime_factor']:.0f}x real "
           f"time; steps per stroke cycle {fe['steps_per_cycle']:.0f} (passive joint, stopper "
           f"contact) vs {fe['chain_steps_per_cycle']:.0f} (chain)")
+    print_caudal(out["caudal"])
     print("accuracy of the defaults vs rtol 1e-9 (relative; 1.5 Hz unless said):")
     for k, v in acc.items():
         print(f"  {k:36s} {v:.2e}")
