@@ -187,3 +187,24 @@ def test_bad_input_names_the_field(upd, field):
     with pytest.raises(ConfigError) as err:
         TAIL.replace(upd)
     assert err.value.args[0].startswith(field) or field in str(err.value)
+
+
+def test_a_sampled_tail_profile_drives_the_caudal_fin(tmp_path):
+    """A profile CSV with a caudal_deg column drives the tail (docs/model.md §11.2): sampled
+    from the sine, it swims as the sine does; past the servo's range it is refused, and
+    without a caudal fin the column is an error, not ignored."""
+    cfg = TAIL.replace({"caudal.kind": "rigid", "simulation.duration": 4.0})
+    t = np.linspace(0.0, 5.0, 2001)
+    tail = cfg.caudal.amplitude * np.sin(2 * np.pi * cfg.caudal.frequency * t)
+    path = tmp_path / "tail.csv"
+    rows = "\n".join(f"{a:.6f},80,80,{b:.9f}" for a, b in zip(t, tail))
+    path.write_text("time_s,left_deg,right_deg,caudal_deg\n" + rows + "\n")
+    sampled = pecfin.simulate(cfg, profile=str(path), progress=False)
+    sine = pecfin.simulate(cfg, progress=False)
+    assert sampled.X[-1] == pytest.approx(sine.X[-1], rel=1e-3)
+    big = tmp_path / "big.csv"
+    big.write_text("time_s,left_deg,right_deg,caudal_deg\n0,80,80,0\n5,80,80,70\n")
+    with pytest.raises(ConfigError, match="caudal.servo_range"):
+        pecfin.simulate(cfg, profile=str(big), progress=False)
+    with pytest.raises(ConfigError, match="caudal.present"):
+        pecfin.simulate(pecfin.preset(), profile=str(path), progress=False)

@@ -394,6 +394,19 @@ def use_recursion(parts: list[dict[str, Any]], algorithm: str = "auto",
     return algorithm == "recursive" or max(int(d["n"]) for d in parts) >= RECURSIVE_FROM
 
 
+def _check_caudal_profile(cfg: Config, profile: SampledProfile) -> None:
+    """A sampled tail angle stays within the tail servo's range and top speed (§11.2)."""
+    cd = cfg.caudal
+    peak = float(np.max(np.abs(profile.caudal)))
+    if peak > math.radians(cd.servo_range) * (1 + 1e-12):
+        raise ConfigError(f"{profile.name}: caudal_deg", f"{math.degrees(peak):.4g} deg",
+                          f"|angle| <= caudal.servo_range = {cd.servo_range:g} deg")
+    rate = profile.peak_rate(2)
+    if rate > cd.servo_max_rate:
+        raise ConfigError(f"{profile.name}: caudal_deg", f"peak rate {rate:.4g} rad/s",
+                          f"at most caudal.servo_max_rate = {cd.servo_max_rate:g} rad/s")
+
+
 def _exact_trig(x: float) -> float:
     """cos/sin of a mount angle with the rounding residue of multiples of 90 deg removed, so
     that the pectoral fins' frames are exact (cos 90 deg = 0, not 6e-17)."""
@@ -437,12 +450,19 @@ def _build(cfg: Config, profile: Any, energy: bool) -> Model:
     caudal_extra: dict[str, Any] = {}
     if cfg.caudal.present:             # the tail, pointing aft (docs/model.md §11)
         tail, tail_servo, caudal_extra = caudal_values(cfg)
+        if isinstance(profile, SampledProfile) and profile.caudal is not None:
+            _check_caudal_profile(cfg, profile)
+            tail_servo.update(servo=SERVO_TABLE, table_column=2.0)
         chains.append(("caudal", tail, (tail.mount_x, tail.mount_y, tail.mount_angle,
                                         tail.sense), dict(strokes, **tail_servo)))
     for ap in cfg.appendages:
         chains.append((ap.name, ap.resolved(fin), (ap.mount_x, ap.mount_y, ap.mount_angle,
                                                     ap.sense), servo(ap.beats, ap.hold_angle)))
     plate = fin.kind == "feathering" and fin.present
+    if isinstance(profile, SampledProfile) and profile.caudal is not None \
+            and not cfg.caudal.present:
+        raise ConfigError(f"{profile.name}: caudal_deg", "a sampled tail angle",
+                          "caudal.present = true (the robot has no caudal fin to drive)")
     if plate and (cfg.fluid.current_x or cfg.fluid.current_y):
         raise ConfigError("fluid.current_x", (cfg.fluid.current_x, cfg.fluid.current_y),
                           "still water (0, 0) with fins.kind = 'feathering': the plate's "

@@ -262,21 +262,28 @@ def servo_angles(t, p):
 
 
 class SampledProfile:
-    """Servo angles sampled in time (left and right fin), interpolated by a monotone,
-    shape-preserving cubic (scipy's PCHIP): between two samples the angle stays within
-    their range, so a profile never commands an angle it does not contain (a natural cubic
-    spline through 0, 3, 0 deg overshoots to tens of degrees).
+    """Servo angles sampled in time (left and right fin, and optionally the caudal fin),
+    interpolated by a monotone, shape-preserving cubic (scipy's PCHIP): between two samples
+    the angle stays within their range, so a profile never commands an angle it does not
+    contain (a natural cubic spline through 0, 3, 0 deg overshoots to tens of degrees).
 
-    ``t`` [s] increasing, ``left`` and ``right`` [rad]; ``name`` says where the samples came
-    from, in messages. A run must lie within [t0, t_end] (:func:`pecfin.simulate` checks).
+    ``t`` [s] increasing, ``left``, ``right`` and ``caudal`` [rad] (``caudal`` None: the
+    caudal fin, if any, keeps its sine; docs/model.md §11.2); ``name`` says where the samples
+    came from, in messages. A run must lie within [t0, t_end] (:func:`pecfin.simulate`
+    checks).
     """
 
-    def __init__(self, t, left, right, name: str = "profile"):
+    def __init__(self, t, left, right, name: str = "profile", caudal=None):
         from scipy.interpolate import PchipInterpolator
         t, left, right = (np.asarray(a, dtype=float) for a in (t, left, right))
         self.name = str(name)
         if t.ndim != 1 or t.size < 2 or left.shape != t.shape or right.shape != t.shape:
             raise ConfigError(self.name, f"{t.size} samples", "at least 2 rows of t, left, right")
+        self.caudal = None if caudal is None else np.asarray(caudal, dtype=float)
+        if self.caudal is not None and (self.caudal.shape != t.shape
+                                        or not np.all(np.isfinite(self.caudal))):
+            raise ConfigError(f"{self.name}: caudal", f"{self.caudal.size} samples",
+                              f"{t.size} finite caudal angles, one per time")
         if not (np.all(np.isfinite(t)) and np.all(np.isfinite(left)) and np.all(np.isfinite(right))):
             raise ConfigError(self.name, "non-finite sample", "finite numbers only")
         if np.any(np.diff(t) <= 0):
@@ -287,32 +294,39 @@ class SampledProfile:
                               f"|angle| < {FOLD_ANGLE_DEG:g} deg: the fin would fold into the hull")
         self.t, self.left, self.right = t, left, right
         self._splines = [PchipInterpolator(t, left), PchipInterpolator(t, right)]
+        if self.caudal is not None:
+            self._splines.append(PchipInterpolator(t, self.caudal))
 
     @classmethod
     def from_csv(cls, path):
-        """Read columns ``time_s, left_deg, right_deg`` (header row required; lines starting
-        with ``#`` are comments)."""
+        """Read columns ``time_s, left_deg, right_deg`` and optionally ``caudal_deg`` (header
+        row required; lines starting with ``#`` are comments)."""
         lines = read_user_file(path, "profile", "CSV file").splitlines()
         rows = list(csv.DictReader((ln for ln in lines if not ln.lstrip().startswith("#")),
                                    skipinitialspace=True))
         need = ("time_s", "left_deg", "right_deg")
         if not rows or any(c not in rows[0] for c in need):
-            raise ConfigError("profile", str(path), f"a CSV with the columns {', '.join(need)}")
+            raise ConfigError("profile", str(path), f"a CSV with the columns {', '.join(need)}"
+                              " (and optionally caudal_deg)")
+        names = need + (("caudal_deg",) if "caudal_deg" in rows[0] else ())
         try:
-            cols = [[float(r[c]) for r in rows] for c in need]
+            cols = [[float(r[c]) for r in rows] for c in names]
         except (TypeError, ValueError) as exc:
             raise ConfigError("profile", str(path), f"numbers in every row ({exc})") from None
-        return cls(cols[0], np.radians(cols[1]), np.radians(cols[2]), name=f"profile {path}")
+        return cls(cols[0], np.radians(cols[1]), np.radians(cols[2]), name=f"profile {path}",
+                   caudal=np.radians(cols[3]) if len(cols) > 3 else None)
 
-    def peak_rate(self) -> float:
+    def peak_rate(self, column: int | None = None) -> float:
         """Largest servo rate the interpolant commands [rad/s] (checked at its extrema: the
-        derivative's maxima lie at knots or at the roots of its derivative, sampled densely)."""
-        tt = np.linspace(self.t[0], self.t[-1], 50 * self.t.size)
-        return float(max(np.max(np.abs(s.derivative()(np.concatenate([tt, self.t]))))
-                         for s in self._splines))
+        derivative's maxima lie at knots or at the roots of its derivative, sampled densely):
+        of the pectoral fins (``column`` None) or of one column (0 left, 1 right, 2 caudal)."""
+        tt = np.concatenate([np.linspace(self.t[0], self.t[-1], 50 * self.t.size), self.t])
+        splines = self._splines[:2] if column is None else [self._splines[column]]
+        return float(max(np.max(np.abs(s.derivative()(tt))) for s in splines))
 
     def table(self) -> np.ndarray:
-        """Flat table for the parameter array: m, knots, coefficients (left then right)."""
+        """Flat table for the parameter array: m, knots, coefficients (left, right, then the
+        caudal fin's if sampled)."""
         parts = [np.array([self.t.size], float), self.t]
         for s in self._splines:
             parts.append(np.asarray(s.c).T.ravel())           # per interval: c3, c2, c1, c0
