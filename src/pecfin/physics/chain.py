@@ -19,6 +19,18 @@ from pecfin.physics.layout import DIAG, PART
 
 
 @jit_inline
+def chain_fields(p, a):
+    """A chain's fields from its block at ``a`` in p, as both assembly paths read them:
+    segments n; the offsets of its angles, rates, K_S and K_D; its mount's direction (cos,
+    sin) and sense sigma; the segment length l [m]; a segment's inertia (m1, m2, kc, ki)
+    (D13)."""
+    return (int(p[a + PART.n]), int(p[a + PART.theta_at]), int(p[a + PART.omega_at]),
+            int(p[a + PART.K_S]), int(p[a + PART.K_D]), p[a + PART.mount_cos],
+            p[a + PART.mount_sin], p[a + PART.sigma], p[a + PART.seg_len], p[a + PART.m1],
+            p[a + PART.m2], p[a + PART.kc], p[a + PART.ki])
+
+
+@jit_inline
 def segment_frame(sin_t, cos_t, mount_cos, mount_sin, sigma):
     """Span e1 and normal e2 = z x e1 of a segment at angle theta (sin, cos given), body axes:
     e1 = (cos(mu + sigma theta), sin(mu + sigma theta)) (D3)."""

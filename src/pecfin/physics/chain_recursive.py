@@ -29,7 +29,6 @@ from pecfin._jit import jit_inline
 from pecfin.physics import chain as C
 from pecfin.physics.actuation import servo_angle
 from pecfin.physics.chain import segment_frame, segment_loads
-from pecfin.physics.hydro.current import current_body_axes
 from pecfin.physics.joints import joint_torque
 from pecfin.physics.layout import DIAG, PART, ROBOT, R as R_AT, U as U_AT, V as V_AT
 
@@ -120,7 +119,7 @@ def articulated_step(Ixx, Ixy, Iyy, Ixw, Iyw, Iww, px, py, pw, tau, sigma, ax, a
 
 
 @jit_inline
-def chain_recursive(R, W, y, p, a, th0, thd0, u, v, r, rho, paper, diag, c0):
+def chain_recursive(R, W, y, p, a, th0, thd0, u, v, r, cu, cv, rho, paper, diag, c0):
     """One chain's outward and inward passes; its segments' recursion data into R's columns
     c0.. and its frames and fluid forces into W (rows of :mod:`pecfin.physics.chain`, as the
     dense path). Adds the chain's fluid force, moment and powers to ``diag``.
@@ -139,6 +138,8 @@ def chain_recursive(R, W, y, p, a, th0, thd0, u, v, r, rho, paper, diag, c0):
         Servo angle [rad] and rate [rad/s].
     u, v, r : float
         Body velocity [m/s] and yaw rate [rad/s].
+    cu, cv : float
+        The water's velocity in body axes [m/s] (docs/model.md D14).
     rho : float
         Water density [kg/m^3].
     paper : bool
@@ -154,13 +155,7 @@ def chain_recursive(R, W, y, p, a, th0, thd0, u, v, r, rho, paper, diag, c0):
         The chain's articulated inertia carried to C (xx, xy, yy, xw, yw, ww) and bias wrench
         at C (3), both in body axes.
     """
-    n = int(p[a + PART.n])
-    th_at, om_at = int(p[a + PART.theta_at]), int(p[a + PART.omega_at])
-    ks_at, kd_at = int(p[a + PART.K_S]), int(p[a + PART.K_D])
-    cmu, smu, sigma = p[a + PART.mount_cos], p[a + PART.mount_sin], p[a + PART.sigma]
-    l = p[a + PART.seg_len]
-    m1, m2, kc, ki = p[a + PART.m1], p[a + PART.m2], p[a + PART.kc], p[a + PART.ki]
-    cu, cv = current_body_axes(y, p)                 # D14: the water moves, uniformly
+    n, th_at, om_at, ks_at, kd_at, cmu, smu, sigma, l, m1, m2, kc, ki = C.chain_fields(p, a)
     # outward: frames, pivots, twists, loads; the loads as wrenches about the pivot (W rows
     # G1, G2, GW hold them here: the recursion needs no Jacobian rows)
     ax, ay = p[a + PART.mount_x], p[a + PART.mount_y]
@@ -278,7 +273,7 @@ def _sym3_solve(a, b, c, d, e, f, r0, r1, r2):
 
 
 @jit_inline
-def parts_recursive(t, y, p, servo, dy, diag, Mb, Qb, u, v, r, rho, paper):
+def parts_recursive(t, y, p, servo, dy, diag, Mb, Qb, u, v, r, cu, cv, rho, paper):
     """Stages 2-3 of :func:`pecfin.physics.dynamics.evaluate` for a robot of chains, in O(n):
     every chain's passes, the body's 3 x 3 system (coupled: body inertia Mb and forces Qb as
     :func:`~pecfin.physics.body.body_kirchhoff` wrote them; the body's accelerations into dy),
@@ -300,6 +295,8 @@ def parts_recursive(t, y, p, servo, dy, diag, Mb, Qb, u, v, r, rho, paper):
         The body's generalised forces (coupled formulation).
     u, v, r : float
         Body velocity [m/s] and yaw rate [rad/s].
+    cu, cv : float
+        The water's velocity in body axes [m/s] (docs/model.md D14).
     rho : float
         Water density [kg/m^3].
     paper : bool
@@ -330,7 +327,7 @@ def parts_recursive(t, y, p, servo, dy, diag, Mb, Qb, u, v, r, rho, paper):
             dy[th_at + i] = y[om_at + i]
         c0 = int(p[a + PART.col])
         (Ixx, Ixy, Iyy, Ixw, Iyw, Iww, px, py, pw) = chain_recursive(
-            R, W, y, p, a, th0, thd0, u, v, r, rho, paper, diag, c0)
+            R, W, y, p, a, th0, thd0, u, v, r, cu, cv, rho, paper, diag, c0)
         if paper:           # the chain in the body frame: no body acceleration
             chain_accelerations(dy, R, p, a, W[C.QC], c0, 0.0, 0.0, 0.0)
             fx0, fy0, m0 = C.paper_root_force(W, W[C.QC], y, p, a)

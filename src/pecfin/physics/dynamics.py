@@ -90,22 +90,17 @@ def _spd_solve(A, b, m):
 
 
 @jit_inline
-def chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, rho, paper, diag):
+def chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, cu, cv, rho, paper, diag):
     """One chain's compact mass matrix Mc (lower triangle) and generalised forces W[QC].
 
     The compact block has the body's three columns (u, v, r; none in the paper formulation,
     whose chain sees the body as fixed) followed by the chain's n joint rates. Adds the
     chain's fluid force, moment and powers to ``diag`` and writes nothing else.
-    ``a``: offset of the part's block in p; (th0, thd0): its servo angle and rate.
+    ``a``: offset of the part's block in p; (th0, thd0): its servo angle and rate; (cu, cv):
+    the water's velocity in body axes (D14).
     """
-    n = int(p[a + PART.n])
-    th_at, om_at = int(p[a + PART.theta_at]), int(p[a + PART.omega_at])
-    ks_at, kd_at = int(p[a + PART.K_S]), int(p[a + PART.K_D])
-    cmu, smu, sigma = p[a + PART.mount_cos], p[a + PART.mount_sin], p[a + PART.sigma]
-    l = p[a + PART.seg_len]
-    m1, m2, kc, ki = p[a + PART.m1], p[a + PART.m2], p[a + PART.kc], p[a + PART.ki]
+    n, th_at, om_at, ks_at, kd_at, cmu, smu, sigma, l, m1, m2, kc, ki = C.chain_fields(p, a)
     nb = 0 if paper else 3
-    cu, cv = current_body_axes(y, p)                 # D14: the water moves, uniformly
     # chain geometry: span e1, normal e2 = z x e1, pivots A_i = root + l sum_{j<i} e1_j
     ax, ay = p[a + PART.mount_x], p[a + PART.mount_y]
     for i in range(n):
@@ -185,7 +180,7 @@ def paper_root_load(dy, W, Mc, y, p, a):
 
 
 @jit_inline
-def _parts_dense(t, y, p, servo, dy, diag, u, v, r, rho, paper, fx, fy, md):
+def _parts_dense(t, y, p, servo, dy, diag, u, v, r, cu, cv, rho, paper, fx, fy, md):
     """Stages 2-3 of :func:`evaluate` by the dense assembly: every part's compact block,
     scattered into M and Q (or solved in the body frame, paper formulation), then solved."""
     n_parts, first = int(p[ROBOT.n_parts]), int(p[ROBOT.parts])
@@ -215,7 +210,7 @@ def _parts_dense(t, y, p, servo, dy, diag, u, v, r, rho, paper, fx, fy, md):
                                                    y[int(p[a + PART.omega_at])], th0, thd0,
                                                    servo_acceleration(t, p, a))
         if p[a + PART.kind] == PART_CHAIN:
-            chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, rho, paper, diag)
+            chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, cu, cv, rho, paper, diag)
         elif p[a + PART.kind] == PART_PLATE:       # coupled formulation only (build_model)
             plate_contribution(W, Mc, Kp, post, ip, y, p, a, th0, thd0,
                                servo_acceleration(t, p, a), u, v, r, rho, diag)
@@ -296,12 +291,13 @@ def _evaluate(t, y, p, servo):
         if not paper:
             body_kirchhoff(Mb, Qb, u, v, r, p[ROBOT.m_x], p[ROBOT.m_y], p[ROBOT.I_z],
                            p[ROBOT.Y_rdot], fx, fy, md)
-        F0x, F0y, M0 = parts_recursive(t, y, p, servo, dy, diag, Mb, Qb, u, v, r, rho, paper)
+        F0x, F0y, M0 = parts_recursive(t, y, p, servo, dy, diag, Mb, Qb, u, v, r, cu, cv, rho,
+                                       paper)
         if paper:
             printed_body_equations(dy, u, v, r, p[ROBOT.m_b], p[ROBOT.m_x], p[ROBOT.m_y],
                                    p[ROBOT.I_z], fx + F0x, fy + F0y, md + M0)
     else:
-        _parts_dense(t, y, p, servo, dy, diag, u, v, r, rho, paper, fx, fy, md)
+        _parts_dense(t, y, p, servo, dy, diag, u, v, r, cu, cv, rho, paper, fx, fy, md)
     # stage 4: kinematics (Eqs. 6-8) and the energy integrals
     body_kinematics(dy, y)
     e = int(p[ROBOT.energy_at])
