@@ -14,6 +14,8 @@ right-hand side is a short pipeline of named stages, each a kernel of its own mo
 3. assembly and solve: ``coupled`` scatters every part into one mass matrix M and force Q and
    solves M nudot = Q; ``paper`` solves each chain in the body frame and loads the body with
    its root force (:func:`paper_root_load`, Eqs. 22, 35-36), then Eqs. (3)-(5) as printed.
+   A rigid root (the rigid caudal fin, docs/model.md §11.4) imposes its segment's
+   acceleration on M nudot = Q before the solve.
    For a robot of chains (the default, ``p[ROBOT.recursive]``) stages 2-3 are instead
    :func:`~pecfin.physics.chain_recursive.parts_recursive`: the same equations by the O(n)
    articulated-body recursion (docs/model.md §5.6), from the same per-segment kernels;
@@ -197,7 +199,7 @@ def _parts_dense(t, y, p, servo, dy, diag, u, v, r, cu, cv, rho, paper, fx, fy, 
     Mc = np.empty((nc, nc))
     Kp = np.empty((7, 6))                 # a feathering plate's inertia (and a spare row)
     post = np.empty((n_parts, N_POST))    # what a plate's servo power needs after the solve
-    rigid = np.zeros((n_parts, ndof + 1))  # a rigid root's row of M and Q (§11.4)
+    rigid = np.empty((n_parts, ndof + 1))  # a rigid root's row of M and Q (§11.4)
     F0x, F0y, M0 = 0.0, 0.0, 0.0          # paper formulation: the parts' load on the body
     for ip in range(n_parts):
         a = int(p[first + ip])
@@ -205,7 +207,7 @@ def _parts_dense(t, y, p, servo, dy, diag, u, v, r, cu, cv, rho, paper, fx, fy, 
             th0, thd0 = servo_angle(t, p, a)
         else:
             th0, thd0 = servo[2 * ip], servo[2 * ip + 1]
-        if p[a + PART.rigid_root] == 1.0:  # the acceleration it imposes, kept in Q's place
+        if p[a + PART.rigid_root] == 1.0:  # the acceleration it imposes (§11.4), until the solve
             post[ip, 0] = rigid_joint_acceleration(y[int(p[a + PART.theta_at])],
                                                    y[int(p[a + PART.omega_at])], th0, thd0,
                                                    servo_acceleration(t, p, a))
