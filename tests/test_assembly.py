@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import pecfin
+from invariants import stored_energy
 from pecfin.physics import layout as L
 from pecfin.physics.reference import center_of_mass, mass_matrix_and_energy
 
@@ -48,18 +49,8 @@ def test_energy_balance_with_three_chains():
     """W_servo = E_diss + W_water + Delta(T + V), the tail's servo and joints included."""
     res = pecfin.simulate(_three_chains(), mode="turn-right", frequency=1.5, duration=4.0,
                           rtol=1e-10, atol=1e-13)
-    p, lay = res.model.p, res.model.layout
-
-    def TV(i):
-        s, sv = res.state[i], res.servo[i]
-        V = 0.0
-        for f, a in enumerate(L.part_offsets(p)):
-            th, KS = s[lay.angles(f)], L.part_array(p, a, "K_S")
-            V += 0.5 * np.sum(KS * (th - np.concatenate([[sv[2 * f]], th[:-1]])) ** 2)
-        return mass_matrix_and_energy(s, p)[1] + V
-
     e = {k: v[-1] for k, v in res.energy.items()}
-    residual = e["W_servo"] - e["E_diss"] - e["W_water"] - (TV(-1) - TV(0))
+    residual = e["W_servo"] - e["E_diss"] - e["W_water"] - (stored_energy(res, -1) - stored_energy(res, 0))
     assert e["W_servo"] > 0 and abs(residual) < 1e-8 * e["W_servo"]
 
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import pecfin
+from invariants import stored_energy
 from pecfin.errors import ConfigError
-from pecfin.physics import layout as L
 from pecfin.physics.reference import center_of_mass, mass_matrix_and_energy
 
 #: the tail swimming alone: both pectoral fins held folded back along the hull
@@ -85,19 +85,9 @@ def test_energy_balance(upd):
     constraint torque."""
     res = pecfin.simulate(TAIL.replace(upd), duration=4.0, rtol=1e-10, atol=1e-13,
                           progress=False)
-    p, lay = res.model.p, res.model.layout
-
-    def TV(i):
-        s, sv = res.state[i], res.servo[i]
-        V = 0.0
-        for f, a in enumerate(L.part_offsets(p)):
-            th, KS = s[lay.angles(f)], L.part_array(p, a, "K_S")
-            V += 0.5 * np.sum(KS * (th - np.concatenate([[sv[2 * f]], th[:-1]])) ** 2)
-        return mass_matrix_and_energy(s, p)[1] + V
-
     W_servo, E_diss, W_water = (res.energy[k][-1] for k in ("W_servo", "E_diss", "W_water"))
     assert W_servo > 0 and W_water > 0
-    residual = W_servo - E_diss - W_water - (TV(-1) - TV(0))
+    residual = W_servo - E_diss - W_water - (stored_energy(res, -1) - stored_energy(res, 0))
     assert abs(residual) < 1e-8 * W_servo
 
 

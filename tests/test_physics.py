@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 import pecfin
+from invariants import stored_energy
 from pecfin.physics import layout as L
 from pecfin.physics.dynamics import evaluate, rhs
 from pecfin.physics.hydro.blade_element import segment_fluid_forces
@@ -196,21 +197,10 @@ def test_energy_balance_of_the_coupled_formulation():
     for mode in ("forward", "turn-right"):
         res = pecfin.simulate(BASE, mode=mode, frequency=1.5, duration=6.0, rtol=1e-10,
                               atol=1e-13, energy=True)
-        p, lay = res.model.p, res.model.layout
-
-        def TV(i):
-            s, sv = res.state[i], res.servo[i]
-            T = mass_matrix_and_energy(s, p)[1]
-            V = 0.0
-            for f, a in enumerate(L.part_offsets(p)):
-                th, KS = s[lay.angles(f)], L.part_array(p, a, "K_S")
-                V += 0.5 * np.sum(KS * (th - np.concatenate([[sv[2 * f]], th[:-1]])) ** 2)
-            return T + V
-
         W_servo, E_diss, W_water, W_pos = (res.energy[k][-1] for k in
                                            ("W_servo", "E_diss", "W_water", "W_servo_positive"))
         assert W_pos >= W_servo > 0 and E_diss > 0 and W_water > 0
-        residual = W_servo - E_diss - W_water - (TV(-1) - TV(0))
+        residual = W_servo - E_diss - W_water - (stored_energy(res, -1) - stored_energy(res, 0))
         assert abs(residual) < 1e-8 * W_servo
 
 
