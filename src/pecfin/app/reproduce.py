@@ -138,11 +138,15 @@ def add_cli_arguments(parser) -> None:
     parser.add_argument("--no-printed", action="store_true",
                         help="skip the runs with the paper's printed C_D, C_L, C_M")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
-    parser.add_argument("--study", choices=("aim2013", "passive-joint"), default="aim2013",
+    parser.add_argument("--study", choices=("aim2013", "passive-joint", "caudal"),
+                        default="aim2013",
                         help="aim2013: the AIM 2013 paper's Figs. 6-8 (default); passive-joint: "
-                             "the feathering joint against the rigid joint (docs/model.md §10)")
+                             "the feathering joint against the rigid joint (docs/model.md §10); "
+                             "caudal: the tail fin's propulsion, turning and pectoral steering "
+                             "(docs/model.md §11)")
     parser.add_argument("--quick", action="store_true",
-                        help="passive-joint only: a 3 x 3 grid instead of the full one")
+                        help="passive-joint and caudal only: short grids instead of the full "
+                             "ones")
 
 
 def cli_main(args, config: Config) -> int:
@@ -150,6 +154,9 @@ def cli_main(args, config: Config) -> int:
     if getattr(args, "study", "aim2013") == "passive-joint":
         from pecfin.app import passive_joint
         return passive_joint.cli_main(args)
+    if getattr(args, "study", "aim2013") == "caudal":
+        from pecfin.app import caudal
+        return caudal.cli_main(args)
     argv = ["pecfin reproduce"]
     if getattr(args, "config", None):
         argv.append(f"--config {args.config}")
