@@ -79,6 +79,10 @@ SUBSTITUTIONS = [
     ("pecfin reproduce --study passive-joint --out docs/passive_joint",
      "pecfin reproduce --study passive-joint --quick --out docs/passive_joint",
      "the study's own 3 x 3 grid"),
+    # the caudal-fin study: 5 x 4 tail beats twice, 7 biases; --quick is its 2 x 2 grid
+    ("pecfin reproduce --study caudal --out docs/caudal",
+     "pecfin reproduce --study caudal --quick --out docs/caudal",
+     "the study's own short grids"),
     ("--set fins.bending_stiffness=7.8e-6:7.8e-4:9:log --set actuation.frequency=0.5:2:7",
      "--set fins.bending_stiffness=7.8e-6:7.8e-4:3:log --set actuation.frequency=0.5:2:2",
      "grid counts 9 x 7 -> 3 x 2"),

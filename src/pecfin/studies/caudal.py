@@ -43,7 +43,7 @@ AMPLITUDES = (10.0, 20.0, 30.0, 40.0)
 #: pectoral power-stroke frequencies f [Hz] of the pectoral-only speeds (servo limit 2.65 Hz
 #: for the +-45 deg strokes)
 PECTORAL_FREQUENCIES = (0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0, 2.25, 2.5)
-#: tail bias angles [deg] of the turning experiment (|bias| + A <= 60 deg at A = 30 deg)
+#: tail bias angles [deg] of the turning experiment (abs(bias) + A <= 60 deg at A = 30 deg)
 BIASES = (2.5, 5.0, 10.0, 15.0, 20.0, 25.0, 30.0)
 #: tow speeds [m/s] of the interaction experiment (the tail alone swims at 7.5 cm/s)
 TOW_SPEEDS = (0.0, 0.025, 0.05, 0.075, 0.1, 0.125)
@@ -134,7 +134,8 @@ def _beat(cfg: Config, f: float, a: float, bias: float = 0.0) -> Config:
 
 
 def _speeds(configs: list[Config], notes: list) -> np.ndarray:
-    out, slow = [], {}
+    out: list[float] = []
+    slow: dict[str, list[str]] = {}
     for c, m in zip(configs, run_batch(configs)):
         s = m.get("speed_m_s")
         out.append(np.nan if s is None else float(s))
@@ -144,8 +145,8 @@ def _speeds(configs: list[Config], notes: list) -> np.ndarray:
             at = (f"f_c {cd.frequency:g} Hz A {cd.amplitude:g} deg" if cd.present else
                   f"f {c.actuation.frequency:g} Hz")
             slow.setdefault(who, []).append(at)
-    for who, at in slow.items():
-        notes.append(f"{who}: the orbit solver did not converge at {', '.join(at)}; run from "
+    for who, where in slow.items():
+        notes.append(f"{who}: the orbit solver did not converge at {', '.join(where)}; run from "
                      "rest until steady there")
     return np.array(out, dtype=float)
 
@@ -405,8 +406,8 @@ def interact(tow_speeds: Sequence[float] = TOW_SPEEDS) -> dict:
         ``tow_speeds``; ``held``, ``beating``: the towed tail's mean thrust [N] at each U;
         ``reactive``: its reactive part (pectoral fins held); ``pectoral_thrust``: the beating
         pectoral fins' mean force, body x (fin_fx - caudal_fx) [N]; ``max_difference``: the largest
-        |caudal_fx(t) held - beating| over every sample and U [N] and ``scale`` the largest
-        |caudal_fx| [N]; ``free``: per case (tail alone, tail + pectoral fins) its speed, the
+        abs(caudal_fx(t) held - beating) over every sample and U [N] and ``scale`` the largest
+        abs(caudal_fx) [N]; ``free``: per case (tail alone, tail + pectoral fins) its speed, the
         tail's mean thrust free and towed at that speed, the pectoral fins' mean thrust and
         the rms sway and yaw rates of the recoil.
     """
@@ -483,7 +484,7 @@ def answer(res: CaudalResult) -> list:
     list of dict
         Per question: question, answer, numbers.
     """
-    out = []
+    out: list[dict[str, Any]] = []
     (i, j), u_tail = _best(res.speed)
     (k,), u_pec = _best(res.pectoral)
     f_t, a_t, f_p = res.tail_frequencies[i], res.amplitudes[j], res.pectoral_frequencies[k]
