@@ -311,12 +311,12 @@ def report(res: Any, command: str = "pecfin reproduce --study caudal") -> str:
             f"{it['scale']:.3g} N).", "", "Free swimming:", "",
             _row(["robot", "speed [cm/s]", "tail's mean thrust [mN]", "towed at that speed "
                   "[mN]", "reactive part [mN]", "pectoral fins' force [mN]", "rms sway v [mm/s]",
-                  "rms yaw rate r [rad/s]"]), _row(["---"] * 8)]
+                  "rms yaw rate r [rad/s]", "heading swing [deg]"]), _row(["---"] * 9)]
     for name, fr in it["free"].items():
         out.append(_row([name, _cm(fr["speed"]), f"{1e3 * fr['thrust_free']:.3f}",
                          f"{1e3 * fr['thrust_towed']:.3f}", f"{1e3 * fr['reactive_free']:.3f}",
                          f"{1e3 * fr['pectoral_thrust']:+.3f}", f"{1e3 * fr['v_rms']:.2f}",
-                         f"{fr['r_rms']:.3f}"]))
+                         f"{fr['r_rms']:.3f}", f"{fr['yaw_pp_deg']:.1f}"]))
     out += ["", "What the model cannot say: it has no wake (docs/model.md §11.5). The fins "
             "interact only through the body's motion; the pectoral fins' shed vortices meeting "
             "the tail, the tail's suction on the flow past the hull and the body's boundary "

@@ -429,12 +429,15 @@ def interact(tow_speeds: Sequence[float] = TOW_SPEEDS) -> dict:
     out["max_difference"], out["scale"] = diff, scale
     free = {}
     for name, cfg in (("tail alone", held), ("tail + pectoral fins", beating)):
-        m = cycle_mean(steady_cycle(cfg), ("caudal_fx", "reactive_fx", "fin_fx", "u", "v", "r"))
+        cyc = steady_cycle(cfg)
+        m = cycle_mean(cyc, ("caudal_fx", "reactive_fx", "fin_fx", "u", "v", "r"))
         tw = towed(held, m["u"], period)
+        psi = np.asarray(cyc.psi, float)
         free[name] = {"speed": m["u"], "thrust_free": m["caudal_fx"],
                       "reactive_free": m["reactive_fx"], "thrust_towed": tw["caudal_fx"],
                       "pectoral_thrust": m["fin_fx"] - m["caudal_fx"],
-                      "v_rms": m["v_rms"], "r_rms": m["r_rms"]}
+                      "v_rms": m["v_rms"], "r_rms": m["r_rms"],
+                      "yaw_pp_deg": math.degrees(float(psi.max() - psi.min()))}
     out["free"] = free
     return out
 
@@ -466,6 +469,15 @@ def equivalent_bias(turning: Sequence[dict], radius: float) -> float:
     return float(np.exp(b[i] + R[i] - lr))
 
 
+def _zero(x: Sequence[float], y: Sequence[float]) -> float:
+    """The first x where y turns from positive to negative (linear between the samples), or
+    NaN."""
+    for k in range(len(x) - 1):
+        if y[k] > 0 >= y[k + 1]:
+            return float(x[k] + (x[k + 1] - x[k]) * y[k] / (y[k] - y[k + 1]))
+    return math.nan
+
+
 def _best(values: np.ndarray) -> tuple:
     i = np.unravel_index(int(np.nanargmax(values)), values.shape)
     return tuple(int(k) for k in i), float(values[i])
@@ -491,16 +503,21 @@ def answer(res: CaudalResult) -> list:
     grows_a = bool(np.all(np.diff(res.speed, axis=1) > 0))
     grows_f = bool(np.all(np.diff(res.speed, axis=0) > 0))
     blade_ratio = res.speed_blade / res.speed
+    corner = (i == len(res.tail_frequencies) - 1 and j == len(res.amplitudes) - 1
+              and grows_a and grows_f)
     same_f = [(f, res.speed[m, list(res.amplitudes).index(BEAT[1])], res.pectoral[
         list(res.pectoral_frequencies).index(f)]) for m, f in enumerate(res.tail_frequencies)
         if f in res.pectoral_frequencies and BEAT[1] in res.amplitudes]
     out.append({
         "question": "(a) Tail against pectoral fins: the speed ratio at their best frequencies",
         "answer": (f"the tail alone swims {u_tail / u_pec:.1f} times as fast: "
-                   f"{100 * u_tail:.2f} cm/s at {f_t:g} Hz, +-{a_t:g} deg (the grid's corner: "
-                   f"speed grows with frequency{' and amplitude' if grows_a else ''} up to the "
-                   f"servo's limits, no optimum inside) against {100 * u_pec:.2f} cm/s for the "
-                   f"pectoral fins at {f_p:g} Hz. Without Lighthill's reactive force the tail "
+                   f"{100 * u_tail:.2f} cm/s at {f_t:g} Hz, +-{a_t:g} deg ("
+                   + ("the grid's corner: the speed grows with frequency and amplitude up to "
+                      "the grid's top, no optimum inside" if corner else "inside the grid")
+                   + f") against {100 * u_pec:.2f} cm/s for the pectoral fins at {f_p:g} Hz"
+                   + (" (the top of their grid: their speed still rises there)"
+                      if k == len(res.pectoral_frequencies) - 1 else "")
+                   + ". Without Lighthill's reactive force the tail "
                    f"reaches {100 * np.nanmin(blade_ratio):.0f}-"
                    f"{100 * np.nanmax(blade_ratio):.0f} % of that speed: the reactive force is "
                    f"{100 * min(res.share['ratio']):.0f}-{100 * max(res.share['ratio']):.0f} % "
@@ -519,6 +536,7 @@ def answer(res: CaudalResult) -> list:
     R = np.array([r["radius_m"] for r in rows])
     port = all(r["direction"] == 1 for r in rows)
     falls = bool(np.all(np.diff(R) < 0))
+    rb = R * np.array([r["bias_deg"] for r in rows])
     mir = res.interaction.get("mirror", {})
     out.append({
         "question": "(b) Turning by tail bias",
@@ -526,8 +544,11 @@ def answer(res: CaudalResult) -> list:
                    f"and the radius {'falls' if falls else 'does not fall monotonically'} as the "
                    f"bias grows: {R[0]:.2f} m at {rows[0]['bias_deg']:g} deg to {R[-1]:.2f} m at "
                    f"{rows[-1]['bias_deg']:g} deg, the period from {rows[0]['period_s']:.0f} to "
-                   f"{rows[-1]['period_s']:.0f} s; the radius falls about as 1/bias (the "
-                   "tail's mean side force grows with the bias). Bias "
+                   f"{rows[-1]['period_s']:.0f} s; radius x bias stays within "
+                   f"{rb.min():.2f}-{rb.max():.2f} m deg, so the radius falls about as 1/bias "
+                   "(the mean yaw moment of the tail grows with its bias, the speed on the path "
+                   f"falls only from {100 * rows[0]['path_speed_m_s']:.2f} to "
+                   f"{100 * rows[-1]['path_speed_m_s']:.2f} cm/s). Bias "
                    f"{mir.get('bias_deg', math.nan):g} deg turns to "
                    f"{'starboard' if mir.get('direction') == -1 else 'port'} on the same "
                    f"circle ({mir.get('radius_m', math.nan):.4f} m)."),
@@ -574,13 +595,20 @@ def answer(res: CaudalResult) -> list:
     fr = it["free"]
     ta, tb = fr["tail alone"], fr["tail + pectoral fins"]
     speed_part = tb["thrust_towed"] - ta["thrust_towed"]
+    same = it["max_difference"] < 1e-6 * it["scale"]
+    u0 = _zero(it["tow_speeds"], it["pectoral_thrust"])
     total = tb["thrust_free"] - ta["thrust_free"]
     out[-1]["numbers"]["tail bias with the tightest pectoral-steering radius [deg]"] = b_eq
     out.append({
         "question": "(d) Do the pectoral fins change the tail's thrust?",
-        "answer": (f"not directly: towed at a fixed speed the tail's force history is the same "
-                   f"with the pectoral fins beating or held, to {it['max_difference']:.1e} N "
-                   f"(the force itself reaches {it['scale']:.3g} N; the integration error). Free "
+        "answer": ((f"not directly: towed at a fixed speed the tail's force history is the "
+                    f"same with the pectoral fins beating or held, to "
+                    f"{it['max_difference']:.1e} N (the force itself reaches "
+                    f"{it['scale']:.3g} N; the integration error). " if same else
+                    f"YES, towed at a fixed speed: the tail's force differs by up to "
+                    f"{it['max_difference']:.3g} N with the pectoral fins beating (of "
+                    f"{it['scale']:.3g} N), which a model without a wake should not show. ")
+                   + "Free "
                    "swimming, they change it only through the body's motion: with them beating "
                    f"the robot swims at {100 * tb['speed']:.2f} cm/s instead of "
                    f"{100 * ta['speed']:.2f} cm/s, and the tail's mean thrust changes from "
@@ -590,15 +618,18 @@ def answer(res: CaudalResult) -> list:
                    f"{1e3 * (total - speed_part):+.2f} mN. The robot is slower with them because "
                    f"the AIM stroke's pectoral fins are a net drag at these speeds "
                    f"({1e3 * tb['pectoral_thrust']:+.2f} mN at {100 * tb['speed']:.2f} cm/s; "
-                   f"towed: {', '.join(f'{1e3 * p:+.1f} mN at {100 * u:g} cm/s' for u, p in zip(it['tow_speeds'], it['pectoral_thrust']))}), "
-                   "their slow recovery stroke sweeping forward against the flow the tail makes; "
-                   "and the recoil: free swimming the tail's mean thrust is well below its towed "
+                   f"towed: {', '.join(f'{1e3 * p:+.1f} mN at {100 * u:g} cm/s' for u, p in zip(it['tow_speeds'], it['pectoral_thrust']))}"
+                   + (f"; a drag above {100 * u0:.1f} cm/s" if math.isfinite(u0) else "")
+                   + "): the pectoral fins' thrust falls as the oncoming flow grows; and the "
+                   "recoil: free swimming the tail's mean thrust is well below its towed "
                    f"value at the same speed ({1e3 * ta['thrust_free']:.2f} against "
-                   f"{1e3 * ta['thrust_towed']:.2f} mN, tail alone; rms yaw rate "
-                   f"{ta['r_rms']:.2f} rad/s). What the model cannot say: it has no "
+                   f"{1e3 * ta['thrust_towed']:.2f} mN, tail alone: the heading swings "
+                   f"{ta['yaw_pp_deg']:.1f} deg peak to peak on the steady cycle, while the tow "
+                   "holds it fixed). What the model cannot say: it has no "
                    "wake, so the pectoral fins' vortices reaching the tail, and the body's "
                    "boundary layer, cannot change its thrust here (docs/model.md §11.5)."),
         "numbers": {"max |caudal_fx held - beating|, towed [N]": it["max_difference"],
+                    "the pectoral fins' towed mean force turns to drag above [m/s]": u0,
                     "towed mean thrust held [N]": dict(zip(it["tow_speeds"], it["held"])),
                     "towed mean thrust beating [N]": dict(zip(it["tow_speeds"], it["beating"])),
                     **{f"free, {k}": v for k, v in fr.items()}}})
