@@ -377,7 +377,8 @@ def caudal(tail_frequencies: Sequence[float] = TAIL_FREQUENCIES,
     mirror = turn(_beat(tail, f_beat, a_beat, -float(biases[0])).replace(
         {"actuation.mode": "turn-right"}))
     # (c) steering
-    refs = sorted({float(biases[0]), float(biases[-1])})
+    refs = sorted({min((float(b) for b in biases), key=lambda b: abs(b - 10.0)),
+                   max(float(b) for b in biases)})      # ~10 deg and the largest
     steering = [{"case": name, "how": how, **turn(cfg)}
                 for name, (how, cfg) in steering_cases(BEAT, PECTORAL_FREQUENCY, refs).items()]
     # (d) interaction
@@ -573,7 +574,7 @@ def answer(res: CaudalResult) -> list:
     out.append({
         "question": "(c) Steering by the pectoral fins while the tail swims: is the turn tighter?",
         "answer": (f"{'yes' if tighter else 'no'}. While the tail swims, the left fin held "
-                   f"broadside turns the robot to port on {rt('tail + left fin broadside (brake)')}"
+                   f"broadside turns the robot ({rt('tail + left fin broadside (brake)')})"
                    "; the right fin beating (turn-left, left folded) turns it "
                    f"{'to starboard, the beating fin acting as a brake at the tail speed' if wrong_way else 'to port'}"
                    f" ({rt('tail + right fin beating, left folded')}), the left fin beating "
