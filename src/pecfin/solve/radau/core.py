@@ -37,7 +37,7 @@ from pecfin.solve.radau.linalg import (all_finite, build_matrices, fd_jacobian, 
 from pecfin.solve.radau.workspace import (
     F_BTOL, F_ERRACC, F_FACCON, F_FNEWT, F_H, F_HACC, F_HMIN, F_HOLD, F_HPROP, F_HSTOP, F_RTOL,
     F_T, F_TB, F_TEND, F_THETA, I_CALJAC, I_FIRST, I_ISTOP, I_KOUT, I_LAND, I_LANDED, I_NACCPT,
-    I_NEED_JAC, I_NEED_LU, I_NONFINITE, I_REJECT, I_STATUS, NFW, NIW, NVEC, RUNNING, V_ATOL,
+    I_NEED_JAC, I_NEED_LU, I_NONFINITE, I_REJECT, I_STALE, I_STATUS, NFW, NIW, NVEC, RUNNING, V_ATOL,
     V_CONT1, V_CONT2, V_CONT3, V_F0, V_ISCAL, V_Y, core_sizes)
 from pecfin.solve.radau.tableau import (
     ALPHA, BETA, C1, C1M1, C2, C2M1, DD1, DD2, DD3, EPS, GAMMA, HMIN_REL, INV_C1, INV_C1M1,
@@ -184,6 +184,7 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
     need_jac = iw[I_NEED_JAC] != 0
     need_lu = iw[I_NEED_LU] != 0
     caljac = iw[I_CALJAC] != 0
+    stale_failed = iw[I_STALE] != 0
     first = iw[I_FIRST] != 0
     reject = iw[I_REJECT] != 0
     land = iw[I_LAND] != 0
@@ -223,6 +224,7 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
             stats[2] += fd_jacobian(rhs, t, y, f0, p, jac, cols)
             stats[3] += 1
             caljac = True
+            stale_failed = False
             need_jac = False
             need_lu = True
             if not all_finite(jac.ravel()):
@@ -346,8 +348,9 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
             h *= hfail
             reject = True
             land = False
-            if caljac:
+            if caljac or not stale_failed:
                 need_lu = True
+                stale_failed = not caljac
             else:
                 need_jac = True
             continue
@@ -426,6 +429,7 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
             for i in range(n):
                 iscal[i] = 1.0 / (atol_t[i] + rtol * abs(y[i]))
             caljac = False
+            stale_failed = False
             if land:
                 if t >= t_end:
                     status = 0
@@ -489,6 +493,7 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
     iw[I_NEED_JAC] = need_jac
     iw[I_NEED_LU] = need_lu
     iw[I_CALJAC] = caljac
+    iw[I_STALE] = stale_failed
     iw[I_FIRST] = first
     iw[I_REJECT] = reject
     iw[I_LAND] = land
