@@ -35,11 +35,13 @@ from pecfin.solve.radau.control import (initial_step, newton_rate, next_boundary
 from pecfin.solve.radau.linalg import (all_finite, build_matrices, fd_jacobian, lu_factor,
                                        rms_scaled, split_structure, structured_solve)
 from pecfin.solve.radau.workspace import (
-    F_BTOL, F_ERRACC, F_FACCON, F_FNEWT, F_H, F_HACC, F_HMIN, F_HOLD, F_HPROP, F_HSTOP, F_RTOL,
+    F_BTOL, F_ERRACC, F_FACCON, F_FNEWT, F_H, F_HACC, F_HMIN, F_HNEWT, F_HOLD, F_HPROP, F_HSTOP,
+    F_RTOL,
     F_T, F_TB, F_TEND, F_THETA, I_CALJAC, I_FIRST, I_ISTOP, I_KOUT, I_LAND, I_LANDED, I_NACCPT,
     I_NEED_JAC, I_NEED_LU, I_NONFINITE, I_REJECT, I_STALE, I_STATUS, NFW, NIW, NVEC, RUNNING, V_ATOL,
     V_CONT1, V_CONT2, V_CONT3, V_F0, V_ISCAL, V_Y, core_sizes)
 from pecfin.solve.radau.tableau import (
+    HNEWT_GROWTH,
     ALPHA, BETA, C1, C1M1, C2, C2M1, DD1, DD2, DD3, EPS, GAMMA, HMIN_REL, INV_C1, INV_C1M1,
     INV_C1MC2, INV_C2, INV_C2M1, NIT, QUOT1, QUOT2, T11, T12, T13, T21, T22, T23, T31, T32,
     THET, TI11, TI12, TI13, TI21, TI22, TI23, TI31, TI32, TI33)
@@ -129,6 +131,7 @@ def radau5_start(rhs, t0, y0, t_out, p, rtol, atol, h0, t_stops, struct,
     iw[I_LANDED] = 0      # since landing on a stop, no step accepted yet
     fw[F_HPROP] = h       # step proposed before clipping to a stop
     fw[F_HSTOP] = np.inf  # first accepted step after the previous stop (x growth)
+    fw[F_HNEWT] = np.inf  # the step the Newton iteration last failed at (x growth)
     iw[I_LAND] = 0
     if t + h >= tb - btol:
         h = tb - t
@@ -173,6 +176,7 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
     theta = fw[F_THETA]
     h_prop = fw[F_HPROP]
     h_stop_hint = fw[F_HSTOP]
+    h_newton = fw[F_HNEWT]
     tb = fw[F_TB]
     t_end = fw[F_TEND]
     fnewt = fw[F_FNEWT]
@@ -345,6 +349,8 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
                 break
         if not newton_ok:
             stats[1] += 1
+            if not nonfinite:
+                h_newton = h
             h *= hfail
             reject = True
             land = False
@@ -388,7 +394,8 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
             stats[0] += 1
             if naccpt > 1 and not (reject or landed):
                 quot = max(quot, predictive_quotient(h, err, hacc, erracc))
-            hnew = h / quot
+            hnew = min(h / quot, h_newton)
+            h_newton *= HNEWT_GROWTH
             hacc = h
             erracc = max(1e-2, err)
             if landed:
@@ -487,6 +494,7 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
     fw[F_THETA] = theta
     fw[F_HPROP] = h_prop
     fw[F_HSTOP] = h_stop_hint
+    fw[F_HNEWT] = h_newton
     fw[F_TB] = tb
     iw[I_KOUT] = kout
     iw[I_ISTOP] = istop
