@@ -32,8 +32,9 @@ from numba import njit, types
 from pecfin._jit import FASTMATH
 from pecfin.solve.radau.control import (initial_step, newton_rate, next_boundary,
                                         predictive_quotient, step_quotient, too_small)
-from pecfin.solve.radau.linalg import (all_finite, build_matrices, fd_jacobian, lu_factor,
-                                       rms_scaled, split_structure, structured_solve)
+from pecfin.solve.radau.linalg import (all_finite, build_matrices, couple_groups, factor,
+                                       fd_jacobian, group_bounds, lu_factor, newton_solve,
+                                       rms_scaled, split_structure)
 from pecfin.solve.radau.workspace import (
     F_BTOL, F_ERRACC, F_FACCON, F_FNEWT, F_H, F_HACC, F_HMIN, F_HNEWT, F_HOLD, F_HPROP, F_HSTOP,
     F_RTOL,
@@ -209,6 +210,7 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
 
     # the Newton systems' structure and the per-step scratch arrays
     core, pos, vel, vloc, quad, cols = split_structure(struct, n)
+    gstart = group_bounds(struct, n)
     m = core.shape[0]
     nq = quad.shape[0]
     c16 = np.complex128
@@ -236,8 +238,9 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
                 break
         if need_lu:
             build_matrices(jac, h, e1, e2, eq1, eq2, core, pos, vloc, quad)
-            info1 = lu_factor(e1, piv1) + lu_factor(eq1, qpiv1)
-            info2 = lu_factor(e2, piv2) + lu_factor(eq2, qpiv2)
+            couple_groups(e1, e2, gstart)
+            info1 = factor(e1, piv1, gstart) + lu_factor(eq1, qpiv1)
+            info2 = factor(e2, piv2, gstart) + lu_factor(eq2, qpiv2)
             stats[4] += 1
             need_lu = False
             if info1 != 0 or info2 != 0:
@@ -315,8 +318,8 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
                 g3 = TI31 * a1[i] + TI32 * a2[i] + TI33 * a3[i]
                 r1[i] = g1 - fac1 * w1[i]
                 rc[i] = complex(g2, g3) - mc * complex(w2[i], w3[i])
-            structured_solve(fac1, e1, piv1, eq1, qpiv1, jac, r1, xr1, xq1, core, pos, vel, quad)
-            structured_solve(mc, e2, piv2, eq2, qpiv2, jac, rc, xr2, xq2, core, pos, vel, quad)
+            newton_solve(fac1, e1, piv1, eq1, qpiv1, jac, r1, xr1, xq1, core, pos, vel, quad, gstart)
+            newton_solve(mc, e2, piv2, eq2, qpiv2, jac, rc, xr2, xq2, core, pos, vel, quad, gstart)
             newt += 1
             dyno = 0.0
             for i in range(n):
@@ -370,7 +373,7 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
         for i in range(n):
             f2[i] = hee1 * z1[i] + hee2 * z2[i] + hee3 * z3[i]
             errv[i] = f2[i] + f0[i]
-        structured_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel, quad)
+        newton_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel, quad, gstart)
         err = max(rms_scaled(errv, iscal), 1e-10)
         if err >= 1.0 and (first or reject or landed):
             for i in range(n):
@@ -379,8 +382,8 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
             stats[2] += 1
             for i in range(n):
                 errv[i] = fe[i] + f2[i]
-            structured_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel,
-                             quad)
+            newton_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel,
+                             quad, gstart)
             err = max(rms_scaled(errv, iscal), 1e-10)
         if not np.isfinite(err):
             err = 1e10
