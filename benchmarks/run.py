@@ -4,6 +4,7 @@
     python benchmarks/run.py --json     # one JSON object
     python benchmarks/run.py --quick    # shorter baseline and smaller batches
     python benchmarks/run.py --segments # only the table by segments per fin, new vs dense
+    python benchmarks/run.py --segments --before ../old/src   # and against another checkout
 
 Baseline: the same equations as vectorised NumPy (pecfin.physics.reference with numba disabled)
 integrated by scipy's solve_ivp(method="BDF", rtol=1e-6), in a subprocess
@@ -111,6 +112,63 @@ def segments_table(T=60.0, ns=(3, 6, 12, 24, 48), repeat=3):
                         .metrics()["speed_m_s"]}
         rows.append(row)
     return rows
+
+
+_SWIM = """
+import json, sys, time
+import pecfin
+n, T, k = int(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3])
+cfg = pecfin.preset("aim2013").replace({"fins.segments": n})
+pecfin.simulate(cfg, duration=1.0)
+walls = []
+for _ in range(k):
+    t = time.perf_counter()
+    r = pecfin.simulate(cfg, duration=T)
+    walls.append(time.perf_counter() - t)
+print(json.dumps({"wall_s": min(walls), "speed_cm_s": 100 * r.metrics()["speed_m_s"]}))
+"""
+
+
+def versus_before(before_src, T=60.0, ns=(3, 6, 12, 24, 48), repeat=3, rounds=2):
+    """The same 60 s swims (today's defaults) by this version and by another checkout's
+    ``src`` (e.g. a worktree of the commit before a change), each in its own process, the two
+    alternating ``rounds`` times per n so that both see the same load; the best of all."""
+    here = os.path.join(os.path.dirname(HERE), "src")
+    rows = []
+    for n in ns:
+        k = repeat if n <= 24 else 1
+        row = {"n": n, "load": os.getloadavg()[0]}
+        for _ in range(rounds):
+            for key, src in (("before", before_src), ("after", here)):
+                out = subprocess.run([sys.executable, "-c", _SWIM, str(n), str(T), str(k)],
+                                     capture_output=True, text=True, check=True,
+                                     env={**os.environ, "PYTHONPATH": src})
+                r = json.loads(out.stdout.strip().splitlines()[-1])
+                if key not in row or r["wall_s"] < row[key]["wall_s"]:
+                    row[key] = r
+        rows.append(row)
+    return rows
+
+
+def print_versus_before(rows, before_src, T=60.0):
+    import math
+    print(f"one {T:.0f} s forward swim (aim2013, 1.5 Hz, today's defaults): this version "
+          f"against {before_src}, alternating processes")
+    print(f"{'n':>3s} {'before [ms]':>11s} {'x real':>7s} {'after [ms]':>10s} {'x real':>7s} "
+          f"{'speed-up':>8s} {'U before':>9s} {'U after':>9s} {'load':>5s}")
+    for r in rows:
+        a, b = r["before"], r["after"]
+        print(f"{r['n']:3d} {1e3 * a['wall_s']:11.1f} {T / a['wall_s']:7.0f} "
+              f"{1e3 * b['wall_s']:10.1f} {T / b['wall_s']:7.0f} "
+              f"{a['wall_s'] / b['wall_s']:8.2f} {a['speed_cm_s']:9.4f} {b['speed_cm_s']:9.4f} "
+              f"{r['load']:5.1f}")
+    big = [r for r in rows if r["n"] >= 6]
+    if len(big) >= 2:
+        for key in ("before", "after"):
+            x = [math.log(r["n"]) for r in big]
+            y = [math.log(r[key]["wall_s"]) for r in big]
+            print(f"  log-log slope of the wall time, n = {big[0]['n']}..{big[-1]['n']}, "
+                  f"{key}: {(y[-1] - y[0]) / (x[-1] - x[0]):.2f}")
 
 
 def print_segments_table(rows, T=60.0):
@@ -259,15 +317,22 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--segments", action="store_true",
                     help="only the table by segments per fin (new vs dense path)")
+    ap.add_argument("--before", metavar="SRC",
+                    help="with --segments: also time today's defaults against the package in "
+                         "SRC (another checkout's src directory), alternating processes")
     ap.add_argument("--control", action="store_true",
                     help="only the closed-loop and vector-environment figures")
     args = ap.parse_args(argv)
     if args.segments:
         rows = segments_table()
+        before = versus_before(args.before) if args.before else None
         if args.json:
-            print(json.dumps(rows))
+            print(json.dumps({"segments": rows, "versus_before": before}) if before
+                  else json.dumps(rows))
         else:
             print_segments_table(rows)
+            if before:
+                print_versus_before(before, args.before)
         return
     if args.control:
         c = control_loops()
