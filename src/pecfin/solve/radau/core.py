@@ -37,13 +37,11 @@ from pecfin.solve.radau.linalg import (all_finite, build_matrices, couple_groups
                                        rms_scaled, split_structure)
 from pecfin.solve.radau.workspace import (
     F_BTOL, F_ERRACC, F_FACCON, F_FNEWT, F_H, F_HACC, F_HMIN, F_HNEWT, F_HOLD, F_HPROP, F_HSTOP,
-    F_RTOL,
-    F_T, F_TB, F_TEND, F_THETA, I_CALJAC, I_FIRST, I_ISTOP, I_KOUT, I_LAND, I_LANDED, I_NACCPT,
-    I_NEED_JAC, I_NEED_LU, I_NONFINITE, I_REJECT, I_STALE, I_STATUS, NFW, NIW, NVEC, RUNNING, V_ATOL,
-    V_CONT1, V_CONT2, V_CONT3, V_F0, V_ISCAL, V_Y, core_sizes)
+    F_RTOL, F_T, F_TB, F_TEND, F_THETA, I_CALJAC, I_FIRST, I_ISTOP, I_KOUT, I_LAND, I_LANDED,
+    I_NACCPT, I_NEED_JAC, I_NEED_LU, I_NONFINITE, I_REJECT, I_STALE, I_STATUS, NFW, NIW, NVEC,
+    RUNNING, V_ATOL, V_CONT1, V_CONT2, V_CONT3, V_F0, V_ISCAL, V_Y, core_sizes)
 from pecfin.solve.radau.tableau import (
-    HNEWT_GROWTH,
-    ALPHA, BETA, C1, C1M1, C2, C2M1, DD1, DD2, DD3, EPS, GAMMA, HMIN_REL, INV_C1, INV_C1M1,
+    HNEWT_GROWTH, ALPHA, BETA, C1, C1M1, C2, C2M1, DD1, DD2, DD3, EPS, GAMMA, HMIN_REL, INV_C1, INV_C1M1,
     INV_C1MC2, INV_C2, INV_C2M1, NIT, QUOT1, QUOT2, T11, T12, T13, T21, T22, T23, T31, T32,
     THET, TI11, TI12, TI13, TI21, TI22, TI23, TI31, TI32, TI33)
 
@@ -318,8 +316,10 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
                 g3 = TI31 * a1[i] + TI32 * a2[i] + TI33 * a3[i]
                 r1[i] = g1 - fac1 * w1[i]
                 rc[i] = complex(g2, g3) - mc * complex(w2[i], w3[i])
-            newton_solve(fac1, e1, piv1, eq1, qpiv1, jac, r1, xr1, xq1, core, pos, vel, quad, gstart)
-            newton_solve(mc, e2, piv2, eq2, qpiv2, jac, rc, xr2, xq2, core, pos, vel, quad, gstart)
+            newton_solve(fac1, e1, piv1, eq1, qpiv1, jac, r1, xr1, xq1, core, pos, vel, quad,
+                         gstart)
+            newton_solve(mc, e2, piv2, eq2, qpiv2, jac, rc, xr2, xq2, core, pos, vel, quad,
+                         gstart)
             newt += 1
             dyno = 0.0
             for i in range(n):
@@ -373,7 +373,8 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
         for i in range(n):
             f2[i] = hee1 * z1[i] + hee2 * z2[i] + hee3 * z3[i]
             errv[i] = f2[i] + f0[i]
-        newton_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel, quad, gstart)
+        newton_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel, quad,
+                     gstart)
         err = max(rms_scaled(errv, iscal), 1e-10)
         if err >= 1.0 and (first or reject or landed):
             for i in range(n):

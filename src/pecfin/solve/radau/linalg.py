@@ -1,5 +1,6 @@
 """The linear algebra of the Newton iterations: the finite-difference Jacobian, small LU
-routines, the structured solve of (c I - J) x = b, and the error norms.
+routines, the structured solve of (c I - J) x = b (with groups: one LU per group and a Schur
+complement for the hub, :func:`couple_groups`), and the error norms.
 
 Every system the core solves is one of the two shifted matrices c I - J, c = gamma/h (real)
 or c = (alpha - i beta)/h (complex), of the block-diagonalised Radau IIA Newton matrix. The
@@ -382,7 +383,9 @@ def newton_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad, gsta
     core C. Then x_P = (b_P + x_V) / c, the core solves the reduced system
     (c I - J_CC - J_CP E_V / c) x_C = b_C + J_CP b_P / c (factors ``e``), and the
     quadratures (c I - J_QQ) x_Q = b_Q + J_QC x_C + J_QP x_P (factors ``qm``). With no
-    structure C is the whole state and this is the plain LU solve.
+    structure C is the whole state and this is the plain LU solve. ``gstart``: the core's
+    groups (:func:`group_bounds`; empty for none), whose factors ``e`` are those of
+    :func:`couple_groups` and :func:`factor`.
     """
     m = core.shape[0]
     npos = pos.shape[0]
