@@ -59,10 +59,10 @@ def test_grouped_solve_is_exact_on_the_declared_structure():
     every group's rows reading another group only as C_i times the hub rows): the grouped
     elimination gives the dense solution, real and complex."""
     rng = np.random.default_rng(7)
-    # states: 0 quad; 1-2 hub; groups {3..6}, {7..11}, {12..15}; positions 16..24 of 3..11
-    n = 25
-    pos, vel = list(range(16, 25)), list(range(3, 12))
-    groups = [list(range(3, 7)), list(range(7, 12)), list(range(12, 16))]
+    # states: 0 quad; 1-2 hub; groups {3..12}, {13..23}, {24..33}; positions 34..54 of 3..23
+    n = 55
+    pos, vel = list(range(34, 55)), list(range(3, 24))
+    groups = [list(range(3, 13)), list(range(13, 24)), list(range(24, 34))]
     struct = np.array([len(pos), 1, 0] + pos + vel + [0] + [3] + [len(g) for g in groups]
                       + sum(groups, []), dtype=np.int64)
     J = rng.normal(size=(n, n))
@@ -80,7 +80,7 @@ def test_grouped_solve_is_exact_on_the_declared_structure():
             np.testing.assert_allclose(x, ref, rtol=1e-10, atol=1e-12 * np.abs(ref).max())
 
 
-@pytest.mark.parametrize("form, segments", [("coupled", 6), ("coupled", 12), ("paper", 6)])
+@pytest.mark.parametrize("form, segments", [("coupled", 10), ("coupled", 16), ("paper", 10)])
 def test_fish_jacobian_has_the_group_structure(form, segments):
     """pecfin's fins couple only through the body: on finite-difference Jacobians at random
     states (central differences) the grouped solve, which drops what C_i times the hub rows

@@ -62,9 +62,9 @@ Hairer's RADAU5 [HW]_ (Sec. IV.8), with the changes listed below.
   leaves an arrow-shaped matrix: one LU per group and a Schur complement of the hub's
   size (3 for a fish), instead of one LU of the whole core; for two fins of n segments
   about 4x fewer operations per LU and 2x per solve.  Used when every group has at
-  least max(``GROUP_MIN`` = 4, hub size) states (below that the dense core LU is as
-  fast); on the fish's Jacobian the result equals the dense solve to the Jacobian's
-  accuracy (``tests/test_radau_groups.py``).
+  least max(``GROUP_MIN`` = 10, hub size) states (below that the dense core LU is
+  the faster, timed on the fish's systems); on the fish's Jacobian the result
+  equals the dense solve to the Jacobian's accuracy (``tests/test_radau_groups.py``).
 * **Newton.**  Simplified Newton with Hairer's convergence-rate control
   (theta, faccon, predicted divergence -> smaller step); starting values are
   extrapolated from the previous step's collocation polynomial.  Stopping
