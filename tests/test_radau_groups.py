@@ -80,14 +80,17 @@ def test_grouped_solve_is_exact_on_the_declared_structure():
             np.testing.assert_allclose(x, ref, rtol=1e-10, atol=1e-12 * np.abs(ref).max())
 
 
-@pytest.mark.parametrize("form, segments", [("coupled", 10), ("coupled", 16), ("paper", 10)])
-def test_fish_jacobian_has_the_group_structure(form, segments):
+@pytest.mark.parametrize("form, segments, tail", [("coupled", 10, False), ("coupled", 16, False),
+                                                  ("paper", 10, False), ("coupled", 10, True)])
+def test_fish_jacobian_has_the_group_structure(form, segments, tail):
     """pecfin's fins couple only through the body: on finite-difference Jacobians at random
     states (central differences) the grouped solve, which drops what C_i times the hub rows
-    does not explain, agrees with the dense solve to 1e-6 of the solution's size."""
+    does not explain, agrees with the dense solve to 1e-6 of the solution's size (also with
+    the caudal fin as a third group, its edge force included, docs/model.md §11)."""
     rng = np.random.default_rng(11)
+    extra = {"caudal.present": True, "caudal.segments": segments} if tail else {}
     m = build_model(pecfin.preset("aim2013").replace(
-        {"simulation.formulation": form, "fins.segments": segments}))
+        {"simulation.formulation": form, "fins.segments": segments, **extra}))
     struct = m.layout.newton_structure()
     errs = []
     for _ in range(3):
