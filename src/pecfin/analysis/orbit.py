@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pecfin.physics import layout as L
-from pecfin.solve.batch import integrate_cycles
+from pecfin.solve.batch import cycle_grid, integrate_cycles
 from pecfin.solve.metrics import summary
 from pecfin.solve.result import SimulationResult
 
@@ -45,6 +45,19 @@ FIN_SLACK = 10.0
 INTEGRATION_FACTOR = 1.0
 #: update the Jacobian between evaluations by Broyden's formula
 BROYDEN = True
+#: an orbit solved from a neighbour's Jacobian (:func:`solve_family`) whose multipliers reach
+#: this modulus gets its own Jacobian before it is accepted (the stability verdict is then its
+#: own, not borrowed)
+BORROWED_UP_TO = 0.9
+#: the contraction assumed for a step before one was seen, and the least one believed: the
+#: error after a step is estimated as change x max(RHO_FLOOR, last change / the one before)
+#: (measured over 1000 designs from predicted starts: 0.003-0.03 after the first step;
+#: docs/model.md §8)
+RHO_START = 0.1
+RHO_FLOOR = 0.01
+#: the share of the last step's change that a predicted (borrowed) Jacobian leaves in this
+#: one through the fin states (measured up to 5e-3; docs/model.md §8)
+KAPPA = 0.01
 
 
 class CycleRun(SimulationResult):
@@ -120,6 +133,9 @@ class Orbit:
     jacobian: np.ndarray
     multipliers: np.ndarray
     report: OrbitReport
+    #: the map's blocks (A, C, G, E; E the whole end state's) at the last Jacobian's point (None if none was formed): what
+    #: a neighbouring design's solve may start from (:func:`solve_family`)
+    blocks: tuple | None = None
 
     @property
     def stable(self) -> bool:
@@ -182,7 +198,7 @@ def _steps(model, z):
 
 
 def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
-                 max_iterations: int | None = None) -> list[Orbit]:
+                 max_iterations: int | None = None, blocks=None) -> list[Orbit]:
     """The periodic orbits of many models (one state layout and tolerance set).
 
     Parameters
@@ -191,9 +207,11 @@ def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
         Built with strokes (periodic actuation), all with the same state layout and
         simulation tolerances.
     tol : float
-        Converged when the last Newton step changes every metric (chord, heading change,
-        positive servo work per cycle) by less than ``tol`` relative, and the fin states'
-        residual is below FIN_SLACK tol of their scales.
+        Converged when the error left after the last Newton step (its predicted change of
+        every metric - chord, heading change, positive servo work per cycle - relative,
+        times the contraction of the step before, RHO_START for a first step) is below
+        ``tol``, and the fin states' residual below FIN_SLACK tol of their scales; the orbit
+        returned is the one that step corrects to.
     starts : sequence of arrays (or None), optional
         A state at a cycle start of each model (t = k T_c); where None (default): ``warm``
         cycles from rest.
@@ -201,6 +219,10 @@ def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
         Cycles from rest before the first step (without ``starts``).
     max_iterations : int, optional
         Newton-Picard iterations before giving up (default MAX_ITERATIONS).
+    blocks : sequence of (A, C, G, E) tuples (or None), optional
+        A Jacobian to start from per model (a solved neighbour's, :attr:`Orbit.blocks`):
+        no finite-difference columns until a step fails to contract; where None (default),
+        the columns at the start.
 
     Returns
     -------
@@ -231,8 +253,14 @@ def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
             starts[i] = s[-1]
             reports[i].cycles = warm
     z = [_reset(y, lay) for y in starts]
-    jac = [None] * B                    # (A, C, G) per model
+    grid = [cycle_grid(m, 0.0, m.cycle) for m in models]     # every run is one cycle from 0
+    jac = [None] * B                    # (A, C, G, E) per model
     need = [True] * B
+    borrowed = [False] * B
+    for i, b in enumerate([None] * B if blocks is None else blocks):
+        if b is not None:
+            jac[i] = tuple(np.array(x, float) for x in b)
+            need[i], borrowed[i] = False, True
     last = [math.inf] * B
     done: list[Orbit | None] = [None] * B
     best: list = [None] * B             # the last base run, for an unconverged report
@@ -254,7 +282,7 @@ def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
         out = integrate_cycles([models[i] for i, _, _ in runs],
                                [models[i].cycle for i, _, _ in runs],
                                states0=[y for _, _, y in runs], t0s=np.zeros(len(runs)),
-                               rtol=rtol, atol=atol)
+                               rtol=rtol, atol=atol, grids=[grid[i] for i, _, _ in runs])
         ends: dict[int, dict] = {}
         for (i, c, y), (_, s, status) in zip(runs, out):
             ends.setdefault(i, {})[c] = (y, s[-1], status)
@@ -273,29 +301,37 @@ def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
                 A = np.empty((3, 3))
                 C = np.empty((fins.size, 3))
                 G = np.empty((o0.size, 3))
+                E = np.empty((F.size, 3))
                 for k, c in enumerate(BODY):
                     yc, Fc, _ = ends[i][c]
                     h = yc[c] - y0[c]
                     A[:, k] = (Fc[BODY] - F[BODY]) / h
                     C[:, k] = (Fc[fins] - F[fins]) / h
                     G[:, k] = (_outputs(m, yc, Fc) - o0) / h
-                jac[i] = (A, C, G)
+                    E[:, k] = (Fc - F) / h
+                jac[i] = (A, C, G, E)
                 rep.jacobians += 1
-                need[i] = False
+                need[i] = borrowed[i] = False
+                last[i] = math.inf          # (the last change was the old Jacobian's)
             elif BROYDEN and best[i] is not None and prev[i] is not None:
                 # Broyden's update from the last two base runs: their starts differ along the
                 # slaved direction (dp, C dp), so the secant captures the fins' feedback on
                 # the body (A + B C) that the body-only columns miss (docs/model.md §8)
-                (ya, Fa, oa), (A, C, G) = prev[i], jac[i]
+                (ya, Fa, oa), (A, C, G, E) = prev[i], jac[i]
                 s_ = y0[BODY] - ya[BODY]
                 ss = float(s_ @ s_)
                 if ss > 0.0:
                     A = A + np.outer(F[BODY] - Fa[BODY] - A @ s_, s_) / ss
                     C = C + np.outer(F[fins] - Fa[fins] - C @ s_, s_) / ss
                     G = G + np.outer(o0 - oa - G @ s_, s_) / ss
-                    jac[i] = (A, C, G)
-            prev[i] = (y0, F, o0)
-            A, C, G = jac[i]
+                    E = E + np.outer(F - Fa - E @ s_, s_) / ss
+                    jac[i] = (A, C, G, E)
+            # a start predicted from neighbours carries the prediction's error in the fin
+            # states too, which one cycle relaxes: the first pair of runs is no secant of the
+            # slaved map, and a second step larger than the first is no sign of a bad Jacobian
+            fresh = borrowed[i] and rep.iterations == 1
+            prev[i] = None if fresh else (y0, F, o0)
+            A, C, G, E = jac[i]
             try:
                 dp = np.linalg.solve(np.eye(3) - A, F[BODY] - y0[BODY])
             except np.linalg.LinAlgError:
@@ -304,10 +340,41 @@ def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
             change = float(np.max(np.abs(G @ dp) / np.maximum(np.abs(o0), 1e-300)))
             fin_res = float(np.max(np.abs(F[fins] - y0[fins]) / fin_scale)) if fins.size else 0.0
             rep.changes.append(change)
-            if change < tol and fin_res < FIN_SLACK * tol:
+            # the error left after this step, from the contraction of the last one (a chord
+            # or Broyden step shrinks the change by a steady factor; RHO_START before one
+            # was seen), and the orbit corrected by the step (docs/model.md §8)
+            # (no credit for the first two steps from a predicted start with a neighbour's
+            # Jacobian: the prediction's fin error is in the first, and the neighbour's C
+            # times the first step in the second)
+            if borrowed[i] and rep.iterations <= 2:
+                ratio = 1.0
+            elif np.isfinite(last[i]) and last[i] > 0:
+                ratio = change / last[i]
+            else:
+                ratio = RHO_START
+            error = change * min(1.0, max(ratio, RHO_FLOOR))
+            if borrowed[i] and np.isfinite(last[i]):
+                # a predicted Jacobian's C is off by some per cent: the last step's fin
+                # states carry that error into this step (measured: up to 5e-3 x the last
+                # change, after a far start)
+                error += KAPPA * last[i]
+            ok = error < tol and fin_res < FIN_SLACK * tol
+            mu = _sorted_eigs(A) if ok else None
+            if ok and borrowed[i] and np.max(np.abs(mu)) >= BORROWED_UP_TO:
+                # a neighbour's Jacobian says the orbit is close to unstable: its own columns
+                # decide (one more iteration)
+                need[i] = True
+                z[i] = _reset(y0, lay)
+                still.append(i)
+                continue
+            if ok:
                 rep.converged = True
-                rep.message = f"converged: predicted change {change:.2g} < {tol:g}"
-                done[i] = Orbit(m, y0, F, A, _sorted_eigs(A), rep)
+                rep.message = (f"converged: predicted change {change:.2g}, error after it "
+                               f"{error:.2g} < {tol:g}")
+                start = y0.copy()
+                start[BODY] += dp
+                start[fins] = F[fins] + C @ dp
+                done[i] = Orbit(m, start, F + E @ dp, A, mu, rep, jac[i])
                 continue
             if not (np.isfinite(change) and change < 1.0):
                 # far from the orbit (or diverging): a plain cycle is the safer step
@@ -319,7 +386,7 @@ def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
                 zn[fins] = F[fins] + C @ dp
                 if change > RECOMPUTE_BELOW * last[i]:
                     need[i] = True
-            last[i] = change
+            last[i] = math.inf if fresh else change
             z[i] = _reset(zn, lay)
             still.append(i)
         active = still
@@ -334,6 +401,204 @@ def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
             A = jac[i][0] if jac[i] is not None else np.full((3, 3), np.nan)
             done[i] = Orbit(models[i], y0, F, A, _sorted_eigs(A), rep)
     return done
+
+
+#: continuation (:func:`solve_family`): with fewer solved designs than this in a family, the
+#: first wave is solved from rest, ~sqrt(N) designs spread over the list
+SEEDS_MIN = 3
+#: each later wave solves at most this many designs per solved one (the spacing of the solved
+#: designs halves every wave or two, so the predictions improve as the waves go)
+WAVE_GROWTH = 4
+#: the parameter directions kept for the prediction: singular values of the designs' scaled
+#: parameters above this fraction of the largest
+DIRECTION_CUTOFF = 1e-6
+
+
+@dataclass
+class OrbitLibrary:
+    """Solved orbits of one family of designs (one state layout, mode, formulation and
+    tolerance set): each design's parameter vector ``x`` (:func:`design_vector`), its orbit's
+    state at the cycle start ``z`` and its Jacobian blocks ``blocks``. :func:`solve_family`
+    predicts new designs' orbits from it and adds what it solves."""
+    x: list = field(default_factory=list)
+    z: list = field(default_factory=list)
+    blocks: list = field(default_factory=list)
+
+    def __len__(self) -> int:
+        return len(self.x)
+
+    def add(self, model, orbit: Orbit) -> None:
+        """Keep a converged orbit (with a Jacobian) of ``model``.
+
+        Parameters
+        ----------
+        model : Model
+        orbit : Orbit
+        """
+        if orbit.report.converged and orbit.blocks is not None:
+            self.x.append(design_vector(model))
+            self.z.append(np.array(orbit.state, float))
+            self.blocks.append(orbit.blocks)
+
+    def predict(self, xs) -> tuple[np.ndarray, list[tuple]]:
+        """Predicted orbit states at the cycle start and Jacobian blocks for designs ``xs``
+        [Q, k]: a local quadratic (or, while too few designs are solved for it, linear)
+        least-squares fit through the nearest solved designs, in the directions in which the
+        scaled parameters vary (the nearest design's own while too few are solved).
+
+        Parameters
+        ----------
+        xs : array [Q, k]
+            Design vectors (:func:`design_vector`).
+
+        Returns
+        -------
+        (states [Q, n], list of (A, C, G, E))
+        """
+        from scipy.spatial import cKDTree
+        shapes = [b.shape for b in self.blocks[0]]
+        sizes = np.cumsum([0] + [int(np.prod(sh)) for sh in shapes])
+        n = len(self.z[0])
+        # what is fitted: the state and the blocks, flattened, one row per solved design
+        Z = np.array([np.concatenate([z] + [np.ravel(b) for b in bl])
+                      for z, bl in zip(self.z, self.blocks)])
+        X, Q = np.array(self.x), np.atleast_2d(np.asarray(xs, float))
+
+        def split(rows: np.ndarray) -> tuple[np.ndarray, list[tuple]]:
+            blocks = [tuple(r[n + a:n + b].reshape(sh) for a, b, sh in
+                            zip(sizes[:-1], sizes[1:], shapes)) for r in rows]
+            return rows[:, :n], blocks
+
+        M = np.vstack([X, Q])
+        M = M[:, M.max(0) > M.min(0)]              # the parameters that vary
+        if M.shape[1] == 0:
+            return split(np.repeat(Z[:1], len(Q), 0))
+        # each parameter scaled by its largest magnitude (a relative change), so that float
+        # noise in a nominally equal parameter stays negligible
+        M = M / np.abs(M).max(0)
+        mu = M.mean(0)
+        _, S, Vt = np.linalg.svd(M - mu, full_matrices=False)
+        d = int(np.sum(S > DIRECTION_CUTOFF * S[0])) if S[0] > 0 else 0
+        if d == 0:
+            return split(np.repeat(Z[:1], len(Q), 0))
+        Xr, Qr = (M[:len(X)] - mu) @ Vt[:d].T, (M[len(X):] - mu) @ Vt[:d].T
+        # a quadratic fit where the library has the neighbours for it (measured on 1000
+        # designs in 3 parameters: 7x closer than a linear one), else a linear fit, else the
+        # nearest design alone
+        terms = {"quadratic": 1 + d + d * (d + 1) // 2, "linear": 1 + d}
+        fit = next((f for f in terms if len(X) >= _neighbours(terms[f])), None)
+        k = _neighbours(terms[fit]) if fit else 1
+        dist, idx = cKDTree(Xr).query(Qr, k)
+        dist, idx = dist.reshape(len(Q), k), idx.reshape(len(Q), k)
+        if fit is None:
+            return split(Z[idx[:, 0]])
+        # a local least-squares fit, the neighbours weighted by closeness
+        D = Xr[idx] - Qr[:, None, :]                            # [Q, k, d]
+        cols = [np.ones((len(Q), k, 1)), D]
+        if fit == "quadratic":
+            cols += [(D[:, :, a] * D[:, :, b])[:, :, None] for a in range(d) for b in range(a, d)]
+        A = np.concatenate(cols, axis=2)
+        w = 1.0 / (dist + 1e-3 * dist[:, -1:] + 1e-300)
+        w = (w / w.max(1, keepdims=True))[:, :, None]
+        pred = (np.linalg.pinv(A * w, rcond=1e-6) @ (w * Z[idx]))[:, 0, :]
+        # no extrapolation beyond the neighbours' own spread (a fit gone wild far outside
+        # them): the nearest design's values instead
+        near = Z[idx]
+        lo, hi = near.min(1), near.max(1)
+        margin = (hi - lo) + 1e-9 * np.abs(near).max(1) + 1e-12
+        wild = np.any((pred < lo - margin) | (pred > hi + margin), axis=1)
+        pred[wild] = Z[idx[wild, 0]]
+        return split(pred)
+
+
+def _neighbours(terms: int) -> int:
+    """Neighbours of a local fit with ``terms`` coefficients (a third more, and one)."""
+    return math.ceil(4 * terms / 3) + 1
+
+
+def design_vector(model) -> np.ndarray:
+    """What distinguishes one design from another for the continuation: the model's
+    parameter array and its cycle period [s].
+
+    Parameters
+    ----------
+    model : Model
+    """
+    return np.concatenate([np.asarray(model.p, float), [float(model.cycle)]])
+
+
+def solve_family(models, tol: float, *, families=None, libraries: dict | None = None,
+                 starts=None, max_iterations: int | None = None) -> list[Orbit]:
+    """The periodic orbits of many designs, solved in waves by continuation within each
+    family (one state layout, mode, formulation and tolerance set; docs/model.md §8, "The
+    steady orbit"): a first wave of ~sqrt(N) designs spread over the family's list from rest
+    (unless its library already holds solved designs), then each wave of at most WAVE_GROWTH
+    times the designs solved so far, starting from a prediction of its orbit
+    (:meth:`OrbitLibrary.predict`) with a Jacobian predicted the same way
+    (:func:`solve_orbits` ``blocks``). The waves of all families run together, in one
+    :func:`solve_orbits` call each.
+
+    Parameters
+    ----------
+    models : sequence of Model
+        As :func:`solve_orbits`.
+    tol : float
+        As :func:`solve_orbits`.
+    families : sequence of hashable, optional
+        Each model's family (default: all one).
+    libraries : dict of family to OrbitLibrary, optional
+        Solved designs to start from, by family; what is solved is added (a library is
+        created for a family without one).
+    starts : sequence of arrays (or None), optional
+        A given start per model (e.g. the end of a run from rest to 0.5 m), used instead of
+        the prediction.
+    max_iterations : int, optional
+        As :func:`solve_orbits`.
+
+    Returns
+    -------
+    list of Orbit
+        One per model, in order.
+    """
+    models = list(models)
+    B = len(models)
+    families = [None] * B if families is None else list(families)
+    libraries = {} if libraries is None else libraries
+    starts = [None] * B if starts is None else list(starts)
+    out: list[Orbit | None] = [None] * B
+    pending: dict = {}
+    for i, f in enumerate(families):
+        pending.setdefault(f, []).append(i)
+        libraries.setdefault(f, OrbitLibrary())
+    while pending:
+        wave, st, blocks = [], [], []
+        for f in list(pending):
+            todo, lib = pending[f], libraries[f]
+            if len(lib) < SEEDS_MIN:
+                n = min(len(todo), max(SEEDS_MIN, math.ceil(math.sqrt(len(todo)))))
+            else:
+                n = min(len(todo), WAVE_GROWTH * len(lib))
+            step = len(todo) / n
+            mine = [todo[int(j * step)] for j in range(n)]
+            taken = set(mine)
+            pending[f] = [i for i in todo if i not in taken]
+            if not pending[f]:
+                del pending[f]
+            if len(lib) == 0:
+                st += [starts[i] for i in mine]
+                blocks += [None] * n
+            else:
+                pred, guessed = lib.predict([design_vector(models[i]) for i in mine])
+                st += [starts[i] if starts[i] is not None else pred[j]
+                       for j, i in enumerate(mine)]
+                blocks += guessed
+            wave += mine
+        orbits = solve_orbits([models[i] for i in wave], tol, starts=st, blocks=blocks,
+                              max_iterations=max_iterations)
+        for i, o in zip(wave, orbits):
+            out[i] = o
+            libraries[families[i]].add(models[i], o)
+    return out  # type: ignore[return-value]
 
 
 def _sorted_eigs(A):

@@ -16,8 +16,8 @@ from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
-from pecfin.analysis.orbit import (CycleRun, Orbit, OrbitReport, cycle_run, from_rest_until,
-                                   orbit_tolerances, solve_orbits)
+from pecfin.analysis.orbit import (CycleRun, Orbit, OrbitLibrary, OrbitReport, cycle_run,
+                                   from_rest_until, orbit_tolerances, solve_family, solve_orbits)
 from pecfin.errors import Interrupted, SimulationError
 from pecfin.model.build import Model, build_model
 from pecfin.model.config import Config
@@ -300,6 +300,8 @@ def run_batch(configs: Iterable[Config], *, duration: float | None = None, chunk
     configs = list(configs)
     pol = policy.SteadyPolicy(min_cycles, max_cycles if until_steady else 0, duration=duration)
     out: list[dict[str, Any] | None] = [None] * len(configs)
+    # solved orbits per family, across chunks: the continuation's neighbours
+    libraries: dict[tuple[Any, ...], OrbitLibrary] = {}
     try:
         for begin in range(0, len(configs), chunk):
             idx = list(range(begin, min(begin + chunk, len(configs))))
@@ -314,8 +316,9 @@ def run_batch(configs: Iterable[Config], *, duration: float | None = None, chunk
                 groups.setdefault(key, []).append(j)
             for key, members in groups.items():
                 ms = [models[j] for j in members]
-                run = _orbit_group if key[4] else _run_group
-                for j, met in zip(members, run(ms, pol, output_rate)):
+                mets = (_orbit_group(ms, pol, output_rate, libraries, key) if key[4]
+                        else _run_group(ms, pol, output_rate))
+                for j, met in zip(members, mets):
                     out[idx[j]] = met
     except KeyboardInterrupt:
         done = sum(m is not None for m in out)
@@ -324,10 +327,13 @@ def run_batch(configs: Iterable[Config], *, duration: float | None = None, chunk
     return [m if m is not None else {} for m in out]
 
 
-def _orbit_group(models: list[Model], pol: policy.SteadyPolicy,
-                 output_rate: float | None) -> list[dict[str, Any]]:
+def _orbit_group(models: list[Model], pol: policy.SteadyPolicy, output_rate: float | None,
+                 libraries: dict[tuple[Any, ...], OrbitLibrary] | None = None,
+                 key: tuple[Any, ...] = ()) -> list[dict[str, Any]]:
     """Metrics of models solved by the orbit solver (forward ones first timed over 0.5 m if
-    ``output_rate``); those it does not converge on run until steady."""
+    ``output_rate``), by continuation within each family of mode and formulation
+    (:func:`~pecfin.analysis.orbit.solve_family`, its solved designs kept in ``libraries``
+    under ``key``); those it does not converge on run until steady."""
     sim = models[0].config.simulation
     starts: list[np.ndarray | None] = [None] * len(models)
     t_half: dict[int, float | None] = {}
@@ -338,7 +344,9 @@ def _orbit_group(models: list[Model], pol: policy.SteadyPolicy,
                                       pol.max_cycles or 120)
         for i, t, e in zip(timed, times, ends):
             t_half[i], starts[i] = t, e
-    orbits = solve_orbits(models, sim.steady_rtol, starts=starts)
+    orbits = solve_family(models, sim.steady_rtol, starts=starts, libraries=libraries,
+                          families=[key + (m.config.actuation.mode,
+                                           m.config.simulation.formulation) for m in models])
     out: list[dict[str, Any]] = [{} for _ in models]
     bad = [i for i, o in enumerate(orbits) if not o.report.converged]
     for i, o in enumerate(orbits):

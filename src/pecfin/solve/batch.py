@@ -10,15 +10,16 @@ in N. Threads: numba's (``numba.set_num_threads``), all cores by default.
 """
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
-from typing import Sequence
+from types import SimpleNamespace
+from typing import Sequence, cast
 
 import numba
 import numpy as np
 
 from pecfin.model.build import Model
+from pecfin.model.config import Simulation
 from pecfin.physics.dynamics import rhs
 from pecfin.solve.radau import RUNNING, BatchIntegrator, Integrator
 from pecfin.solve.radau.integrator import first_chunk, next_chunk
@@ -36,6 +37,7 @@ def integrate_cycles(models: Sequence[Model], durations: Sequence[float],
                      t0s: Sequence[float] | None = None, rtol: float | None = None,
                      atol: float | None = None, output_rate: float | None = None,
                      causes: list[str | None] | None = None,
+                     grids: Sequence[tuple[np.ndarray, np.ndarray]] | None = None,
                      ) -> list[tuple[np.ndarray, np.ndarray, int]]:
     """Integrate models (all with the same state layout) and return their states at every cycle
     start in [t0, t0 + duration] (and on a grid at ``output_rate`` [Hz] if given): a list of
@@ -44,25 +46,28 @@ def integrate_cycles(models: Sequence[Model], durations: Sequence[float],
     Each run may use ``simulation.point_max_wall`` seconds of one core (its share of every
     chunk's wall time while it runs); a run over budget is stopped (status STOPPED) and the
     others go on. ``causes``, if given, receives per model why its run was stopped (None if it
-    was not)."""
+    was not). ``grids``, if given, are each run's (output times, step boundaries), computed
+    once by the caller (:func:`cycle_grid`) instead of here."""
     B = len(models)
     t0s = np.zeros(B) if t0s is None else np.asarray(t0s, float)
     y0 = np.array([m.initial_state() if states0 is None else states0[i]
                    for i, m in enumerate(models)], dtype=float)
-    times, stops = [], []
-    for m, t0, d in zip(models, t0s, durations):
-        tc = m.cycle
-        if output_rate:
-            times.append(output_times(t0, d, output_rate, tc))
-            stops.append(stroke_switch_times(m, t0, t0 + d))
-            continue
-        k = np.arange(math.ceil(t0 / tc - 1e-9), math.floor((t0 + d) / tc + 1e-9) + 1)
-        t = np.union1d(k * tc, [t0, t0 + d])
-        times.append(t[(t >= t0) & (t <= t0 + d)])
-        stops.append(stroke_switch_times(m, t0, t0 + d))
+    if grids is not None:
+        times, stops = [g[0] for g in grids], [g[1] for g in grids]
+    else:
+        times, stops = [], []
+        for m, t0, d in zip(models, t0s, durations):
+            if output_rate:
+                times.append(output_times(t0, d, output_rate, m.cycle))
+                stops.append(stroke_switch_times(m, t0, t0 + d))
+            else:
+                t, s = cycle_grid(m, float(t0), float(d))
+                times.append(t)
+                stops.append(s)
     sim = models[0].config.simulation
     over = {k: v for k, v in (("rtol", rtol), ("atol", atol)) if v is not None}
-    sim = dataclasses.replace(sim, **over) if over else sim
+    if over:    # (not dataclasses.replace: that validates the whole section on every call)
+        sim = cast(Simulation, SimpleNamespace(**{**vars(sim), **over}))
     layout = models[0].layout
     atol = absolute_tolerances(sim, layout)
     struct = layout.newton_structure(any(m.has_current for m in models))
@@ -118,6 +123,23 @@ def integrate_cycles(models: Sequence[Model], durations: Sequence[float],
     if causes is not None:
         causes[:] = why
     return [(t, y_out[i, :t.size], int(status[i])) for i, t in enumerate(times)]
+
+
+def cycle_grid(model: Model, t0: float, duration: float) -> tuple[np.ndarray, np.ndarray]:
+    """(output times, step boundaries) of a run of ``model`` over [t0, t0 + duration] that
+    keeps the states at the cycle starts (what :func:`integrate_cycles` computes per run).
+
+    Parameters
+    ----------
+    model : Model
+    t0, duration : float
+        Start and length [s].
+    """
+    tc = model.cycle
+    k = np.arange(math.ceil(t0 / tc - 1e-9), math.floor((t0 + duration) / tc + 1e-9) + 1)
+    t = np.union1d(k * tc, [t0, t0 + duration])
+    return (t[(t >= t0) & (t <= t0 + duration)],
+            stroke_switch_times(model, t0, t0 + duration))
 
 
 def _over_budget(stats: np.ndarray, t: float, h: float, t0: float, duration: float,
