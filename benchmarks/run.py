@@ -4,6 +4,7 @@
     python benchmarks/run.py --json     # one JSON object
     python benchmarks/run.py --quick    # shorter baseline and smaller batches
     python benchmarks/run.py --segments # only the table by segments per fin, new vs dense
+    python benchmarks/run.py --steady   # only the steady figures: orbit solver vs run until steady
 
 Baseline: the same equations as vectorised NumPy (pecfin.physics.reference with numba disabled)
 integrated by scipy's solve_ivp(method="BDF", rtol=1e-6), in a subprocess
@@ -244,13 +245,21 @@ def steady_bench(cfg, quick):
     out = run_batch(configs)
     t_orbit = time.perf_counter() - t0
     t0 = time.perf_counter()
-    run_batch([c.replace({"simulation.steady_method": "run"}) for c in configs[:N_run]])
+    run_out = run_batch([c.replace({"simulation.steady_method": "run"}) for c in configs[:N_run]])
     t_run = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    alone = run_batch(configs[:N_run], continuation=False)     # each design from rest
+    t_alone = time.perf_counter() - t0
     fallback = sum(1 for o in out if any("did not converge" in n for n in o.get("notes", [])))
+    diff = max(abs(a["speed_m_s"] / b["speed_m_s"] - 1) for a, b in zip(out, alone))
+    diff_run = max(abs(a["speed_m_s"] / b["speed_m_s"] - 1) for a, b in zip(out, run_out)
+                   if b.get("speed_m_s"))
     return {"load": os.getloadavg()[0], "ref": f"{cycles} cycles at rtol {rtol:g}",
             "points": points, "grid": grid,
             "batch": {"N": N, "orbit_s": t_orbit, "N_run": N_run, "run_s": t_run,
-                      "fallback": fallback}}
+                      "alone_s": t_alone, "fallback": fallback,
+                      "speed_vs_alone": diff, "speed_vs_run": diff_run},
+            "load_end": os.getloadavg()[0]}
 
 
 def main(argv=None):
@@ -261,7 +270,14 @@ def main(argv=None):
                     help="only the table by segments per fin (new vs dense path)")
     ap.add_argument("--control", action="store_true",
                     help="only the closed-loop and vector-environment figures")
+    ap.add_argument("--steady", action="store_true",
+                    help="only the steady figures (orbit solver vs run until steady)")
     args = ap.parse_args(argv)
+    if args.steady:
+        import pecfin
+        st = steady_bench(pecfin.preset("aim2013"), args.quick)
+        print(json.dumps(st)) if args.json else print_steady(st)
+        return
     if args.segments:
         rows = segments_table()
         if args.json:
@@ -409,7 +425,10 @@ def main(argv=None):
     print(f"pecfin reproduce, full default grid, both formulations, after warm-up: {rep:.2f} s")
     print_segments_table(seg_rows, T)
     print_control(control)
-    st = steady
+    print_steady(steady)
+
+
+def print_steady(st):
     print(f"steady swimming: orbit solver (default) vs run until steady, same process, load "
           f"{st['load']:.1f} on {os.cpu_count()} cores")
     print(f"  {'steady point, 1.5 Hz':34s} {'run [s]':>9s} {'orbit [s]':>9s} {'ratio':>6s} "
@@ -425,6 +444,11 @@ def main(argv=None):
           f"{b['run_s']:.2f} s for {b['N_run']} ({b['run_s'] * b['N'] / b['N_run']:.1f} s for "
           f"{b['N']}, {b['run_s'] * b['N'] / b['N_run'] / b['orbit_s']:.1f}x); "
           f"{b['fallback']} fell back")
+    print(f"    without continuation (each design from rest): {b['alone_s']:.2f} s for "
+          f"{b['N_run']} ({b['alone_s'] * b['N'] / b['N_run'] / b['orbit_s']:.1f}x the "
+          f"continuation's time per design); speeds {b['speed_vs_alone']:.1e} apart at most "
+          f"({b['speed_vs_run']:.1e} from the run until steady's)")
+    print(f"  (load {st['load']:.1f} at the start of these lines, {st['load_end']:.1f} at the end)")
 
 
 if __name__ == "__main__":

@@ -48,7 +48,7 @@ BROYDEN = True
 #: an orbit solved from a neighbour's Jacobian (:func:`solve_family`) whose multipliers reach
 #: this modulus gets its own Jacobian before it is accepted (the stability verdict is then its
 #: own, not borrowed)
-BORROWED_UP_TO = 0.9
+BORROWED_UP_TO = 0.85
 #: the contraction assumed for a step before one was seen, and the least one believed: the
 #: error after a step is estimated as change x max(RHO_FLOOR, last change / the one before)
 #: (measured over 1000 designs from predicted starts: 0.003-0.03 after the first step;
@@ -423,9 +423,24 @@ class OrbitLibrary:
     x: list = field(default_factory=list)
     z: list = field(default_factory=list)
     blocks: list = field(default_factory=list)
+    #: (rows, X, Z): the arrays of the first ``rows`` entries, grown as entries are added
+    _arrays: tuple = field(default=(0, None, None), repr=False)
 
     def __len__(self) -> int:
         return len(self.x)
+
+    def _stacked(self) -> tuple[np.ndarray, np.ndarray]:
+        """(X [N, k], Z [N, n + blocks]): the design vectors, and each design's state and
+        blocks flattened into one row."""
+        rows, X, Z = self._arrays
+        if rows < len(self.x):
+            newX = np.array(self.x[rows:], float)
+            newZ = np.array([np.concatenate([z] + [np.ravel(b) for b in bl]) for z, bl in
+                             zip(self.z[rows:], self.blocks[rows:])])
+            X = newX if X is None else np.vstack([X, newX])
+            Z = newZ if Z is None else np.vstack([Z, newZ])
+            self._arrays = (len(self.x), X, Z)
+        return X, Z
 
     def add(self, model, orbit: Orbit) -> None:
         """Keep a converged orbit (with a Jacobian) of ``model``.
@@ -460,9 +475,8 @@ class OrbitLibrary:
         sizes = np.cumsum([0] + [int(np.prod(sh)) for sh in shapes])
         n = len(self.z[0])
         # what is fitted: the state and the blocks, flattened, one row per solved design
-        Z = np.array([np.concatenate([z] + [np.ravel(b) for b in bl])
-                      for z, bl in zip(self.z, self.blocks)])
-        X, Q = np.array(self.x), np.atleast_2d(np.asarray(xs, float))
+        X, Z = self._stacked()
+        Q = np.atleast_2d(np.asarray(xs, float))
 
         def split(rows: np.ndarray) -> tuple[np.ndarray, list[tuple]]:
             blocks = [tuple(r[n + a:n + b].reshape(sh) for a, b, sh in

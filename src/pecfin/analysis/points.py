@@ -249,7 +249,8 @@ def _run_point(cfg: Config, min_cycles: int, max_cycles: int,
 @fill_fields
 def run_batch(configs: Iterable[Config], *, duration: float | None = None, chunk: int = 256,
               until_steady: bool = True, min_cycles: int = 15, max_cycles: int = 120,
-              output_rate: float | None = None) -> list[dict[str, Any]]:
+              output_rate: float | None = None,
+              continuation: bool = True) -> list[dict[str, Any]]:
     """Steady metrics of many configurations, each with its own mode and frequency, in one
     compiled parallel batch (all cores; :mod:`pecfin.solve.batch`).
 
@@ -278,6 +279,11 @@ def run_batch(configs: Iterable[Config], *, duration: float | None = None, chunk
     output_rate : float, optional
         {field:simulation.output_rate} Keeps a grid as well as the cycle starts, so forward
         runs also get ``time_to_0_5m_s``. None: the cycle starts only.
+    continuation : bool, default True
+        The orbit solver starts each design from a prediction by its solved neighbours in
+        the batch (:func:`~pecfin.analysis.orbit.solve_family`; a design's metrics then
+        depend on the others' within the steady tolerance); False: every design from rest,
+        on its own.
 
     Returns
     -------
@@ -316,7 +322,8 @@ def run_batch(configs: Iterable[Config], *, duration: float | None = None, chunk
                 groups.setdefault(key, []).append(j)
             for key, members in groups.items():
                 ms = [models[j] for j in members]
-                mets = (_orbit_group(ms, pol, output_rate, libraries, key) if key[4]
+                mets = (_orbit_group(ms, pol, output_rate,
+                                     libraries if continuation else None, key) if key[4]
                         else _run_group(ms, pol, output_rate))
                 for j, met in zip(members, mets):
                     out[idx[j]] = met
@@ -333,7 +340,8 @@ def _orbit_group(models: list[Model], pol: policy.SteadyPolicy, output_rate: flo
     """Metrics of models solved by the orbit solver (forward ones first timed over 0.5 m if
     ``output_rate``), by continuation within each family of mode and formulation
     (:func:`~pecfin.analysis.orbit.solve_family`, its solved designs kept in ``libraries``
-    under ``key``); those it does not converge on run until steady."""
+    under ``key``; each on its own if ``libraries`` is None); those it does not converge on
+    run until steady."""
     sim = models[0].config.simulation
     starts: list[np.ndarray | None] = [None] * len(models)
     t_half: dict[int, float | None] = {}
@@ -344,9 +352,13 @@ def _orbit_group(models: list[Model], pol: policy.SteadyPolicy, output_rate: flo
                                       pol.max_cycles or 120)
         for i, t, e in zip(timed, times, ends):
             t_half[i], starts[i] = t, e
-    orbits = solve_family(models, sim.steady_rtol, starts=starts, libraries=libraries,
-                          families=[key + (m.config.actuation.mode,
-                                           m.config.simulation.formulation) for m in models])
+    if libraries is None:
+        orbits = solve_orbits(models, sim.steady_rtol, starts=starts)
+    else:
+        orbits = solve_family(models, sim.steady_rtol, starts=starts, libraries=libraries,
+                              families=[key + (m.config.actuation.mode,
+                                               m.config.simulation.formulation)
+                                        for m in models])
     out: list[dict[str, Any]] = [{} for _ in models]
     bad = [i for i, o in enumerate(orbits) if not o.report.converged]
     for i, o in enumerate(orbits):
