@@ -27,9 +27,11 @@ from pecfin.solve.result import SimulationResult
 
 #: the slow directions solved by Newton: the body velocities (u, v, r)
 BODY = np.array([L.U, L.V, L.R])
-#: cycles simulated from rest before the first Newton step (measured: 2 minimises the total
-#: one-cycle integrations over 0.5-2 Hz, both modes and formulations; docs/model.md §8)
+#: cycles simulated from rest before the first Newton step, forward and turning (measured over
+#: 0.5-2 Hz and both formulations, counting a warm cycle at the config's rtol as 0.6 of one
+#: at steady_rtol and 0.3 per iteration for the calls: 2 and 3 cost least; docs/model.md §8)
 WARM_CYCLES = 2
+WARM_CYCLES_TURN = 3
 #: Newton-Picard iterations before the solver gives up (the caller then runs until steady)
 MAX_ITERATIONS = 12
 #: finite-difference increment of the Jacobian columns, relative to the speed (u, v) and to
@@ -197,7 +199,7 @@ def _steps(model, z):
                                        math.copysign(1.0, z[L.R]) / model.config.body.length])
 
 
-def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
+def solve_orbits(models, tol: float, *, starts=None, warm: int | None = None,
                  max_iterations: int | None = None, blocks=None) -> list[Orbit]:
     """The periodic orbits of many models (one state layout and tolerance set).
 
@@ -215,8 +217,9 @@ def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
     starts : sequence of arrays (or None), optional
         A state at a cycle start of each model (t = k T_c); where None (default): ``warm``
         cycles from rest.
-    warm : int
-        Cycles from rest before the first step (without ``starts``).
+    warm : int, optional
+        Cycles from rest before the first step (without ``starts``); default WARM_CYCLES
+        for forward swimming, WARM_CYCLES_TURN for turns.
     max_iterations : int, optional
         Newton-Picard iterations before giving up (default MAX_ITERATIONS).
     blocks : sequence of (A, C, G, E) tuples (or None), optional
@@ -247,11 +250,15 @@ def solve_orbits(models, tol: float, *, starts=None, warm: int = WARM_CYCLES,
     starts = [None] * B if starts is None else list(starts)
     cold = [i for i in range(B) if starts[i] is None]
     if cold:
-        res = integrate_cycles([models[i] for i in cold], [warm * models[i].cycle for i in cold])
+        n_warm = {i: warm if warm is not None else WARM_CYCLES
+                  if models[i].config.actuation.mode == "forward" else WARM_CYCLES_TURN
+                  for i in cold}
+        res = integrate_cycles([models[i] for i in cold], [n_warm[i] * models[i].cycle
+                                                           for i in cold])
         # (at the config's tolerances: only a start)
         for i, (_, s, _) in zip(cold, res):
             starts[i] = s[-1]
-            reports[i].cycles = warm
+            reports[i].cycles = n_warm[i]
     z = [_reset(y, lay) for y in starts]
     grid = [cycle_grid(m, 0.0, m.cycle) for m in models]     # every run is one cycle from 0
     jac = [None] * B                    # (A, C, G, E) per model
