@@ -16,8 +16,8 @@ from typing import Any, Callable, Iterable, Sequence
 
 import numpy as np
 
-from pecfin.analysis.orbit import (CycleRun, Orbit, OrbitReport, cycle_run, from_rest_until,
-                                   orbit_tolerances, solve_orbits)
+from pecfin.analysis.orbit import (CycleRun, Orbit, OrbitLibrary, OrbitReport, cycle_run,
+                                   from_rest_until, orbit_tolerances, solve_family, solve_orbits)
 from pecfin.errors import Interrupted, SimulationError
 from pecfin.model.build import Model, actuation_period, build_model
 from pecfin.model.config import Config
@@ -251,7 +251,8 @@ def _run_point(cfg: Config, min_cycles: int, max_cycles: int,
 @fill_fields
 def run_batch(configs: Iterable[Config], *, duration: float | None = None, chunk: int = 256,
               until_steady: bool = True, min_cycles: int = 15, max_cycles: int = 120,
-              output_rate: float | None = None) -> list[dict[str, Any]]:
+              output_rate: float | None = None,
+              continuation: bool = True) -> list[dict[str, Any]]:
     """Steady metrics of many configurations, each with its own mode and frequency, in one
     compiled parallel batch (all cores; :mod:`pecfin.solve.batch`).
 
@@ -280,6 +281,11 @@ def run_batch(configs: Iterable[Config], *, duration: float | None = None, chunk
     output_rate : float, optional
         {field:simulation.output_rate} Keeps a grid as well as the cycle starts, so forward
         runs also get ``time_to_0_5m_s``. None: the cycle starts only.
+    continuation : bool, default True
+        The orbit solver starts each design from a prediction by its solved neighbours in
+        the batch (:func:`~pecfin.analysis.orbit.solve_family`; a design's metrics then
+        depend on the others' within the steady tolerance); False: every design from rest,
+        on its own.
 
     Returns
     -------
@@ -302,6 +308,8 @@ def run_batch(configs: Iterable[Config], *, duration: float | None = None, chunk
     configs = list(configs)
     pol = policy.SteadyPolicy(min_cycles, max_cycles if until_steady else 0, duration=duration)
     out: list[dict[str, Any] | None] = [None] * len(configs)
+    # solved orbits per family, across chunks: the continuation's neighbours
+    libraries: dict[tuple[Any, ...], OrbitLibrary] = {}
     try:
         for begin in range(0, len(configs), chunk):
             idx = list(range(begin, min(begin + chunk, len(configs))))
@@ -316,8 +324,10 @@ def run_batch(configs: Iterable[Config], *, duration: float | None = None, chunk
                 groups.setdefault(key, []).append(j)
             for key, members in groups.items():
                 ms = [models[j] for j in members]
-                run = _orbit_group if key[4] else _run_group
-                for j, met in zip(members, run(ms, pol, output_rate)):
+                mets = (_orbit_group(ms, pol, output_rate,
+                                     libraries if continuation else None, key) if key[4]
+                        else _run_group(ms, pol, output_rate))
+                for j, met in zip(members, mets):
                     out[idx[j]] = met
     except KeyboardInterrupt:
         done = sum(m is not None for m in out)
@@ -326,10 +336,14 @@ def run_batch(configs: Iterable[Config], *, duration: float | None = None, chunk
     return [m if m is not None else {} for m in out]
 
 
-def _orbit_group(models: list[Model], pol: policy.SteadyPolicy,
-                 output_rate: float | None) -> list[dict[str, Any]]:
+def _orbit_group(models: list[Model], pol: policy.SteadyPolicy, output_rate: float | None,
+                 libraries: dict[tuple[Any, ...], OrbitLibrary] | None = None,
+                 key: tuple[Any, ...] = ()) -> list[dict[str, Any]]:
     """Metrics of models solved by the orbit solver (forward ones first timed over 0.5 m if
-    ``output_rate``); those it does not converge on run until steady."""
+    ``output_rate``), by continuation within each family of mode and formulation
+    (:func:`~pecfin.analysis.orbit.solve_family`, its solved designs kept in ``libraries``
+    under ``key``; each on its own if ``libraries`` is None); those it does not converge on
+    run until steady."""
     sim = models[0].config.simulation
     starts: list[np.ndarray | None] = [None] * len(models)
     t_half: dict[int, float | None] = {}
@@ -340,7 +354,13 @@ def _orbit_group(models: list[Model], pol: policy.SteadyPolicy,
                                       pol.max_cycles or 120)
         for i, t, e in zip(timed, times, ends):
             t_half[i], starts[i] = t, e
-    orbits = solve_orbits(models, sim.steady_rtol, starts=starts)
+    if libraries is None:
+        orbits = solve_orbits(models, sim.steady_rtol, starts=starts)
+    else:
+        orbits = solve_family(models, sim.steady_rtol, starts=starts, libraries=libraries,
+                              families=[key + (m.config.actuation.mode,
+                                               m.config.simulation.formulation)
+                                        for m in models])
     out: list[dict[str, Any]] = [{} for _ in models]
     bad = [i for i, o in enumerate(orbits) if not o.report.converged]
     for i, o in enumerate(orbits):
