@@ -9,7 +9,8 @@ import os
 
 import numpy as np
 
-from pecfin.control import Simulator, Tank, WaypointFollower, run_closed_loop
+from pecfin.control import (STEER, Simulator, Tank, WaypointFollower, cross_track,
+                            run_closed_loop)
 from pecfin.errors import ConfigError
 from pecfin.inputs import read_user_file
 from pecfin.model.config import Config
@@ -23,7 +24,7 @@ def add_cli_arguments(parser: argparse.ArgumentParser) -> None:
     parser : argparse.ArgumentParser
     """
     parser.description = ("Follow way-points by line-of-sight guidance and the heading "
-                          "autopilot (stroke-level commands at --rate Hz) in a tank; write "
+                          "autopilot (commands at --rate Hz) in a tank; write "
                           "trajectory.csv, commands.csv and control.png.")
     parser.add_argument("--waypoints", required=True, metavar="FILE.csv",
                         help="way-points: columns x_m, y_m (header row; '#' lines are comments)")
@@ -38,7 +39,14 @@ def add_cli_arguments(parser: argparse.ArgumentParser) -> None:
                         "leaves it")
     parser.add_argument("--speed", type=float, default=None, metavar="M/S",
                         help="surge speed set-point: a speed controller sets the stroke "
-                        "frequency (default: the config's frequency)")
+                        "(or tail-beat) frequency (default: the config's frequency)")
+    parser.add_argument("--steer", default="pectoral", metavar="MODE[,MODE...]",
+                        help="how the autopilot steers: 'pectoral' (differential stroke "
+                        "amplitude), 'brake' (a folded pectoral fin opened, the tail "
+                        "swimming), 'tail' (the caudal fin's bias); several, comma-separated, "
+                        "run one after the other from the start and share control.png, their "
+                        "CSV files named trajectory-MODE.csv, commands-MODE.csv "
+                        "(default: pectoral)")
 
 
 def read_waypoints(path) -> np.ndarray:
@@ -80,13 +88,43 @@ def cli_main(args, config: Config) -> int:
     tank = _tank(args.tank)
     if not tank.contains(0.0, 0.0):
         raise ConfigError("--tank", args.tank, "a tank around the start (0, 0)")
-    follower = WaypointFollower(config, read_waypoints(args.waypoints), tank=tank,
-                                speed=args.speed)
+    modes = [m.strip() for m in str(args.steer).split(",")]
+    for m in modes:
+        if m not in STEER or modes.count(m) > 1:
+            raise ConfigError("--steer", args.steer, f"modes from {', '.join(STEER)}, each "
+                              "once, comma-separated")
+    waypoints = read_waypoints(args.waypoints)
+    runs = []
+    for m in modes:                 # every mode is checked before any runs
+        runs.append((m, WaypointFollower(config, waypoints, tank=tank, speed=args.speed,
+                                         steer=m)))
     sim = Simulator(config)
-    res = run_closed_loop(sim, follower, args.duration, 1.0 / args.rate, tank=tank)
     os.makedirs(args.out, exist_ok=True)
+    done = True
+    results = []
+    for m, follower in runs:
+        sim.reset()
+        res = run_closed_loop(sim, follower, args.duration, 1.0 / args.rate, tank=tank)
+        tag = "" if len(runs) == 1 else f"-{m}"
+        _write(res, args.out, tag)
+        e = cross_track(res.column("X"), res.column("Y"), follower.los.points)
+        print(f"pecfin control ({m} steering): {res.ended} at t = {res.t[-1]:.4g} s; "
+              f"cross-track error max {e.max():.3f} m, RMS {np.sqrt(np.mean(e ** 2)):.3f} m; "
+              "closest approach to each way-point [m]: "
+              + ", ".join(f"{d:.3f}" for d in follower.los.closest))
+        done &= res.ended == "done"
+        results.append((m, res, follower))
+    _figure(results, tank, os.path.join(args.out, "control.png"))
+    tags = [""] if len(runs) == 1 else [f"-{m}" for m, _ in runs]
+    print("  wrote " + ", ".join(f"{args.out}/trajectory{t}.csv, {args.out}/commands{t}.csv"
+                                 for t in tags) + f" and {args.out}/control.png")
+    return 0 if done else 1
+
+
+def _write(res, out, tag):
+    """trajectory{tag}.csv and commands{tag}.csv of one run in folder ``out``."""
     names = ("X", "Y", "psi", "u", "v", "r")
-    with open(os.path.join(args.out, "trajectory.csv"), "w", newline="") as fh:
+    with open(os.path.join(out, f"trajectory{tag}.csv"), "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["time_s", "X_m", "Y_m", "psi_rad", "u_m_s", "v_m_s", "r_rad_s",
                     "psi_ref_rad"])
@@ -94,40 +132,40 @@ def cli_main(args, config: Config) -> int:
         for k in range(res.t.size):
             w.writerow([f"{res.t[k]:.6g}"] + [f"{c[k]:.9g}" for c in cols]
                        + [f"{res.psi_ref[k]:.9g}"])
-    with open(os.path.join(args.out, "commands.csv"), "w", newline="") as fh:
+    with open(os.path.join(out, f"commands{tag}.csv"), "w", newline="") as fh:
         w = csv.writer(fh)
         parts = list(res.commands)
         w.writerow(["time_s"] + [f"{p}_{q}" for p in parts
-                                 for q in ("frequency_hz", "start_rad", "end_rad")])
+                                 for q in (("frequency_hz", "bias_rad", "amplitude_rad")
+                                           if p == "caudal" else
+                                           ("frequency_hz", "start_rad", "end_rad"))])
         for k in range(res.t.size - 1):
             w.writerow([f"{res.t[k]:.6g}"] + [f"{v:.9g}" for p in parts
                                               for v in res.commands[p][k]])
-    _figure(res, follower, tank, os.path.join(args.out, "control.png"))
-    print(f"pecfin control: {res.ended} at t = {res.t[-1]:.4g} s; closest approach to each "
-          "way-point [m]: " + ", ".join(f"{d:.3f}" for d in follower.los.closest))
-    print(f"  wrote {args.out}/trajectory.csv, {args.out}/commands.csv and "
-          f"{args.out}/control.png")
-    return 0 if res.ended == "done" else 1
 
 
-def _figure(res, follower, tank, path):
-    """Trajectory with way-points and tank; heading and reference over time."""
+def _figure(results, tank, path):
+    """Trajectories with way-points and tank; heading and reference over time (one line per
+    steering mode in ``results``: (mode, ClosedLoopResult, WaypointFollower))."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
     fig = Figure(figsize=(11, 4.5), constrained_layout=True)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot(1, 2, 1)
-    ax.plot(res.column("X"), res.column("Y"), lw=1, label="path of C")
-    P = follower.los.points
+    ax2 = fig.add_subplot(1, 2, 2)
+    for m, res, follower in results:
+        line, = ax.plot(res.column("X"), res.column("Y"), lw=1, label=f"path of C ({m})")
+        c = line.get_color()
+        ax2.plot(res.t, np.degrees(res.column("psi")), lw=1, color=c, label=f"psi ({m})")
+        ax2.plot(res.t, np.degrees(res.psi_ref), lw=1, ls="--", color=c,
+                 label=f"LOS reference ({m})")
+    P = results[0][2].los.points
     ax.plot(P[:, 0], P[:, 1], "o--", ms=5, lw=0.8, label="way-points")
     ax.plot([tank.x_min, tank.x_max, tank.x_max, tank.x_min, tank.x_min],
             [tank.y_min, tank.y_min, tank.y_max, tank.y_max, tank.y_min], "k-", lw=1.5)
     ax.set_aspect("equal")
     ax.set(xlabel="X [m]", ylabel="Y [m]", title="way-point following")
     ax.legend(fontsize=8)
-    ax2 = fig.add_subplot(1, 2, 2)
-    ax2.plot(res.t, np.degrees(res.column("psi")), lw=1, label="heading psi")
-    ax2.plot(res.t, np.degrees(res.psi_ref), lw=1, ls="--", label="LOS reference")
     ax2.set(xlabel="t [s]", ylabel="[deg]", title="heading")
     ax2.legend(fontsize=8)
     fig.savefig(path, dpi=110)

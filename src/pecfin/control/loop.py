@@ -10,8 +10,8 @@ import numpy as np
 from pecfin.errors import ConfigError, PecfinError
 from pecfin.model.config import Config
 from pecfin.physics import layout as L
-from pecfin.solve.stepper import Hold, Servo, Simulator, Stroke
-from pecfin.control.controllers import HeadingAutopilot, LineOfSight, SpeedController, Tank
+from pecfin.solve.stepper import Beat, Hold, Servo, Simulator, Stroke
+from pecfin.control.controllers import LineOfSight, SpeedController, Tank, autopilot
 
 
 class ControllerError(PecfinError, RuntimeError):
@@ -27,7 +27,8 @@ class ControllerError(PecfinError, RuntimeError):
 class ClosedLoopResult:
     """A closed-loop run: times ``t`` [s], states [len(t), n_state] (layout: ``layout``), the
     commands of every interval per part (``frequency`` [Hz] and ``start``, ``end`` [rad]; NaN
-    frequency for a hold or a servo set-point, whose angle is in ``start``), the controller's
+    frequency for a hold or a servo set-point, whose angle is in ``start``; for a
+    :class:`~pecfin.solve.stepper.Beat` frequency, bias and amplitude), the controller's
     reference heading ``psi_ref`` [rad] (NaN if none) and why the run ended."""
     t: np.ndarray
     state: np.ndarray
@@ -52,6 +53,8 @@ class ClosedLoopResult:
 
 
 def _record(cmd):
+    if isinstance(cmd, Beat):
+        return cmd.frequency, cmd.bias, cmd.amplitude
     if isinstance(cmd, Stroke):
         return cmd.frequency, cmd.start, cmd.end
     if isinstance(cmd, (Hold, Servo)):
@@ -117,7 +120,8 @@ def run_closed_loop(sim: Simulator, controller, duration: float, dt: float = 0.0
 
 
 class HeadingHold:
-    """Controller: hold the heading ``psi_ref`` [rad] (a :class:`HeadingAutopilot`).
+    """Controller: hold the heading ``psi_ref`` [rad] (the autopilot of ``steer``,
+    :func:`~pecfin.control.controllers.autopilot`).
 
     Parameters
     ----------
@@ -125,12 +129,15 @@ class HeadingHold:
         The robot.
     psi_ref : float
         Heading set-point [rad].
+    steer : str
+        'pectoral' (differential strokes), 'brake' (a folded pectoral fin opened) or 'tail'
+        (the caudal fin's bias).
     **gains
-        Passed to :class:`HeadingAutopilot` (kp, ki, kd, frequency).
+        Passed to the autopilot (kp, ki, kd, frequency).
     """
 
-    def __init__(self, config: Config, psi_ref: float, **gains):
-        self.autopilot = HeadingAutopilot(config, **gains)
+    def __init__(self, config: Config, psi_ref: float, steer: str = "pectoral", **gains):
+        self.autopilot = autopilot(config, steer, **gains)
         self.psi_ref = float(psi_ref)
 
     def __call__(self, sim, dt):
@@ -162,16 +169,22 @@ class WaypointFollower:
     lookahead, radius : float
         LOS look-ahead distance and circle of acceptance [m].
     speed : float, optional
-        Surge speed set-point [m/s] (None: the autopilot's fixed frequency).
+        Surge speed set-point [m/s] (None: the autopilot's fixed frequency; 'pectoral' and
+        'tail' steering: the stroke or tail-beat frequency it sets).
+    steer : str
+        'pectoral', 'brake' or 'tail' (:func:`~pecfin.control.controllers.autopilot`).
     **gains
-        Passed to :class:`HeadingAutopilot`.
+        Passed to the autopilot.
     """
 
     def __init__(self, config: Config, waypoints, start=(0.0, 0.0), tank: Tank | None = None,
                  lookahead: float = 0.15, radius: float = 0.08, speed: float | None = None,
-                 **gains):
+                 steer: str = "pectoral", **gains):
         self.los = LineOfSight(waypoints, start, lookahead, radius, tank)
-        self.autopilot = HeadingAutopilot(config, **gains)
+        self.autopilot = autopilot(config, steer, **gains)
+        if speed is not None and steer == "brake":
+            raise ConfigError("speed", speed, "None with brake steering (the tail beats at the "
+                              "config's frequency)")
         self.speed = None if speed is None else SpeedController()
         self.u_ref = speed
         self.psi_ref = math.nan
@@ -196,3 +209,68 @@ class WaypointFollower:
         if self.speed is not None:
             self.autopilot.frequency = self.speed(sim, self.u_ref, dt)
         return self.autopilot(sim, self.psi_ref, dt)
+
+
+def step_metrics(t, psi, target: float, band: float = math.radians(5.0),
+                 window: float = 0.0) -> tuple[float, float]:
+    """Settling time and overshoot of a heading step from 0 to ``target``, on the heading
+    averaged over the trailing ``window`` (one tail beat for a tail-swimming robot, whose
+    heading recoils at the beat frequency).
+
+    Parameters
+    ----------
+    t : array
+        Times [s].
+    psi : array
+        Heading [rad].
+    target : float
+        The step [rad], nonzero.
+    band : float
+        Settled: |psi - target| <= band [rad] from then on (5 deg by default).
+    window : float
+        Trailing moving-average window [s] (0: the heading itself).
+
+    Returns
+    -------
+    (float, float)
+        Settling time [s] (inf if it never settles) and overshoot past the target as a
+        fraction of the step.
+    """
+    t, psi = np.asarray(t, float), np.asarray(psi, float)
+    if window > 0.0:
+        c = np.concatenate([[0.0], np.cumsum((psi[1:] + psi[:-1]) * 0.5 * np.diff(t))])
+        lo = np.searchsorted(t, t - window)
+        span = t - t[lo]
+        psi = np.where(span > 0, (c - c[lo]) / np.where(span > 0, span, 1.0), psi)
+        keep = t - t[0] >= window
+        t, psi = t[keep], psi[keep]
+    err = psi - target
+    out = np.flatnonzero(np.abs(err) > band)
+    if out.size and out[-1] == err.size - 1:
+        settle = math.inf
+    else:
+        settle = float(t[out[-1] + 1]) if out.size else float(t[0])
+    over = float(np.max(err * math.copysign(1.0, target)))
+    return settle, max(over, 0.0) / abs(target)
+
+
+def cross_track(x, y, points) -> np.ndarray:
+    """Distance [m] of each position (x, y) from the course, the polyline through ``points``.
+
+    Parameters
+    ----------
+    x, y : array
+        Positions [m].
+    points : array [m, 2]
+        The course's vertices [m] (e.g. ``LineOfSight.points``: the start, then the
+        way-points).
+    """
+    P = np.asarray(points, float)
+    xy = np.stack([np.asarray(x, float), np.asarray(y, float)], axis=-1)
+    best = np.full(xy.shape[0], np.inf)
+    for a, b in zip(P[:-1], P[1:]):
+        d = b - a
+        L2 = float(d @ d)
+        s = np.clip(((xy - a) @ d) / L2, 0.0, 1.0) if L2 > 0 else np.zeros(xy.shape[0])
+        best = np.minimum(best, np.hypot(*(xy - a - s[:, None] * d).T))
+    return best

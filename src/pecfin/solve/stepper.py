@@ -14,6 +14,10 @@ A command is per fin, at one of two levels (docs/control.md):
   hold plays one power stroke to the held angle, so the servo angle never jumps.
 * **servo level** (:class:`Servo`): an angle set-point, taking effect at once, followed by the
   servo model (rate limit and first-order lag, docs/model.md D15).
+* **beat level** (:class:`Beat`, the caudal fin's sine servo): a new frequency, amplitude and
+  bias, taking effect as soon as the present servo angle lies in the new beat's range, with
+  the new sine's phase chosen so that the angle is continuous (docs/control.md, 'Steering with
+  the caudal fin').
 
 Why here, in the solve layer: the simulator is a way of running a model, next to
 :func:`~pecfin.solve.simulate.simulate` and on the same :class:`~pecfin.solve.radau.Integrator`;
@@ -39,8 +43,9 @@ from pecfin.errors import ConfigError, SimulationError
 from pecfin.model.build import build_model
 from pecfin.model.config import Config
 from pecfin.physics import layout as L
-from pecfin.physics.actuation import (FOLD_ANGLE_DEG, SERVO_HOLD, SERVO_STROKES, SERVO_TABLE,
-                                      SERVO_TRACK, cycle_period, servo_angles, servo_knee_time)
+from pecfin.physics.actuation import (FOLD_ANGLE_DEG, SERVO_HOLD, SERVO_SINE, SERVO_STROKES,
+                                      SERVO_TABLE, SERVO_TRACK, cycle_period, servo_angles,
+                                      servo_knee_time)
 from pecfin.physics.dynamics import rhs
 from pecfin.physics.layout import PART, part_array, part_offsets
 from pecfin.solve.radau import RUNNING, BatchIntegrator, Integrator
@@ -179,6 +184,110 @@ class Servo:
     angle: float
 
 
+@dataclass(frozen=True)
+class Beat:
+    """Beat-level command for the caudal fin's sine servo, theta_0 = bias + amplitude sin(2 pi
+    frequency (t - t_origin)) (docs/model.md §11.2).
+
+    It takes effect at the first moment, at or after the control time, at which the present
+    servo angle lies in the new beat's range [bias - amplitude, bias + amplitude] (at once if it
+    already does), and the new sine starts there with the phase that continues the angle and
+    its direction of motion: ``t_origin`` is moved, the angle never jumps (its rate may kink,
+    within the servo's top speed). Why so rather than a bias followed through the servo model:
+    the robot's tail servo plays the sine itself, and re-phasing keeps the servo on a sine it
+    can follow, with no transient outside the commanded range; a bias step costs at most half
+    a beat of delay. A change whose range never meets the present beat's (|bias - bias'| >
+    amplitude + amplitude') is refused: command it in two steps.
+
+    Parameters
+    ----------
+    frequency : float
+        Tail-beat frequency f_c [Hz], in (0, 20].
+    amplitude : float
+        Beat amplitude A [rad], >= 0, with 2 pi f_c A <= ``caudal.servo_max_rate``.
+    bias : float
+        Bias angle [rad], positive swinging the tail to port (the robot turns to port);
+        |bias| + amplitude <= ``caudal.servo_range``.
+    """
+    frequency: float
+    amplitude: float
+    bias: float
+
+
+def _check_beat(cmd, where, config):
+    """``cmd`` (a :class:`Beat`) checked against the tail servo's range and top speed."""
+    try:
+        f, amp, bias = float(cmd.frequency), float(cmd.amplitude), float(cmd.bias)
+    except (TypeError, ValueError):
+        raise ConfigError(where, cmd, "numbers: frequency [Hz], amplitude, bias [rad]") from None
+    cd = config.caudal
+    rng, vmax = math.radians(cd.servo_range), cd.servo_max_rate
+    if not (math.isfinite(f) and 0.0 < f <= 20.0):
+        raise ConfigError(f"{where}.frequency", cmd.frequency, "a tail-beat frequency in (0, 20] Hz")
+    if not (math.isfinite(amp) and 0.0 <= amp <= rng):
+        raise ConfigError(f"{where}.amplitude", cmd.amplitude,
+                          f"an amplitude in [0, {rng:.4f}] rad (caudal.servo_range = "
+                          f"{cd.servo_range:g} deg)")
+    if not (math.isfinite(bias) and abs(bias) + amp <= rng * (1.0 + 1e-12)):
+        raise ConfigError(f"{where}.bias", cmd.bias,
+                          f"a bias with |bias| + amplitude <= {rng:.4f} rad (caudal.servo_range "
+                          f"= {cd.servo_range:g} deg; amplitude {amp:.4g} rad): |bias| <= "
+                          f"{max(rng - amp, 0.0):.4f} rad")
+    if 2.0 * math.pi * f * amp > vmax * (1.0 + 1e-12):
+        raise ConfigError(f"{where}.frequency", cmd.frequency,
+                          f"a frequency <= {vmax / (2.0 * math.pi * amp):.4g} Hz: the beat's peak "
+                          f"servo rate 2 pi f A may not exceed caudal.servo_max_rate = {vmax:g} "
+                          "rad/s")
+    if f == cmd.frequency and amp == cmd.amplitude and bias == cmd.bias:
+        return cmd
+    return Beat(f, amp, bias)
+
+
+def _beat_entry(t, theta, rate, freq, amp, bias, new):
+    """The first time >= t [s] at which the sine servo now at angle ``theta`` [rad] (rate
+    ``rate``; beating ``bias + amp sin(2 pi freq (t - o))``) lies in the range of the
+    :class:`Beat` ``new``; None if it never does."""
+    lo, hi = new.bias - new.amplitude, new.bias + new.amplitude
+    tol = 1e-12 * max(1.0, abs(lo), abs(hi))
+    if lo - tol <= theta <= hi + tol:
+        return t
+    if amp <= 0.0 or hi < bias - amp - tol or lo > bias + amp + tol:
+        return None
+    w = 2.0 * math.pi * freq
+    s = min(1.0, max(-1.0, (theta - bias) / amp))
+    phase = math.asin(s) if rate >= 0.0 else math.pi - math.asin(s)
+    if theta > hi:          # it comes down to hi on the descending half of the sine
+        target = math.pi - math.asin(min(1.0, max(-1.0, (hi - bias) / amp)))
+    else:                   # it comes up to lo on the ascending half
+        target = math.asin(min(1.0, max(-1.0, (lo - bias) / amp)))
+    return t + ((target - phase) % (2.0 * math.pi)) / w
+
+
+def beat_origin(t, theta, rate, beat):
+    """``t_origin`` [s] of the :class:`Beat` ``beat`` started at t [s] from the servo angle
+    ``theta`` [rad] moving at ``rate`` [rad/s]: the phase whose angle is theta (theta in the
+    beat's range), ascending if rate >= 0, else descending.
+
+    Parameters
+    ----------
+    t : float
+        The start [s].
+    theta, rate : float
+        Servo angle [rad] and rate [rad/s] there.
+    beat : Beat
+        The new beat.
+    """
+    if beat.amplitude <= 0.0:
+        return t
+    s = (theta - beat.bias) / beat.amplitude
+    if abs(s) > 1.0 + 1e-9:
+        raise SimulationError(f"the tail servo at {theta:.6g} rad is outside the beat {beat} at "
+                              f"t = {t:.6g} s", t=t)
+    s = min(1.0, max(-1.0, s))
+    phase = math.asin(s) if rate >= 0.0 else math.pi - math.asin(s)
+    return t - phase / (2.0 * math.pi * beat.frequency)
+
+
 def _angle(where, field, value):
     """``value`` as a float servo angle, or a ConfigError naming ``where.field``."""
     try:
@@ -198,20 +307,22 @@ def check_command(cmd, part: str, config: Config):
 
     Parameters
     ----------
-    cmd : Stroke, Hold or Servo
+    cmd : Stroke, Hold, Servo or Beat
     part : str
         Name of the part, for the messages.
     config : Config
         The robot (its servo's top speed, its recovery ratio).
     """
     cls = type(cmd)
+    if cls is Beat:
+        return _check_beat(cmd, f"command[{part!r}]", config)
     if cls is Servo:
         return Servo(_angle(f"command[{part!r}]", "angle", cmd.angle))
     if cls is Hold:
         return Hold(_angle(f"command[{part!r}]", "angle", cmd.angle))
     where = f"command[{part!r}]"
     if cls is not Stroke:
-        raise ConfigError(where, cmd, "a pecfin Stroke, Hold or Servo command")
+        raise ConfigError(where, cmd, "a pecfin Stroke, Hold, Servo or Beat command")
     a, b = _angle(where, "start", cmd.start), _angle(where, "end", cmd.end)
     act = config.actuation
     ratio = act.recovery_ratio if cmd.ratio is None else cmd.ratio
@@ -237,7 +348,7 @@ def check_command(cmd, part: str, config: Config):
 class _Part:
     """A part's command state: its block offset ``a`` in p, the command in force, the change
     waiting for the next stroke start, and a pending fix-up of the cycle."""
-    __slots__ = ("name", "i", "a", "command", "pending", "fix", "due")
+    __slots__ = ("name", "i", "a", "command", "pending", "fix", "due", "steered")
 
     def __init__(self, name, i, a, command):
         self.name, self.i, self.a = name, i, a
@@ -245,6 +356,7 @@ class _Part:
         self.pending = None         # a Stroke or Hold waiting for the next stroke start
         self.fix = None             # "start" (theta_a := theta_c) or "hold", at the next start
         self.due = math.inf         # when pending or fix fall due [s]
+        self.steered = False        # a Beat was commanded: land on every control time
 
 
 class _Fish:
@@ -266,6 +378,9 @@ class _Fish:
                           float(p[a + PART.theta_b]), float(p[a + PART.ratio]))
         if kind == SERVO_HOLD:
             return Hold(float(p[a + PART.theta_hold]))
+        if kind == SERVO_SINE:
+            return Beat(float(p[a + PART.frequency]), float(p[a + PART.beat_amplitude]),
+                        float(p[a + PART.beat_bias]))
         return None
 
     def reset(self, p0):
@@ -273,7 +388,13 @@ class _Fish:
         np.copyto(self.p, p0)
         for q in self.parts:
             q.command, q.pending, q.fix, q.due = self._config_command(q.a), None, None, math.inf
+            q.steered = False
         self.land_at = None
+
+    def lands(self):
+        """The integrator must land on every control time: a part follows the servo model, or
+        a sine part is steered by Beat commands (each then takes effect without a restart)."""
+        return any(self._kind(q) == SERVO_TRACK or q.steered for q in self.parts)
 
     # which parts beat, and their cycle
     def _kind(self, q):
@@ -347,6 +468,15 @@ class _Fish:
             if not checked:
                 cmd = check_command(cmd, name, self.config)
             kind = self._kind(q)
+            if (kind == SERVO_SINE) != isinstance(cmd, Beat):
+                raise ConfigError(f"command[{name!r}]", cmd, "a Beat for the caudal fin's sine "
+                                  "servo" if kind == SERVO_SINE else "a Stroke, Hold or Servo: "
+                                  "Beat commands the caudal fin's sine servo only")
+            if kind == SERVO_SINE:
+                if cmd == (q.pending if q.pending is not None else q.command):
+                    continue
+                todo.append((q, cmd))
+                continue
             if kind == SERVO_TABLE:
                 raise ConfigError(f"command[{name!r}]", cmd, "no command: this part plays a "
                                   "sampled profile")
@@ -358,8 +488,33 @@ class _Fish:
                     kind != SERVO_TRACK:
                 continue
             todo.append((q, cmd))
+        beats = []
+        for q, cmd in todo:
+            if isinstance(cmd, Beat):
+                p, a = self.p, q.a
+                th, w = self.servo_at(t)[2 * q.i:2 * q.i + 2]
+                te = _beat_entry(t, th, w, p[a + PART.frequency], p[a + PART.beat_amplitude],
+                                 p[a + PART.beat_bias], cmd)
+                if te is None:
+                    raise ConfigError(f"command[{q.name!r}]", cmd,
+                                      f"a beat whose range meets the present one (the servo "
+                                      f"swings about {p[a + PART.beat_bias]:.4g} rad by "
+                                      f"{p[a + PART.beat_amplitude]:.4g} rad): |bias change| <= "
+                                      "the sum of the amplitudes; command it in two steps")
+                beats.append((q, cmd, te))
+        for q, cmd, te in beats:
+            q.steered = True
+            if te <= t:
+                self._beat(q, cmd, t)
+                restart |= t_int > t
+            else:
+                q.pending, q.due = cmd, te
+                restart |= te < t_int
+            changed = True
         for q, cmd in todo:
             kind = self._kind(q)
+            if isinstance(cmd, Beat):
+                continue
             if isinstance(cmd, Servo):
                 self._track(q, cmd, t)
                 changed = True
@@ -373,9 +528,20 @@ class _Fish:
                     q.due = self.next_start(q, t_int)
                     changed |= kind != SERVO_STROKES    # a held part's start: a new boundary
                 q.pending = cmd
-        if not any(self._kind(q) == SERVO_TRACK for q in self.parts):
+        if not self.lands():
             self.land_at = None
         return restart, changed
+
+    def _beat(self, q, cmd, t):
+        """Start the Beat ``cmd`` of the sine part q at t, its phase continuing the angle."""
+        p, a = self.p, q.a
+        th, w = self.servo_at(t)[2 * q.i:2 * q.i + 2]
+        p[a + PART.t_origin] = beat_origin(t, th, w, cmd)
+        p[a + PART.frequency] = cmd.frequency
+        p[a + PART.beat_amplitude] = cmd.amplitude
+        p[a + PART.beat_bias] = cmd.bias
+        p[a + PART.theta_hold] = cmd.bias
+        q.command, q.pending, q.due = cmd, None, math.inf
 
     def _track(self, q, cmd, t):
         """Hand the part to the servo model with set-point cmd.angle from its angle at t."""
@@ -394,9 +560,14 @@ class _Fish:
         for q in self.parts:
             if abs(q.due - te) > tol:
                 continue
-            q.due = math.inf
             a = q.a
             kind = self._kind(q)
+            if kind == SERVO_SINE:
+                if q.pending is not None:
+                    self._beat(q, q.pending, te)
+                q.due = math.inf
+                continue
+            q.due = math.inf
             if kind == SERVO_STROKES:
                 cur = p[a + PART.theta_c]
             elif kind == SERVO_TRACK:
@@ -432,14 +603,14 @@ class _Fish:
             q.command = cmd
 
     def snapshot(self):
-        return (self.p.copy(), [(q.command, q.pending, q.fix, q.due) for q in self.parts],
-                self.land_at)
+        return (self.p.copy(), [(q.command, q.pending, q.fix, q.due, q.steered)
+                                for q in self.parts], self.land_at)
 
     def restore(self, snap):
         p, parts, land = snap
         np.copyto(self.p, p)
-        for q, (c, pe, f, d) in zip(self.parts, parts):
-            q.command, q.pending, q.fix, q.due = c, pe, f, d
+        for q, (c, pe, f, d, st) in zip(self.parts, parts):
+            q.command, q.pending, q.fix, q.due, q.steered = c, pe, f, d, st
         self.land_at = land
 
 
@@ -459,7 +630,8 @@ def _commands(command):
     if command is None:
         return {}
     if not isinstance(command, dict):
-        raise ConfigError("command", command, "a dict {part name: Stroke | Hold | Servo}, or None")
+        raise ConfigError("command", command, "a dict {part name: Stroke | Hold | Servo | Beat}, "
+                          "or None")
     return command
 
 
@@ -596,7 +768,7 @@ class Simulator:
             target = seg_end
         if cmds:
             restart, changed = fish.command(cmds, t, run.t)
-            if any(fish._kind(q) == SERVO_TRACK for q in fish.parts):
+            if fish.lands():
                 fish.land_at = min(target, seg_end)
                 changed = True
             if restart:
@@ -849,7 +1021,7 @@ class BatchSimulator:
             if cmd:
                 restart, changed = fish.command(_commands(cmd), self.time[b], t_int[b],
                                                 checked)
-                if any(fish._kind(q) == SERVO_TRACK for q in fish.parts):
+                if fish.lands():
                     fish.land_at = min(target[b], self._seg_end[b])
                     changed = True
                 if restart:
