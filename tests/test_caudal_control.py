@@ -152,3 +152,17 @@ def test_pecfin_control_steers_by_tail_and_brake(tmp_path, capsys):
     assert rc in (0, 1)
     assert main(["control", "--preset", "aim2013", "--waypoints", str(wp), "--out", str(out),
                  "--steer", "tail"]) == 2
+
+
+@pytest.mark.slow
+def test_the_batch_simulator_steers_the_tail_as_the_simulator_does():
+    """Beat commands on one fish of a BatchSimulator: bitwise the single Simulator's run
+    (slow: the batch kernel's first call in a process)."""
+    from pecfin.control import BatchSimulator
+    one, many = Simulator(CFG), BatchSimulator(CFG, 2)
+    for k in range(60):
+        c = {"caudal": Beat(F, A, 0.6 * B_MAX * math.sin(0.3 * k))}
+        one.step(DT, c)
+        many.step(DT, [c, None])
+    np.testing.assert_array_equal(many.states[0], one.state)
+    assert abs(many.states[1][2] - one.psi) > 1e-3        # the other fish swam on unsteered

@@ -17,7 +17,7 @@ from pecfin.control.loop import (ClosedLoopResult, ControllerError, HeadingHold,
                                  WaypointFollower, cross_track, run_closed_loop, step_metrics)
 
 __all__ = ["BatchSimulator", "Beat", "BrakeAutopilot", "ClosedLoopResult", "ControllerError",
-           "HeadingAutopilot", "HeadingHold", "Hold", "LineOfSight", "PID", "Servo", "STEER", "Simulator",
-           "SpeedController", "Stroke", "TailAutopilot", "Tank", "WaypointFollower",
+           "HeadingAutopilot", "HeadingHold", "Hold", "LineOfSight", "PID", "Servo", "STEER",
+           "Simulator", "SpeedController", "Stroke", "TailAutopilot", "Tank", "WaypointFollower",
            "autopilot", "brake", "cross_track", "differential", "run_closed_loop",
            "step_metrics", "wrap"]

@@ -101,7 +101,8 @@ def run_closed_loop(sim: Simulator, controller, duration: float, dt: float = 0.0
                                   t=sim.time) from exc
         if cmd is not None and not isinstance(cmd, dict):
             raise ControllerError(f"the controller returned {cmd!r} at t = {sim.time:.6g} s: "
-                                  "a dict {part: Stroke | Hold | Servo} or None", t=sim.time)
+                                  "a dict {part: Stroke | Hold | Servo | Beat} or None",
+                                  t=sim.time)
         ref[k - 1] = getattr(controller, "psi_ref", math.nan)
         for name, c in (cmd or {}).items():
             if name in cmds:

@@ -223,7 +223,8 @@ def _check_beat(cmd, where, config):
     cd = config.caudal
     rng, vmax = math.radians(cd.servo_range), cd.servo_max_rate
     if not (math.isfinite(f) and 0.0 < f <= 20.0):
-        raise ConfigError(f"{where}.frequency", cmd.frequency, "a tail-beat frequency in (0, 20] Hz")
+        raise ConfigError(f"{where}.frequency", cmd.frequency,
+                          "a tail-beat frequency in (0, 20] Hz")
     if not (math.isfinite(amp) and 0.0 <= amp <= rng):
         raise ConfigError(f"{where}.amplitude", cmd.amplitude,
                           f"an amplitude in [0, {rng:.4f}] rad (caudal.servo_range = "
@@ -729,8 +730,8 @@ class Simulator:
 
     # --- stepping
     def step(self, dt: float, command=None):
-        """Advance by ``dt`` [s] under ``command`` (a dict {part name: Stroke | Hold | Servo};
-        parts not named keep theirs; None: no change). Returns self.
+        """Advance by ``dt`` [s] under ``command`` (a dict {part name: Stroke | Hold | Servo |
+        Beat}; parts not named keep theirs; None: no change). Returns self.
 
         A failing step (a bad command or dt: ConfigError; a divergence: SimulationError) leaves
         the simulator as it was before it (time, state, commands; the integrator restarts
