@@ -142,7 +142,8 @@ def test_pecfin_control_steers_by_tail_and_brake(tmp_path, capsys):
     wp.write_text("x_m,y_m\n0.4,0.0\n0.4,0.4\n")
     out = tmp_path / "out"
     rc = main(["control", "--preset", "aim2013-tail", "--waypoints", str(wp), "--out",
-               str(out), "--steer", "tail,brake", "--duration", "60"])
+               str(out), "--steer", "tail,brake", "--duration", "60", "--lookahead", "0.3",
+               "--accept", "0.1"])
     text = capsys.readouterr().out
     assert "(tail steering): done" in text, text
     for name in ("trajectory-tail.csv", "commands-brake.csv", "control.png"):

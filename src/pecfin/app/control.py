@@ -40,6 +40,10 @@ def add_cli_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--speed", type=float, default=None, metavar="M/S",
                         help="surge speed set-point: a speed controller sets the stroke "
                         "(or tail-beat) frequency (default: the config's frequency)")
+    parser.add_argument("--lookahead", type=float, default=0.15, metavar="M",
+                        help="line-of-sight look-ahead distance (default 0.15 m)")
+    parser.add_argument("--accept", type=float, default=0.08, metavar="M",
+                        help="circle of acceptance of a way-point (default 0.08 m)")
     parser.add_argument("--steer", default="pectoral", metavar="MODE[,MODE...]",
                         help="how the autopilot steers: 'pectoral' (differential stroke "
                         "amplitude), 'brake' (a folded pectoral fin opened, the tail "
@@ -97,6 +101,7 @@ def cli_main(args, config: Config) -> int:
     runs = []
     for m in modes:                 # every mode is checked before any runs
         runs.append((m, WaypointFollower(config, waypoints, tank=tank, speed=args.speed,
+                                         lookahead=args.lookahead, radius=args.accept,
                                          steer=m)))
     sim = Simulator(config)
     os.makedirs(args.out, exist_ok=True)
