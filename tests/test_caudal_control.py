@@ -139,11 +139,11 @@ def test_commands_the_tail_servo_cannot_play_are_clear_errors(sim):
 
 def test_pecfin_control_steers_by_tail_and_brake(tmp_path, capsys):
     wp = tmp_path / "wp.csv"
-    wp.write_text("x_m,y_m\n0.4,0.0\n0.4,0.4\n")
+    wp.write_text("x_m,y_m\n1.0,0.0\n1.0,0.8\n")
     out = tmp_path / "out"
     rc = main(["control", "--preset", "aim2013-tail", "--waypoints", str(wp), "--out",
-               str(out), "--steer", "tail,brake", "--duration", "60", "--lookahead", "0.3",
-               "--accept", "0.1"])
+               str(out), "--steer", "tail,brake", "--duration", "60", "--lookahead", "0.5",
+               "--accept", "0.15"])
     text = capsys.readouterr().out
     assert "(tail steering): done" in text, text
     for name in ("trajectory-tail.csv", "commands-brake.csv", "control.png"):
