@@ -14,6 +14,8 @@ right-hand side is a short pipeline of named stages, each a kernel of its own mo
 3. assembly and solve: ``coupled`` scatters every part into one mass matrix M and force Q and
    solves M nudot = Q; ``paper`` solves each chain in the body frame and loads the body with
    its root force (:func:`paper_root_load`, Eqs. 22, 35-36), then Eqs. (3)-(5) as printed.
+   A rigid root (the rigid caudal fin, docs/model.md §11.4) imposes its segment's
+   acceleration on M nudot = Q before the solve.
    For a robot of chains (the default, ``p[ROBOT.recursive]``) stages 2-3 are instead
    :func:`~pecfin.physics.chain_recursive.parts_recursive`: the same equations by the O(n)
    articulated-body recursion (docs/model.md §5.6), from the same per-segment kernels;
@@ -90,22 +92,17 @@ def _spd_solve(A, b, m):
 
 
 @jit_inline
-def chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, rho, paper, diag):
+def chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, cu, cv, rho, paper, diag):
     """One chain's compact mass matrix Mc (lower triangle) and generalised forces W[QC].
 
     The compact block has the body's three columns (u, v, r; none in the paper formulation,
     whose chain sees the body as fixed) followed by the chain's n joint rates. Adds the
     chain's fluid force, moment and powers to ``diag`` and writes nothing else.
-    ``a``: offset of the part's block in p; (th0, thd0): its servo angle and rate.
+    ``a``: offset of the part's block in p; (th0, thd0): its servo angle and rate; (cu, cv):
+    the water's velocity in body axes (D14).
     """
-    n = int(p[a + PART.n])
-    th_at, om_at = int(p[a + PART.theta_at]), int(p[a + PART.omega_at])
-    ks_at, kd_at = int(p[a + PART.K_S]), int(p[a + PART.K_D])
-    cmu, smu, sigma = p[a + PART.mount_cos], p[a + PART.mount_sin], p[a + PART.sigma]
-    l = p[a + PART.seg_len]
-    m1, m2, kc, ki = p[a + PART.m1], p[a + PART.m2], p[a + PART.kc], p[a + PART.ki]
+    n, th_at, om_at, ks_at, kd_at, cmu, smu, sigma, l, m1, m2, kc, ki = C.chain_fields(p, a)
     nb = 0 if paper else 3
-    cu, cv = current_body_axes(y, p)                 # D14: the water moves, uniformly
     # chain geometry: span e1, normal e2 = z x e1, pivots A_i = root + l sum_{j<i} e1_j
     ax, ay = p[a + PART.mount_x], p[a + PART.mount_y]
     for i in range(n):
@@ -185,7 +182,7 @@ def paper_root_load(dy, W, Mc, y, p, a):
 
 
 @jit_inline
-def _parts_dense(t, y, p, servo, dy, diag, u, v, r, rho, paper, fx, fy, md):
+def _parts_dense(t, y, p, servo, dy, diag, u, v, r, cu, cv, rho, paper, fx, fy, md):
     """Stages 2-3 of :func:`evaluate` by the dense assembly: every part's compact block,
     scattered into M and Q (or solved in the body frame, paper formulation), then solved."""
     n_parts, first = int(p[ROBOT.n_parts]), int(p[ROBOT.parts])
@@ -202,7 +199,7 @@ def _parts_dense(t, y, p, servo, dy, diag, u, v, r, rho, paper, fx, fy, md):
     Mc = np.empty((nc, nc))
     Kp = np.empty((7, 6))                 # a feathering plate's inertia (and a spare row)
     post = np.empty((n_parts, N_POST))    # what a plate's servo power needs after the solve
-    rigid = np.zeros((n_parts, ndof + 1))  # a rigid root's row of M and Q (§11.4)
+    rigid = np.empty((n_parts, ndof + 1))  # a rigid root's row of M and Q (§11.4)
     F0x, F0y, M0 = 0.0, 0.0, 0.0          # paper formulation: the parts' load on the body
     for ip in range(n_parts):
         a = int(p[first + ip])
@@ -210,12 +207,12 @@ def _parts_dense(t, y, p, servo, dy, diag, u, v, r, rho, paper, fx, fy, md):
             th0, thd0 = servo_angle(t, p, a)
         else:
             th0, thd0 = servo[2 * ip], servo[2 * ip + 1]
-        if p[a + PART.rigid_root] == 1.0:  # the acceleration it imposes, kept in Q's place
+        if p[a + PART.rigid_root] == 1.0:  # the acceleration it imposes (§11.4), until the solve
             post[ip, 0] = rigid_joint_acceleration(y[int(p[a + PART.theta_at])],
                                                    y[int(p[a + PART.omega_at])], th0, thd0,
                                                    servo_acceleration(t, p, a))
         if p[a + PART.kind] == PART_CHAIN:
-            chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, rho, paper, diag)
+            chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, cu, cv, rho, paper, diag)
         elif p[a + PART.kind] == PART_PLATE:       # coupled formulation only (build_model)
             plate_contribution(W, Mc, Kp, post, ip, y, p, a, th0, thd0,
                                servo_acceleration(t, p, a), u, v, r, rho, diag)
@@ -296,12 +293,13 @@ def _evaluate(t, y, p, servo):
         if not paper:
             body_kirchhoff(Mb, Qb, u, v, r, p[ROBOT.m_x], p[ROBOT.m_y], p[ROBOT.I_z],
                            p[ROBOT.Y_rdot], fx, fy, md)
-        F0x, F0y, M0 = parts_recursive(t, y, p, servo, dy, diag, Mb, Qb, u, v, r, rho, paper)
+        F0x, F0y, M0 = parts_recursive(t, y, p, servo, dy, diag, Mb, Qb, u, v, r, cu, cv, rho,
+                                       paper)
         if paper:
             printed_body_equations(dy, u, v, r, p[ROBOT.m_b], p[ROBOT.m_x], p[ROBOT.m_y],
                                    p[ROBOT.I_z], fx + F0x, fy + F0y, md + M0)
     else:
-        _parts_dense(t, y, p, servo, dy, diag, u, v, r, rho, paper, fx, fy, md)
+        _parts_dense(t, y, p, servo, dy, diag, u, v, r, cu, cv, rho, paper, fx, fy, md)
     # stage 4: kinematics (Eqs. 6-8) and the energy integrals
     body_kinematics(dy, y)
     e = int(p[ROBOT.energy_at])
