@@ -469,6 +469,9 @@ class _Fish:
             if not checked:
                 cmd = check_command(cmd, name, self.config)
             kind = self._kind(q)
+            if kind == SERVO_TABLE:
+                raise ConfigError(f"command[{name!r}]", cmd, "no command: this part plays a "
+                                  "sampled profile")
             if (kind == SERVO_SINE) != isinstance(cmd, Beat):
                 raise ConfigError(f"command[{name!r}]", cmd, "a Beat for the caudal fin's sine "
                                   "servo" if kind == SERVO_SINE else "a Stroke, Hold or Servo: "
@@ -478,9 +481,6 @@ class _Fish:
                     continue
                 todo.append((q, cmd))
                 continue
-            if kind == SERVO_TABLE:
-                raise ConfigError(f"command[{name!r}]", cmd, "no command: this part plays a "
-                                  "sampled profile")
             if isinstance(cmd, Servo):
                 if kind == SERVO_TRACK and cmd.angle == self.p[q.a + PART.theta_hold]:
                     continue                        # the same set-point: nothing changes
