@@ -394,10 +394,11 @@ def use_recursion(parts: list[dict[str, Any]], algorithm: str = "auto",
     return algorithm == "recursive" or max(int(d["n"]) for d in parts) >= RECURSIVE_FROM
 
 
-def _check_caudal_profile(cfg: Config, profile: SampledProfile) -> None:
-    """A sampled tail angle stays within the tail servo's range and top speed (§11.2)."""
+def _check_caudal_profile(cfg: Config, profile: SampledProfile, angles: np.ndarray) -> None:
+    """A sampled tail angle (``angles`` [rad], the profile's caudal column) stays within the
+    tail servo's range and top speed (§11.2)."""
     cd = cfg.caudal
-    peak = float(np.max(np.abs(profile.caudal)))
+    peak = float(np.max(np.abs(angles)))
     if peak > math.radians(cd.servo_range) * (1 + 1e-12):
         raise ConfigError(f"{profile.name}: caudal_deg", f"{math.degrees(peak):.4g} deg",
                           f"|angle| <= caudal.servo_range = {cd.servo_range:g} deg")
@@ -451,7 +452,7 @@ def _build(cfg: Config, profile: Any, energy: bool) -> Model:
     if cfg.caudal.present:             # the tail, pointing aft (docs/model.md §11)
         tail, tail_servo, caudal_extra = caudal_values(cfg)
         if isinstance(profile, SampledProfile) and profile.caudal is not None:
-            _check_caudal_profile(cfg, profile)
+            _check_caudal_profile(cfg, profile, profile.caudal)
             tail_servo.update(servo=SERVO_TABLE, table_column=2.0)
         chains.append(("caudal", tail, (tail.mount_x, tail.mount_y, tail.mount_angle,
                                         tail.sense), dict(strokes, **tail_servo)))
