@@ -217,3 +217,29 @@ def test_an_error_raised_in_place_of_ctrl_c_is_an_interrupt():
     except SystemError as exc:
         assert _interrupted(exc)
     assert not _interrupted(ValueError("a real error"))
+
+
+def test_ctrl_c_dropped_in_a_ctypes_callback_still_interrupts_the_load():
+    """numba's code cache calls back into Python through ctypes while pecfin loads; a Ctrl-C
+    landing there is not propagated by ctypes (Python prints it and goes on). pecfin's load
+    keeps it and raises it when the load returns, without printing a traceback."""
+    import ctypes
+    import io
+    import contextlib
+    from pecfin import _LoadInterrupt
+
+    @ctypes.CFUNCTYPE(None)
+    def callback():
+        raise KeyboardInterrupt
+
+    before = sys.unraisablehook
+    guard = _LoadInterrupt()
+    err = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(err):
+            callback()                          # the interrupt is dropped here, as in numba
+    finally:
+        with pytest.raises(KeyboardInterrupt):
+            guard.restore()
+    assert "Traceback" not in err.getvalue()
+    assert sys.unraisablehook is before                 # the hook is the caller's again

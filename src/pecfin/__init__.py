@@ -18,6 +18,37 @@ import sys as _sys
 
 #: first contact: on a cold numba cache, says so on stderr before the imports below compile
 _first_contact: _Any = None
+
+
+class _LoadInterrupt:
+    """Ctrl-C while pecfin loads: numba's code cache calls back into Python through ctypes,
+    and a KeyboardInterrupt raised inside such a callback is not propagated but handed to
+    ``sys.unraisablehook`` (which would print it, traceback and all, and go on loading).
+    While loading, that hook keeps such an interrupt, silently, and :meth:`restore` raises
+    it once the load returns."""
+
+    def __init__(self) -> None:
+        self.seen = False
+        self._previous: _Any = _sys.unraisablehook
+        _sys.unraisablehook = self._hook
+
+    def _hook(self, unraisable: _Any) -> None:
+        if isinstance(unraisable.exc_value, KeyboardInterrupt):
+            self.seen = True
+        else:
+            self._previous(unraisable)
+
+    def restore(self) -> None:
+        """Put the previous hook back; raise the interrupt if one was kept."""
+        if self._previous is not None:
+            _sys.unraisablehook = self._previous
+            self._previous = None
+        if self.seen:
+            self.seen = False
+            raise KeyboardInterrupt
+
+
+_load_interrupt = _LoadInterrupt()
 try:    # loading compiles the model on a cold cache (~30 s): Ctrl-C may come here
     from pecfin._jit import Compilation as _Compilation
     _first_contact = _Compilation("model")
@@ -35,7 +66,10 @@ try:    # loading compiles the model on a cold cache (~30 s): Ctrl-C may come he
             _first_contact.done()
         except Exception:       # noqa: BLE001  the user's own first run reports the error
             _first_contact.abandon()
+    _load_interrupt.restore()
 except KeyboardInterrupt:
+    _load_interrupt.seen = False
+    _load_interrupt.restore()                # the hook back; this interrupt is the one
     if _first_contact is not None:
         _first_contact.abandon()
     # the command line (``pecfin``, ``python -m pecfin``) ends as after any Ctrl-C: exit 130,
