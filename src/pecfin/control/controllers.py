@@ -107,7 +107,31 @@ def differential(u: float, frequency: float, start: float, end: float) -> dict:
             "right": Stroke(frequency, start, start + kr * (end - start))}
 
 
-class HeadingAutopilot:
+class HeadingLoop:
+    """A PID on the heading psi (the derivative: the gyro's yaw rate r), its output turned
+    into commands by the actuator mapping of each autopilot (:meth:`_commands`)."""
+
+    pid: "PID"
+
+    def __call__(self, sim, psi_ref: float, dt: float) -> dict:
+        """Commands for the interval: heading set-point ``psi_ref`` [rad], interval ``dt`` [s].
+
+        Parameters
+        ----------
+        sim : Simulator
+            The simulator (its psi and r are read).
+        psi_ref : float
+            Heading set-point [rad].
+        dt : float
+            Control interval [s].
+        """
+        return self._commands(self.pid.update(wrap(psi_ref - sim.psi), -sim.r, dt))
+
+    def _commands(self, out: float) -> dict:
+        raise NotImplementedError
+
+
+class HeadingAutopilot(HeadingLoop):
     """PID on the heading psi, acting by differential stroke amplitude between the fins
     (:func:`differential`); the derivative is the gyro's yaw rate r.
 
@@ -135,23 +159,12 @@ class HeadingAutopilot:
         self.pid = PID(kp, ki, kd, -1.0, 1.0)
         self.u = 0.0
 
-    def __call__(self, sim, psi_ref: float, dt: float) -> dict:
-        """Commands for the interval: heading set-point ``psi_ref`` [rad], interval ``dt`` [s].
-
-        Parameters
-        ----------
-        sim : Simulator
-            The simulator (its psi and r are read).
-        psi_ref : float
-            Heading set-point [rad].
-        dt : float
-            Control interval [s].
-        """
-        self.u = self.pid.update(wrap(psi_ref - sim.psi), -sim.r, dt)
+    def _commands(self, out: float) -> dict:
+        self.u = out
         return differential(self.u, self.frequency, self.start, self.end)
 
 
-class TailAutopilot:
+class TailAutopilot(HeadingLoop):
     """PID on the heading psi, acting by the caudal fin's bias angle (a :class:`Beat` at the
     config's tail-beat frequency and amplitude; the pectoral fins keep their commands, folded
     in ``aim2013-tail``); the derivative is the gyro's yaw rate r. A positive bias swings the
@@ -195,19 +208,8 @@ class TailAutopilot:
         self.bias = 0.0
         self.saturated = False
 
-    def __call__(self, sim, psi_ref: float, dt: float) -> dict:
-        """Commands for the interval: heading set-point ``psi_ref`` [rad], interval ``dt`` [s].
-
-        Parameters
-        ----------
-        sim : Simulator
-            The simulator (its psi and r are read).
-        psi_ref : float
-            Heading set-point [rad].
-        dt : float
-            Control interval [s].
-        """
-        self.bias = self.pid.update(wrap(psi_ref - sim.psi), -sim.r, dt)
+    def _commands(self, out: float) -> dict:
+        self.bias = out
         self.saturated = abs(self.bias) >= self.bias_max
         return {"caudal": Beat(self.frequency, self.amplitude, self.bias)}
 
@@ -233,7 +235,7 @@ def brake(u: float, closed_left: float, closed_right: float, open_angle: float =
     return {"left": Servo(left), "right": Servo(right)}
 
 
-class BrakeAutopilot:
+class BrakeAutopilot(HeadingLoop):
     """PID on the heading psi, acting by one pectoral fin opened as a brake (:func:`brake`,
     servo-level commands) while the tail swims at zero bias: the drag of the open fin yaws
     the robot towards its side. The closed angles are the config's ``actuation.hold_left`` and
@@ -258,24 +260,14 @@ class BrakeAutopilot:
     def __init__(self, config: Config, kp: float = 4.0, ki: float = 0.0, kd: float = 4.0,
                  open_angle: float = 0.0):
         a = config.actuation
-        self.closed = (math.radians(a.hold_left), math.radians(a.hold_right))
+        self.closed = tuple(math.radians(a.idle_angle if h is None else h)
+                            for h in (a.hold_left, a.hold_right))
         self.open_angle = float(open_angle)
         self.pid = PID(kp, ki, kd, -1.0, 1.0)
         self.u = 0.0
 
-    def __call__(self, sim, psi_ref: float, dt: float) -> dict:
-        """Commands for the interval: heading set-point ``psi_ref`` [rad], interval ``dt`` [s].
-
-        Parameters
-        ----------
-        sim : Simulator
-            The simulator (its psi and r are read).
-        psi_ref : float
-            Heading set-point [rad].
-        dt : float
-            Control interval [s].
-        """
-        self.u = self.pid.update(wrap(psi_ref - sim.psi), -sim.r, dt)
+    def _commands(self, out: float) -> dict:
+        self.u = out
         return brake(self.u, self.closed[0], self.closed[1], self.open_angle)
 
 
