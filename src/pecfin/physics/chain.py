@@ -12,6 +12,8 @@ The kernels below are per segment and scalar (numba inlines them into
 :func:`pecfin.physics.dynamics.evaluate`); :mod:`pecfin.physics.reference` derives the same
 quantities independently with dense matrices.
 """
+import numpy as np
+
 from pecfin._jit import jit_inline
 from pecfin.physics.hydro.blade_element import segment_fluid_forces
 from pecfin.physics.hydro.lighthill import trailing_edge_force
@@ -37,6 +39,19 @@ def segment_frame(sin_t, cos_t, mount_cos, mount_sin, sigma):
     e1x = mount_cos * cos_t - sigma * mount_sin * sin_t
     e1y = mount_sin * cos_t + sigma * mount_cos * sin_t
     return e1x, e1y, -e1y, e1x
+
+
+@jit_inline
+def store_frame(W, i, theta, mount_cos, mount_sin, sigma, px, py):
+    """Segment i's sin, cos, span e1 and normal e2 (:func:`segment_frame`) and its pivot
+    (px, py) into the workspace rows SN..PY, as both assembly paths need them; returns
+    (e1x, e1y, e2x, e2y)."""
+    sni, csi = np.sin(theta), np.cos(theta)
+    e1x, e1y, e2x, e2y = segment_frame(sni, csi, mount_cos, mount_sin, sigma)
+    W[SN, i], W[CS, i] = sni, csi
+    W[E1X, i], W[E1Y, i], W[E2X, i], W[E2Y, i] = e1x, e1y, e2x, e2y
+    W[PX, i], W[PY, i] = px, py
+    return e1x, e1y, e2x, e2y
 
 
 #: rows of a chain's workspace W (indexed, not sliced: views cost reference counts in the

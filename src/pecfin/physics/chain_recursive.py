@@ -28,7 +28,7 @@ import numpy as np
 from pecfin._jit import jit_inline
 from pecfin.physics import chain as C
 from pecfin.physics.actuation import servo_angle
-from pecfin.physics.chain import segment_frame, segment_loads
+from pecfin.physics.chain import segment_loads
 from pecfin.physics.joints import joint_torque
 from pecfin.physics.layout import DIAG, PART, ROBOT, R as R_AT, U as U_AT, V as V_AT
 
@@ -161,11 +161,7 @@ def chain_recursive(R, W, y, p, a, th0, thd0, u, v, r, cu, cv, rho, paper, diag,
     ax, ay = p[a + PART.mount_x], p[a + PART.mount_y]
     qx, qy, cx, cy = 0.0, 0.0, 0.0, 0.0
     for i in range(n):
-        sni, csi = np.sin(y[th_at + i]), np.cos(y[th_at + i])
-        e1x, e1y, e2x, e2y = segment_frame(sni, csi, cmu, smu, sigma)
-        W[C.SN, i], W[C.CS, i] = sni, csi
-        W[C.E1X, i], W[C.E1Y, i], W[C.E2X, i], W[C.E2Y, i] = e1x, e1y, e2x, e2y
-        W[C.PX, i], W[C.PY, i] = ax, ay
+        e1x, e1y, e2x, e2y = C.store_frame(W, i, y[th_at + i], cmu, smu, sigma, ax, ay)
         omi = y[om_at + i]
         P1, P2 = e1x * qx + e1y * qy, e2x * qx + e2y * qy
         Sc, Ss = e1x * cx + e1y * cy, -sigma * (e2x * cx + e2y * cy)

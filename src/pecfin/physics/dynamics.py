@@ -46,7 +46,7 @@ from pecfin.physics import chain as C
 from pecfin.physics.actuation import servo_acceleration, servo_angle
 from pecfin.physics.body import (body_kinematics, body_kirchhoff, hold_body_velocity,
                                  printed_body_equations)
-from pecfin.physics.chain import segment_frame, segment_loads, twist_row
+from pecfin.physics.chain import segment_loads, twist_row
 from pecfin.physics.chain_recursive import parts_recursive
 from pecfin.physics.feathering import N_POST, plate_contribution, plate_servo_power
 from pecfin.physics.hydro.body_forces import body_forces
@@ -106,11 +106,7 @@ def chain_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, cu, cv, rho, paper, d
     # chain geometry: span e1, normal e2 = z x e1, pivots A_i = root + l sum_{j<i} e1_j
     ax, ay = p[a + PART.mount_x], p[a + PART.mount_y]
     for i in range(n):
-        sni, csi = np.sin(y[th_at + i]), np.cos(y[th_at + i])
-        e1x, e1y, e2x, e2y = segment_frame(sni, csi, cmu, smu, sigma)
-        W[C.SN, i], W[C.CS, i] = sni, csi
-        W[C.E1X, i], W[C.E1Y, i], W[C.E2X, i], W[C.E2Y, i] = e1x, e1y, e2x, e2y
-        W[C.PX, i], W[C.PY, i] = ax, ay
+        e1x, e1y, e2x, e2y = C.store_frame(W, i, y[th_at + i], cmu, smu, sigma, ax, ay)
         ax += l * e1x
         ay += l * e1y
     Mc[:, :] = 0.0
