@@ -350,8 +350,11 @@ class StateLayout:
         theta' = thetadot exactly (Eq. 24's chain written first order); X, Y, psi and the
         energy integrals are quadratures no other rate depends on (Eqs. 6-8: the forces are
         in body axes), and nothing depends on X, Y or the energies at all. int64
-        [n_pos, n_quad, n_inert, pos..., vel..., quad..., inert...]. ``heading_coupled``: the
-        forces depend on psi (a water current, docs/model.md D14), so psi is no quadrature."""
+        [n_pos, n_quad, n_inert, pos..., vel..., quad..., inert..., n_groups, sizes...,
+        members...]: the groups are the parts' rates (a part's accelerations read another
+        part's states only through the body's accelerations, so the Newton systems split by
+        part: docs/model.md §5.6). ``heading_coupled``: the forces depend on psi (a water
+        current, docs/model.md D14), so psi is no quadrature."""
         a, r = self.angles(), self.rates()
         pos = list(range(a.start, a.stop))
         vel = list(range(r.start, r.stop))
@@ -359,5 +362,10 @@ class StateLayout:
         energy = [] if e is None else list(range(e.start, e.stop))
         quad = [X, Y] + ([] if heading_coupled else [PSI]) + energy
         inert = [X, Y] + energy
-        return np.array([len(pos), len(quad), len(inert)] + pos + vel + quad + inert,
+        # each part's rates are a group: a part's accelerations depend on another part's
+        # states only through the body's accelerations (docs/model.md §5.6)
+        groups = [list(range(self.rates(i).start, self.rates(i).stop))
+                  for i in range(len(self.names)) if self.segments[i] > 0]
+        tail = [len(groups)] + [len(g) for g in groups] + sum(groups, [])
+        return np.array([len(pos), len(quad), len(inert)] + pos + vel + quad + inert + tail,
                         dtype=np.int64)

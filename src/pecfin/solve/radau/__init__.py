@@ -54,7 +54,17 @@ Hairer's RADAU5 [HW]_ (Sec. IV.8), with the changes listed below.
   their own small system; for pecfin's 22 states that is 9 + 7 instead of 22
   unknowns, an LU pair in 1.5 us instead of 5 us.  The factorisations are
   small compiled partial-pivoting routines (:mod:`~pecfin.solve.radau.linalg`).
-  The result equals the dense solve.
+  The result equals the dense solve.  **Groups** (the struct's optional tail):
+  sets of core states (a fish's parts' rates) whose rates read another group's
+  states only through the remaining core states, the hub (the body's accelerations),
+  so that the Jacobian's block A_{Gi,Gj} is C_i A_{H,Gj}.  Subtracting C_i (fitted by
+  least squares, :func:`~pecfin.solve.radau.linalg.couple_groups`) times the hub rows
+  leaves an arrow-shaped matrix: one LU per group and a Schur complement of the hub's
+  size (3 for a fish), instead of one LU of the whole core; for two fins of n segments
+  about 4x fewer operations per LU and 2x per solve.  Used when every group has at
+  least max(``GROUP_MIN`` = 10, hub size) states (below that the dense core LU is
+  the faster, timed on the fish's systems); on the fish's Jacobian the result
+  equals the dense solve to the Jacobian's accuracy (``tests/test_radau_groups.py``).
 * **Newton.**  Simplified Newton with Hairer's convergence-rate control
   (theta, faccon, predicted divergence -> smaller step); starting values are
   extrapolated from the previous step's collocation polynomial.  Stopping
@@ -67,15 +77,23 @@ Hairer's RADAU5 [HW]_ (Sec. IV.8), with the changes listed below.
   of the last step exceeded ``THET = 0.3`` (RADAU5 default 0.001, which
   recomputes it almost every step on the nonlinear fin problem; on 8 fin runs
   from rest 0.1 recomputed it every ~9 steps, 0.3 every ~45, for 15 % fewer
-  rhs calls and the same accuracy), or after a Newton failure with a stale
-  Jacobian.  An error-test rejection with good
+  rhs calls and the same accuracy), or after a second Newton failure with the
+  same stale Jacobian: the first retries with the old Jacobian at the smaller
+  step (RADAU5 recomputes it at once; on the refined fins, n >= 12, the failures
+  come from the nonlinearity within a step, not from a stale Jacobian, and this
+  halves the Jacobians).  An error-test rejection with good
   Newton convergence only refactorises (RADAU5 recomputes J there too).  The
   LU factors are kept, and the step size left unchanged, while the proposed
   change h_new/h lies in [``QUOT1``, ``QUOT2``] = [0.9, 1.5] (RADAU5:
   [1, 1.2]; on pecfin's runs [1, 1.2] takes 5 % fewer steps but as many rhs
   calls, and more LUs).  A linear problem uses a single Jacobian.
 * **Step size.**  Gustafsson's predictive controller [G]_ (RADAU5 default),
-  safety factor depending on the Newton iterations, 1/5 <= h_new/h <= 8;
+  safety factor depending on the Newton iterations, 1/5 <= h_new/h <= 8, and
+  at most the step at which the Newton iteration last failed, a cap that grows
+  by ``HNEWT_GROWTH`` = 1.05 per accepted step (not in RADAU5: where the Newton
+  iteration, not the error, limits the step, as on fins of n >= 12 segments,
+  the error controller would propose steps that fail again and again; the cap
+  cuts the Newton failures, and the Jacobians and LUs they cost, by 2-3x);
   the predictive formula is skipped for the first step after a rejection or
   a stop (it would shrink the step again after a forced reduction).
 * **Stops** (``t_stops``, optional).  Times where the rhs is not smooth, such
@@ -218,7 +236,10 @@ def solve(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None, struct
         the Newton systems small (see :func:`~pecfin.solve.radau.linalg.structured_solve`):
         ``y[pos[k]]' = y[vel[k]]`` exactly; no derivative outside ``quad`` depends on the
         ``quad`` states; nothing depends on the ``inert`` states (their Jacobian
-        columns are zero and are not differenced).  Omit it for a dense system.
+        columns are zero and are not differenced).  An optional tail
+        ``[n_groups, sizes..., members...]`` declares groups of core states that
+        read each other only through the rest of the core (see Method, Linear
+        algebra).  Omit it for a dense system.
         A wrong structure gives a wrong Newton matrix: slow convergence or
         rejected steps, not a wrong solution beyond the tolerances.
 

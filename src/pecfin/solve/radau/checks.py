@@ -49,15 +49,30 @@ def _check_structure(struct, n):
     s = np.ascontiguousarray(struct, dtype=np.int64).reshape(-1)
     if s.size == 0:
         return s
-    if s.size < 3 or np.any(s[:3] < 0) or s.size != 3 + 2 * s[0] + s[1] + s[2]:
-        raise ValueError("struct must be [n_pos, n_quad, n_inert, pos..., vel..., quad..., "
-                         "inert...]")
-    idx = s[3:]
+    form = ("struct must be [n_pos, n_quad, n_inert, pos..., vel..., quad..., inert...] and "
+            "optionally [n_groups, sizes..., members...]")
+    if s.size < 3 or np.any(s[:3] < 0):
+        raise ValueError(form)
+    base = 3 + 2 * s[0] + s[1] + s[2]
+    members = np.empty(0, dtype=np.int64)
+    if s.size > base:
+        g = s[base]
+        sizes = s[base + 1:base + 1 + g]
+        if g < 0 or sizes.size != g or np.any(sizes < 0) or s.size != base + 1 + g + sizes.sum():
+            raise ValueError(form)
+        members = s[base + 1 + g:]
+    elif s.size != base:
+        raise ValueError(form)
+    idx = np.concatenate([s[3:base], members])
     if np.any(idx < 0) or np.any(idx >= n):
         raise ValueError(f"struct indices must lie in [0, {n})")
     parts = s[3:3 + 2 * s[0] + s[1]]
     if np.unique(parts).size != parts.size:
         raise ValueError("struct: positions, velocities and quadratures must be distinct states")
+    if np.unique(members).size != members.size or np.isin(
+            members, np.concatenate([s[3:3 + s[0]], s[3 + 2 * s[0]:3 + 2 * s[0] + s[1]]])).any():
+        raise ValueError("struct: group members must be distinct states, neither positions nor "
+                         "quadratures")
     return s
 
 

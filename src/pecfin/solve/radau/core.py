@@ -32,17 +32,18 @@ from numba import njit, types
 from pecfin._jit import FASTMATH
 from pecfin.solve.radau.control import (initial_step, newton_rate, next_boundary,
                                         predictive_quotient, step_quotient, too_small)
-from pecfin.solve.radau.linalg import (all_finite, build_matrices, fd_jacobian, lu_factor,
-                                       rms_scaled, split_structure, structured_solve)
+from pecfin.solve.radau.linalg import (all_finite, build_matrices, couple_groups, factor,
+                                       fd_jacobian, group_bounds, lu_factor, newton_solve,
+                                       rms_scaled, split_structure)
 from pecfin.solve.radau.workspace import (
-    F_BTOL, F_ERRACC, F_FACCON, F_FNEWT, F_H, F_HACC, F_HMIN, F_HOLD, F_HPROP, F_HSTOP, F_RTOL,
-    F_T, F_TB, F_TEND, F_THETA, I_CALJAC, I_FIRST, I_ISTOP, I_KOUT, I_LAND, I_LANDED, I_NACCPT,
-    I_NEED_JAC, I_NEED_LU, I_NONFINITE, I_REJECT, I_STATUS, NFW, NIW, NVEC, RUNNING, V_ATOL,
-    V_CONT1, V_CONT2, V_CONT3, V_F0, V_ISCAL, V_Y, core_sizes)
+    F_BTOL, F_ERRACC, F_FACCON, F_FNEWT, F_H, F_HACC, F_HMIN, F_HNEWT, F_HOLD, F_HPROP, F_HSTOP,
+    F_RTOL, F_T, F_TB, F_TEND, F_THETA, I_CALJAC, I_FIRST, I_ISTOP, I_KOUT, I_LAND, I_LANDED,
+    I_NACCPT, I_NEED_JAC, I_NEED_LU, I_NONFINITE, I_REJECT, I_STALE, I_STATUS, NFW, NIW, NVEC,
+    RUNNING, V_ATOL, V_CONT1, V_CONT2, V_CONT3, V_F0, V_ISCAL, V_Y, core_sizes)
 from pecfin.solve.radau.tableau import (
-    ALPHA, BETA, C1, C1M1, C2, C2M1, DD1, DD2, DD3, EPS, GAMMA, HMIN_REL, INV_C1, INV_C1M1,
-    INV_C1MC2, INV_C2, INV_C2M1, NIT, QUOT1, QUOT2, T11, T12, T13, T21, T22, T23, T31, T32,
-    THET, TI11, TI12, TI13, TI21, TI22, TI23, TI31, TI32, TI33)
+    HNEWT_GROWTH, ALPHA, BETA, C1, C1M1, C2, C2M1, DD1, DD2, DD3, EPS, GAMMA, HMIN_REL, INV_C1,
+    INV_C1M1, INV_C1MC2, INV_C2, INV_C2M1, NIT, QUOT1, QUOT2, T11, T12, T13, T21, T22, T23, T31,
+    T32, THET, TI11, TI12, TI13, TI21, TI22, TI23, TI31, TI32, TI33)
 
 RHS_SIGNATURE = types.float64[::1](types.float64, types.float64[::1], types.float64[::1])
 RHS_TYPE = types.FunctionType(RHS_SIGNATURE)
@@ -129,6 +130,7 @@ def radau5_start(rhs, t0, y0, t_out, p, rtol, atol, h0, t_stops, struct,
     iw[I_LANDED] = 0      # since landing on a stop, no step accepted yet
     fw[F_HPROP] = h       # step proposed before clipping to a stop
     fw[F_HSTOP] = np.inf  # first accepted step after the previous stop (x growth)
+    fw[F_HNEWT] = np.inf  # the step the Newton iteration last failed at (x growth)
     iw[I_LAND] = 0
     if t + h >= tb - btol:
         h = tb - t
@@ -173,6 +175,7 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
     theta = fw[F_THETA]
     h_prop = fw[F_HPROP]
     h_stop_hint = fw[F_HSTOP]
+    h_newton = fw[F_HNEWT]
     tb = fw[F_TB]
     t_end = fw[F_TEND]
     fnewt = fw[F_FNEWT]
@@ -184,6 +187,7 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
     need_jac = iw[I_NEED_JAC] != 0
     need_lu = iw[I_NEED_LU] != 0
     caljac = iw[I_CALJAC] != 0
+    stale_failed = iw[I_STALE] != 0
     first = iw[I_FIRST] != 0
     reject = iw[I_REJECT] != 0
     land = iw[I_LAND] != 0
@@ -204,6 +208,7 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
 
     # the Newton systems' structure and the per-step scratch arrays
     core, pos, vel, vloc, quad, cols = split_structure(struct, n)
+    gstart = group_bounds(struct, n)
     m = core.shape[0]
     nq = quad.shape[0]
     c16 = np.complex128
@@ -223,6 +228,7 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
             stats[2] += fd_jacobian(rhs, t, y, f0, p, jac, cols)
             stats[3] += 1
             caljac = True
+            stale_failed = False
             need_jac = False
             need_lu = True
             if not all_finite(jac.ravel()):
@@ -230,8 +236,9 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
                 break
         if need_lu:
             build_matrices(jac, h, e1, e2, eq1, eq2, core, pos, vloc, quad)
-            info1 = lu_factor(e1, piv1) + lu_factor(eq1, qpiv1)
-            info2 = lu_factor(e2, piv2) + lu_factor(eq2, qpiv2)
+            couple_groups(e1, e2, gstart)
+            info1 = factor(e1, piv1, gstart) + lu_factor(eq1, qpiv1)
+            info2 = factor(e2, piv2, gstart) + lu_factor(eq2, qpiv2)
             stats[4] += 1
             need_lu = False
             if info1 != 0 or info2 != 0:
@@ -309,8 +316,10 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
                 g3 = TI31 * a1[i] + TI32 * a2[i] + TI33 * a3[i]
                 r1[i] = g1 - fac1 * w1[i]
                 rc[i] = complex(g2, g3) - mc * complex(w2[i], w3[i])
-            structured_solve(fac1, e1, piv1, eq1, qpiv1, jac, r1, xr1, xq1, core, pos, vel, quad)
-            structured_solve(mc, e2, piv2, eq2, qpiv2, jac, rc, xr2, xq2, core, pos, vel, quad)
+            newton_solve(fac1, e1, piv1, eq1, qpiv1, jac, r1, xr1, xq1, core, pos, vel, quad,
+                         gstart)
+            newton_solve(mc, e2, piv2, eq2, qpiv2, jac, rc, xr2, xq2, core, pos, vel, quad,
+                         gstart)
             newt += 1
             dyno = 0.0
             for i in range(n):
@@ -343,11 +352,14 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
                 break
         if not newton_ok:
             stats[1] += 1
+            if not nonfinite:
+                h_newton = h
             h *= hfail
             reject = True
             land = False
-            if caljac:
+            if caljac or not stale_failed:
                 need_lu = True
+                stale_failed = not caljac
             else:
                 need_jac = True
             continue
@@ -361,7 +373,8 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
         for i in range(n):
             f2[i] = hee1 * z1[i] + hee2 * z2[i] + hee3 * z3[i]
             errv[i] = f2[i] + f0[i]
-        structured_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel, quad)
+        newton_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel, quad,
+                     gstart)
         err = max(rms_scaled(errv, iscal), 1e-10)
         if err >= 1.0 and (first or reject or landed):
             for i in range(n):
@@ -370,8 +383,8 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
             stats[2] += 1
             for i in range(n):
                 errv[i] = fe[i] + f2[i]
-            structured_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel,
-                             quad)
+            newton_solve(fac1, e1, piv1, eq1, qpiv1, jac, errv, xr1, xq1, core, pos, vel,
+                             quad, gstart)
             err = max(rms_scaled(errv, iscal), 1e-10)
         if not np.isfinite(err):
             err = 1e10
@@ -385,7 +398,8 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
             stats[0] += 1
             if naccpt > 1 and not (reject or landed):
                 quot = max(quot, predictive_quotient(h, err, hacc, erracc))
-            hnew = h / quot
+            hnew = min(h / quot, h_newton)
+            h_newton *= HNEWT_GROWTH
             hacc = h
             erracc = max(1e-2, err)
             if landed:
@@ -426,6 +440,7 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
             for i in range(n):
                 iscal[i] = 1.0 / (atol_t[i] + rtol * abs(y[i]))
             caljac = False
+            stale_failed = False
             if land:
                 if t >= t_end:
                     status = 0
@@ -483,12 +498,14 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
     fw[F_THETA] = theta
     fw[F_HPROP] = h_prop
     fw[F_HSTOP] = h_stop_hint
+    fw[F_HNEWT] = h_newton
     fw[F_TB] = tb
     iw[I_KOUT] = kout
     iw[I_ISTOP] = istop
     iw[I_NEED_JAC] = need_jac
     iw[I_NEED_LU] = need_lu
     iw[I_CALJAC] = caljac
+    iw[I_STALE] = stale_failed
     iw[I_FIRST] = first
     iw[I_REJECT] = reject
     iw[I_LAND] = land

@@ -1,5 +1,6 @@
 """The linear algebra of the Newton iterations: the finite-difference Jacobian, small LU
-routines, the structured solve of (c I - J) x = b, and the error norms.
+routines, the structured solve of (c I - J) x = b (with groups: one LU per group and a Schur
+complement for the hub, :func:`couple_groups`), and the error norms.
 
 Every system the core solves is one of the two shifted matrices c I - J, c = gamma/h (real)
 or c = (alpha - i beta)/h (complex), of the block-diagonalised Radau IIA Newton matrix. The
@@ -15,62 +16,77 @@ import numpy as np
 from numba import njit
 
 from pecfin._jit import FASTMATH
-from pecfin.solve.radau.tableau import ALPHA, BETA, EPS, GAMMA
+from pecfin.solve.radau.tableau import ALPHA, BETA, EPS, GAMMA, GROUP_MIN
+
+#: the ``gstart`` of a core solved without groups
+NO_GROUPS = np.empty(0, dtype=np.int64)
 
 
 # --- small dense LU with partial pivoting (real or complex) ----------------------------------
-@njit(cache=True, fastmath=FASTMATH)
-def lu_factor(a, piv):
-    """In-place LU with row pivoting (LAPACK getrf convention). 0 if regular."""
-    n = a.shape[0]
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def lu_block(a, lo, hi, piv):
+    """In-place LU with row pivoting (LAPACK getrf convention) of the diagonal block
+    a[lo:hi, lo:hi] (rows swapped within the block's columns only); piv[k] the absolute row
+    swapped with row k. 0 if regular."""
     info = 0
-    for k in range(n):
+    for k in range(lo, hi):
         m = k
         amax = abs(a[k, k])
-        for i in range(k + 1, n):
+        for i in range(k + 1, hi):
             v = abs(a[i, k])
             if v > amax:
                 amax = v
                 m = i
         piv[k] = m
         if amax == 0.0:
-            info = k + 1
+            info = k - lo + 1
             continue
         if m != k:
-            for j in range(n):
+            for j in range(lo, hi):
                 tmp = a[k, j]
                 a[k, j] = a[m, j]
                 a[m, j] = tmp
         inv = 1.0 / a[k, k]
-        for i in range(k + 1, n):
+        for i in range(k + 1, hi):
             lik = a[i, k] * inv
             a[i, k] = lik
             if lik != 0.0:
-                for j in range(k + 1, n):
+                for j in range(k + 1, hi):
                     a[i, j] -= lik * a[k, j]
     return info
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
-def lu_solve(a, piv, b):
-    """Solve a x = b in place (b overwritten) with factors from lu_factor."""
-    n = a.shape[0]
-    for k in range(n):
+def lu_solve_block(a, lo, hi, piv, b):
+    """Solve a[lo:hi, lo:hi] x = b[lo:hi] in place with factors from :func:`lu_block`."""
+    for k in range(lo, hi):
         m = piv[k]
         if m != k:
             tmp = b[k]
             b[k] = b[m]
             b[m] = tmp
-    for i in range(n):
+    for i in range(lo, hi):
         s = b[i]
-        for j in range(i):
+        for j in range(lo, i):
             s -= a[i, j] * b[j]
         b[i] = s
-    for i in range(n - 1, -1, -1):
+    for i in range(hi - 1, lo - 1, -1):
         s = b[i]
-        for j in range(i + 1, n):
+        for j in range(i + 1, hi):
             s -= a[i, j] * b[j]
         b[i] = s / a[i, i]
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def lu_factor(a, piv):
+    """In-place LU with row pivoting (LAPACK getrf convention). 0 if regular."""
+    return lu_block(a, 0, a.shape[0], piv)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def lu_solve(a, piv, b):
+    """Solve a x = b in place (b overwritten) with factors from lu_factor."""
+    lu_solve_block(a, 0, a.shape[0], piv, b)
 
 
 # --- norms and checks ------------------------------------------------------------------------
@@ -121,9 +137,15 @@ def split_structure(struct, n):
         kind[pos[k]] = 1
     for k in range(nq):
         kind[quad[k]] = 2
+    members, gstart = _groups(struct, n)
     core = np.empty(n - npos - nq, dtype=np.int64)
     loc = np.full(n, -1, dtype=np.int64)
     m = 0
+    for i in members:                       # the groups first, in order (see _groups)
+        kind[i] = 3
+        core[m] = i
+        loc[i] = m
+        m += 1
     for i in range(n):
         if kind[i] == 0:
             core[m] = i
@@ -136,6 +158,42 @@ def split_structure(struct, n):
     for k in range(ni):
         cols[inert[k]] = False
     return core, pos, vel, vloc, quad, cols
+
+
+@njit(cache=True)
+def _groups(struct, n):
+    """The groups of ``struct``'s optional tail ``[n_groups, sizes..., members...]`` if the
+    grouped solve is used (at least two groups, each of at least max(GROUP_MIN, k) members, k
+    the size of the hub: the core states in no group), else empty: (members in group order,
+    group boundaries in the core [n_groups + 1])."""
+    none = (np.empty(0, dtype=np.int64), np.empty(0, dtype=np.int64))
+    if struct.shape[0] == 0:
+        return none
+    npos, nq, ni = struct[0], struct[1], struct[2]
+    base = 3 + 2 * npos + nq + ni
+    if struct.shape[0] <= base or struct[base] < 2:
+        return none
+    g = struct[base]
+    sizes = struct[base + 1:base + 1 + g]
+    total = 0
+    for i in range(g):
+        total += sizes[i]
+    k = n - npos - nq - total
+    for i in range(g):
+        if sizes[i] < max(GROUP_MIN, k):
+            return none
+    gstart = np.empty(g + 1, dtype=np.int64)
+    gstart[0] = 0
+    for i in range(g):
+        gstart[i + 1] = gstart[i] + sizes[i]
+    return struct[base + 1 + g:base + 1 + g + total].copy(), gstart
+
+
+@njit(cache=True)
+def group_bounds(struct, n):
+    """The boundaries of the groups in the core (as :func:`split_structure` orders it), or an
+    empty array when the Newton systems are solved without groups."""
+    return _groups(struct, n)[1]
 
 
 @njit(cache=True)
@@ -185,8 +243,139 @@ def build_matrices(jac, h, e1, e2, q1, q2, core, pos, vloc, quad):
     _shifted(jac, quad, fac1, mc, q1, q2)
 
 
+@njit(cache=True, fastmath=FASTMATH)
+def couple_groups(e1, e2, gstart):
+    """Make the core matrices e1 (real) and e2 (complex) block-arrow shaped (no-op without
+    groups): with the core ordered [G_1, ..., G_g, H], a group's rows couple to another group
+    only through the hub rows, A_{Gi,Gj} = C_i A_{H,Gj} (j != i); subtracting C_i times the hub
+    rows from group i's rows removes those blocks. C_i is fitted by least squares on the other
+    groups' columns of e1 (the relation holds for any shift, so the same C_i serves e2) and is
+    stored in the cleared block, at the first k columns of group i + 1 (cyclically)."""
+    g = gstart.shape[0] - 1
+    if g < 2:
+        return
+    m = e1.shape[0]
+    hs = gstart[g]
+    k = m - hs
+    nrm = np.empty((k, k))
+    npiv = np.empty(k, dtype=np.int64)
+    row = np.empty(k)
+    for i in range(g):
+        lo, hi = gstart[i], gstart[i + 1]
+        cs = gstart[(i + 1) % g]           # where C_i is kept
+        # normal matrix of the hub rows on the other groups' columns
+        tr = 0.0
+        for a in range(k):
+            for b in range(k):
+                acc = 0.0
+                for x in range(hs):
+                    if x < lo or x >= hi:
+                        acc += e1[hs + a, x] * e1[hs + b, x]
+                nrm[a, b] = acc
+            tr += nrm[a, a]
+        for a in range(k):
+            nrm[a, a] += 1e-13 * tr + 1e-300
+        lu_factor(nrm, npiv)
+        for r in range(lo, hi):
+            for b in range(k):
+                acc = 0.0
+                for x in range(hs):
+                    if x < lo or x >= hi:
+                        acc += e1[r, x] * e1[hs + b, x]
+                row[b] = acc
+            lu_solve(nrm, npiv, row)        # C_i's row r (nrm is symmetric)
+            for col in range(lo, hi):
+                s1 = e1[r, col]
+                s2 = e2[r, col]
+                for b in range(k):
+                    s1 -= row[b] * e1[hs + b, col]
+                    s2 -= row[b] * e2[hs + b, col]
+                e1[r, col] = s1
+                e2[r, col] = s2
+            for col in range(hs, m):
+                s1 = e1[r, col]
+                s2 = e2[r, col]
+                for b in range(k):
+                    s1 -= row[b] * e1[hs + b, col]
+                    s2 -= row[b] * e2[hs + b, col]
+                e1[r, col] = s1
+                e2[r, col] = s2
+            for b in range(k):
+                e1[r, cs + b] = row[b]
+                e2[r, cs + b] = row[b]
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def factor(e, piv, gstart):
+    """LU factors of a core matrix (after :func:`couple_groups`), in place: without groups
+    :func:`lu_factor`; with groups, each group's diagonal block, Z_i = A_{Gi,Gi}^-1 A_{Gi,H} in
+    place of A_{Gi,H}, and the hub's Schur complement S = A_HH - sum_i A_{H,Gi} Z_i. 0 if
+    regular."""
+    g = gstart.shape[0] - 1
+    if g < 2:
+        return lu_factor(e, piv)
+    m = e.shape[0]
+    hs = gstart[g]
+    info = 0
+    tmp = np.empty_like(e[0])
+    for i in range(g):
+        lo, hi = gstart[i], gstart[i + 1]
+        info += lu_block(e, lo, hi, piv)
+        for col in range(hs, m):
+            for r in range(lo, hi):
+                tmp[r] = e[r, col]
+            lu_solve_block(e, lo, hi, piv, tmp)
+            for r in range(lo, hi):
+                e[r, col] = tmp[r]
+        for a in range(hs, m):
+            for col in range(hs, m):
+                s = e[a, col]
+                for r in range(lo, hi):
+                    s -= e[a, r] * e[r, col]
+                e[a, col] = s
+    return info + lu_block(e, hs, m, piv)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def factor_solve(e, piv, gstart, x):
+    """Solve A x = b in place (x holds b) with the factors of :func:`factor`."""
+    g = gstart.shape[0] - 1
+    if g < 2:
+        lu_solve(e, piv, x)
+        return
+    m = e.shape[0]
+    hs = gstart[g]
+    k = m - hs
+    for i in range(g):                      # b_Gi - C_i b_H, then the group's block solve
+        lo, hi = gstart[i], gstart[i + 1]
+        cs = gstart[(i + 1) % g]
+        for r in range(lo, hi):
+            s = x[r]
+            for b in range(k):
+                s -= e[r, cs + b] * x[hs + b]
+            x[r] = s
+        lu_solve_block(e, lo, hi, piv, x)
+    for a in range(hs, m):                  # the hub: S x_H = b_H - sum_i A_{H,Gi} y_i
+        s = x[a]
+        for r in range(hs):
+            s -= e[a, r] * x[r]
+        x[a] = s
+    lu_solve_block(e, hs, m, piv, x)
+    for r in range(hs):                     # x_Gi = y_i - Z_i x_H
+        s = x[r]
+        for b in range(k):
+            s -= e[r, hs + b] * x[hs + b]
+        x[r] = s
+
+
 @njit(cache=True, fastmath=FASTMATH, inline="always")
 def structured_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad):
+    """:func:`newton_solve` for a core solved without groups."""
+    newton_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad, NO_GROUPS)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def newton_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad, gstart):
     """Solve (c I - J) x = b in place (b real or complex) by block elimination.
 
     The state splits into positions P with y_P' = y_V exactly (V, their velocities, are part
@@ -194,7 +383,9 @@ def structured_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad):
     core C. Then x_P = (b_P + x_V) / c, the core solves the reduced system
     (c I - J_CC - J_CP E_V / c) x_C = b_C + J_CP b_P / c (factors ``e``), and the
     quadratures (c I - J_QQ) x_Q = b_Q + J_QC x_C + J_QP x_P (factors ``qm``). With no
-    structure C is the whole state and this is the plain LU solve.
+    structure C is the whole state and this is the plain LU solve. ``gstart``: the core's
+    groups (:func:`group_bounds`; empty for none), whose factors ``e`` are those of
+    :func:`couple_groups` and :func:`factor`.
     """
     m = core.shape[0]
     npos = pos.shape[0]
@@ -204,7 +395,7 @@ def structured_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad):
         for k in range(npos):
             s += jac[core[a], pos[k]] * b[pos[k]] * ci
         xr[a] = s
-    lu_solve(e, piv, xr)
+    factor_solve(e, piv, gstart, xr)
     nq = quad.shape[0]
     for a in range(nq):
         s = b[quad[a]]

@@ -62,5 +62,9 @@ FACL = 5.0       # h_new >= h / FACL
 FACR = 0.125     # h_new <= h / FACR
 THET = 0.3       # recompute J after a step whose Newton rate theta exceeded this (RADAU5: 0.001)
 QUOT1 = 0.9      # keep h and LU if h_new/h in [QUOT1, QUOT2]
+HNEWT_GROWTH = 1.05 # per accepted step, the cap at the step where Newton last failed grows
 QUOT2 = 1.5      # (RADAU5: 1.2)
+GROUP_MIN = 10   # grouped Newton solve when every group has >= this many members (by timing
+#                   one LU pair and one solve pair of the fish's systems, n = 2..24: the
+#                   grouped path is the faster from n ~ 10)
 HMIN_REL = 1e-14  # smallest step, relative to max(|t|, |t_end - t0|)
