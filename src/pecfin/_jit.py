@@ -66,6 +66,10 @@ if os.environ.get("NUMBA_CACHE_DIR"):
 #: fast-math flags that keep NaN and inf semantics (the integrator detects divergence by them):
 #: FMA contraction, reciprocals, reassociation, signed zeros ignored
 FASTMATH = {"contract", "arcp", "reassoc", "nsz"}
+#: the integrator's: the same without reassociation, so that its arithmetic is the same in the
+#: code compiled now and in the code loaded from the cache (with reassociation they can round
+#: differently: a sweep's points then differed in the last bits between processes)
+SOLVER_FASTMATH = {"contract", "arcp", "nsz"}
 jit = numba.njit(cache=True, error_model="numpy", fastmath=FASTMATH)
 #: for small helpers of the right-hand side that take arrays: inlined into their caller at
 #: numba's IR level, so passing the arrays costs no reference counting

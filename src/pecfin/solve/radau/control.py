@@ -12,7 +12,7 @@ references.
 import numpy as np
 from numba import njit
 
-from pecfin._jit import FASTMATH
+from pecfin._jit import SOLVER_FASTMATH as FASTMATH
 from pecfin.solve.radau.linalg import rms
 from pecfin.solve.radau.tableau import EPS, FACL, FACR, HMIN_REL, NIT, SAFE
 

@@ -29,7 +29,7 @@ The rhs comes in as a first-class function (a C function pointer) of the fixed s
 import numpy as np
 from numba import njit, types
 
-from pecfin._jit import FASTMATH
+from pecfin._jit import SOLVER_FASTMATH as FASTMATH
 from pecfin.solve.radau.control import (initial_step, newton_rate, next_boundary,
                                         predictive_quotient, step_quotient, too_small)
 from pecfin.solve.radau.linalg import (all_finite, build_matrices, couple_groups, factor,

@@ -18,7 +18,7 @@ the collocation polynomial are all kept, so any chunking gives bitwise the resul
 import numpy as np
 from numba import njit, prange, types
 
-from pecfin._jit import FASTMATH, Compilation
+from pecfin._jit import SOLVER_FASTMATH as FASTMATH, Compilation
 from pecfin.solve.radau.checks import _stops, batch_args, single_args
 from pecfin.solve.radau.control import next_boundary
 from pecfin.solve.radau.core import (RHS_TYPE, collocation_increment, radau5_advance,

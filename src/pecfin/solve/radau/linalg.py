@@ -15,7 +15,7 @@ caller's fast-math flags.
 import numpy as np
 from numba import njit
 
-from pecfin._jit import FASTMATH
+from pecfin._jit import SOLVER_FASTMATH as FASTMATH
 from pecfin.solve.radau.tableau import ALPHA, BETA, EPS, GAMMA, GROUP_MIN
 
 #: the ``gstart`` of a core solved without groups
