@@ -69,11 +69,13 @@ def test_continuation_finds_the_orbits_found_from_rest_in_fewer_cycles():
             # integration's least accurate metric, docs/model.md §8)
             assert b[k] == pytest.approx(a[k], rel=3 * tol)
         # a predicted Jacobian's multipliers are a neighbourhood's, Broyden-corrected: the
-        # largest (the stability verdict's) close to the design's own, the others roughly
-        # (an orbit whose largest reaches BORROWED_UP_TO gets its own, below)
+        # largest (the stability verdict's) close to the design's own, and the verdict the
+        # same; the others are not the design's (measured: one of 40 off by 0.26,
+        # docs/model.md §8), so only the largest is held (an orbit whose largest reaches
+        # BORROWED_UP_TO gets its own, below)
         mw, mc = np.abs(w.multipliers), np.abs(c.multipliers)
         assert mw[0] == pytest.approx(mc[0], abs=0.05)
-        np.testing.assert_allclose(mw, mc, atol=0.15)
+        assert w.stable == c.stable
     n_cold = sum(o.report.cycles for o in cold)
     n_warm = sum(o.report.cycles for o in warm)
     assert n_warm < 0.6 * n_cold

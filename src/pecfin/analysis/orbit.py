@@ -128,6 +128,9 @@ class Orbit:
     ``end``: one cycle later; ``jacobian``: the map's Jacobian on the body velocities (3 x 3,
     at the last Jacobian's point); ``multipliers``: its eigenvalues, the Floquet multipliers
     of the slow modes (sorted by decreasing modulus; :func:`monodromy` gives all of them).
+    Solved from a neighbour's Jacobian (:func:`solve_family`, ``report.jacobians == 0``), only
+    the largest multiplier is the design's own (within 0.05); the others are the
+    neighbourhood's (docs/model.md §8).
     """
     model: object
     state: np.ndarray
