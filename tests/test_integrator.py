@@ -597,3 +597,60 @@ def test_batch_in_chunks_is_bitwise_one_call():
         np.testing.assert_array_equal(stats[b], one[2])
         assert t_last[b] == one[3]
         np.testing.assert_array_equal(y_last[b], one[4])
+
+
+# --------------------------------------------------------------------------
+# per-call costs: the rhs resolved once, the structure checked once
+# --------------------------------------------------------------------------
+def test_resolved_rhs_is_bitwise_the_rhs():
+    """The rhs resolved once to its compiled entry point (what the internal runners pass) runs
+    exactly the same integration as the jit function passed as it is: one run and a batch on
+    pecfin's fish, and a chunked run on the chain with stops and structure."""
+    from pecfin.solve.radau import BatchIntegrator, Integrator
+    from pecfin.solve.radau.integrator import ResolvedRhs, resolved_rhs
+    args = _pecfin_problem(3.0)
+    fast = resolved_rhs(args[0])
+    assert isinstance(fast, ResolvedRhs) and resolved_rhs(args[0]) is fast
+    assert resolved_rhs(fast) is fast
+    ref = solve(*args)
+    run = Integrator(fast, *args[1:])
+    run.advance()
+    got = run.result()
+    assert got[0] == ref[0] == 0
+    for a, b in zip(got[1:], ref[1:]):
+        np.testing.assert_array_equal(a, b)
+    struct = np.array([2, 0, 0, 0, 2, 1, 3], dtype=np.int64)
+    ps = [CHAIN_P, CHAIN_P * np.array([1, 1, 2, 1, 1, 1, 1, 0.5, 1.5])]
+    batch = [BatchIntegrator(f, 0.0, CHAIN_Y0, CHAIN_T_OUT[:41], ps, 1e-6, 1e-8, 0.0, 100_000,
+                             CHAIN_STOPS, struct) for f in (chain_rhs, resolved_rhs(chain_rhs))]
+    while batch[1].advance(7):
+        pass
+    batch[0].advance()
+    for a, b in zip(batch[0].result(), batch[1].result()):
+        np.testing.assert_array_equal(a, b)
+    # resume() (a changed problem) calls the resolved rhs from Python
+    runs = [Integrator(f, 0.0, CHAIN_Y0, CHAIN_T_OUT[:41], CHAIN_P.copy(), 1e-6, 1e-8, 0.0,
+                       100_000, CHAIN_STOPS, struct) for f in (chain_rhs, resolved_rhs(chain_rhs))]
+    for r in runs:
+        r.advance(t_until=0.4)
+        r.p[0] *= 1.5
+        r.resume()
+        r.advance()
+    for a, b in zip(runs[0].result(), runs[1].result()):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_structure_is_checked_again_when_it_changes():
+    """A structure that passed the check is remembered by its contents: the same array edited
+    into an invalid one, or a valid one used with too few states, is still rejected."""
+    y0 = np.array([1.0, 2.0])
+    p = np.array([2.0, 1.0])
+    good = np.array([1, 0, 0, 0, 1], dtype=np.int64)
+    st, *_ = solve(misc_rhs, 0.0, y0, np.array([1.0]), p, 1e-6, 1e-9, 0.0, 100, None, good)
+    assert st == 0
+    good[4] = 0                         # position and velocity the same state
+    with pytest.raises(ValueError, match="distinct"):
+        solve(misc_rhs, 0.0, y0, np.array([1.0]), p, 1e-6, 1e-9, 0.0, 100, None, good)
+    with pytest.raises(ValueError, match="indices"):
+        solve(misc_rhs, 0.0, np.array([1.0]), np.array([1.0]), p, 1e-6, 1e-9, 0.0, 100, None,
+              np.array([1, 0, 0, 0, 1], dtype=np.int64))

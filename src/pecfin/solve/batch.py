@@ -10,6 +10,7 @@ in N. Threads: numba's (``numba.set_num_threads``), all cores by default.
 """
 from __future__ import annotations
 
+import functools
 import math
 import time
 from types import SimpleNamespace
@@ -21,8 +22,9 @@ import numpy as np
 from pecfin.model.build import Model
 from pecfin.model.config import Simulation
 from pecfin.physics.dynamics import rhs
+from pecfin.physics.layout import StateLayout
 from pecfin.solve.radau import RUNNING, BatchIntegrator, Integrator
-from pecfin.solve.radau.integrator import first_chunk, next_chunk
+from pecfin.solve.radau.integrator import first_chunk, next_chunk, resolved_rhs
 from pecfin.solve.simulate import (MAX_STEPS, absolute_tolerances, output_times,
                                    stroke_switch_times)
 
@@ -70,8 +72,11 @@ def integrate_cycles(models: Sequence[Model], durations: Sequence[float],
         sim = cast(Simulation, SimpleNamespace(**{**vars(sim), **over}))
     layout = models[0].layout
     atol = absolute_tolerances(sim, layout)
-    struct = layout.newton_structure(any(m.has_current for m in models))
+    struct = _structure(layout, any(m.has_current for m in models))
     budget = np.array([m.config.simulation.point_max_wall for m in models])
+    # pecfin's rhs looked up once per process, not on every kernel call (~50 us each; the
+    # models' parameter arrays are built by Model, on which it does not raise)
+    fn = resolved_rhs(rhs)
     why: list[str | None] = [None] * B
     if causes is not None:
         causes[:] = why
@@ -80,7 +85,7 @@ def integrate_cycles(models: Sequence[Model], durations: Sequence[float],
         # exactly the batch kernel's rows, without starting (or waking) its thread pool
         out = []
         for i, m in enumerate(models):
-            one = Integrator(rhs, float(t0s[i]), y0[i], times[i], m.p, float(sim.rtol), atol,
+            one = Integrator(fn, float(t0s[i]), y0[i], times[i], m.p, float(sim.rtol), atol,
                              0.0, MAX_STEPS, stops[i], struct)
             steps = first_chunk(y0.shape[1])
             began = time.perf_counter()
@@ -100,7 +105,7 @@ def integrate_cycles(models: Sequence[Model], durations: Sequence[float],
         if causes is not None:
             causes[:] = why
         return out
-    run = BatchIntegrator(rhs, t0s, y0, times, [m.p for m in models], float(sim.rtol), atol,
+    run = BatchIntegrator(fn, t0s, y0, times, [m.p for m in models], float(sim.rtol), atol,
                           0.0, MAX_STEPS, stops, struct)
     # the problems share the threads: a first chunk of about a single run's
     threads = numba.get_num_threads()
@@ -123,6 +128,14 @@ def integrate_cycles(models: Sequence[Model], durations: Sequence[float],
     if causes is not None:
         causes[:] = why
     return [(t, y_out[i, :t.size], int(status[i])) for i, t in enumerate(times)]
+
+
+@functools.lru_cache(maxsize=64)
+def _structure(layout: StateLayout, heading_coupled: bool) -> np.ndarray:
+    """The layout's Newton structure (:meth:`StateLayout.newton_structure`), built once per
+    layout and shared by its runs (the integrator only reads it; a read-only flag would not
+    match the kernels' signatures)."""
+    return layout.newton_structure(heading_coupled)
 
 
 def cycle_grid(model: Model, t0: float, duration: float) -> tuple[np.ndarray, np.ndarray]:

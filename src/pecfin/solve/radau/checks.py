@@ -41,14 +41,34 @@ def batch_args(t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct):
 
 
 # --- argument checks ---------------------------------------------------------------------------
+#: structures that passed :func:`_check_structure`, by (n, their bytes): a caller runs many
+#: problems on one structure (an orbit solve: six to eight runs), and the check (np.unique,
+#: np.isin: ~80 us) would cost more than the rest of a run's set-up
+_CHECKED: set[tuple[int, bytes]] = set()
+#: at most this many remembered (then forgotten all at once: a structure is ~60 bytes)
+CHECKED_MAX = 256
+
+
 def _check_structure(struct, n):
     """The structure array of :func:`solve`, checked: int64, indices in range, positions,
-    velocities and quadratures disjoint."""
+    velocities and quadratures disjoint (once per distinct structure and n)."""
     if struct is None:
         return np.empty(0, dtype=np.int64)
     s = np.ascontiguousarray(struct, dtype=np.int64).reshape(-1)
     if s.size == 0:
         return s
+    key = (int(n), s.tobytes())
+    if key in _CHECKED:
+        return s
+    _validate_structure(s, n)
+    if len(_CHECKED) >= CHECKED_MAX:
+        _CHECKED.clear()
+    _CHECKED.add(key)
+    return s
+
+
+def _validate_structure(s, n):
+    """Raise ValueError unless the int64 structure ``s`` (non-empty) is valid for n states."""
     form = ("struct must be [n_pos, n_quad, n_inert, pos..., vel..., quad..., inert...] and "
             "optionally [n_groups, sizes..., members...]")
     if s.size < 3 or np.any(s[:3] < 0):
@@ -73,7 +93,6 @@ def _check_structure(struct, n):
             members, np.concatenate([s[3:3 + s[0]], s[3 + 2 * s[0]:3 + 2 * s[0] + s[1]]])).any():
         raise ValueError("struct: group members must be distinct states, neither positions nor "
                          "quadratures")
-    return s
 
 
 def _check_times(t0, t_out):
@@ -81,7 +100,8 @@ def _check_times(t0, t_out):
         raise ValueError("t_out must hold at least one time")
     if not (t_out[0] >= t0):
         raise ValueError("t_out[0] must be >= t0")
-    if np.any(np.diff(t_out) < 0.0) or np.any(np.isnan(t_out)):
+    # (a NaN fails the comparison: at t_out[0] the test above already did)
+    if not np.all(t_out[1:] >= t_out[:-1]):
         raise ValueError("t_out must be non-decreasing")
 
 

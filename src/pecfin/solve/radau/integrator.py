@@ -17,12 +17,19 @@ the collocation polynomial are all kept, so any chunking gives bitwise the resul
 """
 import numpy as np
 from numba import njit, prange, types
+from numba.core.dispatcher import Dispatcher
+from numba.core.types import WrapperAddressProtocol
 
 from pecfin._jit import SOLVER_FASTMATH as FASTMATH, Compilation
 from pecfin.solve.radau.checks import _stops, batch_args, single_args
 from pecfin.solve.radau.control import next_boundary
-from pecfin.solve.radau.core import (RHS_TYPE, collocation_increment, radau5_advance,
-                                     radau5_start)
+from pecfin.solve.radau.core import (RHS_SIGNATURE, RHS_TYPE, collocation_increment,
+                                     radau5_advance, radau5_start)
+
+try:        # the lookup numba itself does on every call with an @njit rhs
+    from numba.experimental.function_type import _get_wrapper_address
+except ImportError:     # pragma: no cover - another numba: the rhs is passed as it is
+    _get_wrapper_address = None
 from pecfin.solve.radau.workspace import (F_BTOL, F_H, F_HOLD, F_HPROP, F_RTOL, F_T, F_TB, F_TEND,
                                           I_ISTOP, I_LAND, I_LANDED, I_NEED_LU, I_STATUS,
                                           RUNNING, STOPPED, V_ATOL, V_CONT1, V_CONT2, V_CONT3,
@@ -32,12 +39,63 @@ from pecfin.solve.radau.workspace import (F_BTOL, F_H, F_HOLD, F_HPROP, F_RTOL, 
 UNLIMITED = np.iinfo(np.int64).max
 
 
+# --- the rhs, resolved once --------------------------------------------------------------------
+class ResolvedRhs(WrapperAddressProtocol):
+    """An ``@njit`` rhs with its compiled entry point looked up once (:func:`resolved_rhs`).
+
+    Passed to a kernel in place of the rhs, it saves the ~50 us that numba spends on every call
+    with a jit function as an argument (typing it, finding its compiled overload and its two
+    addresses). The kernel then calls the rhs through numba's C wrapper of the same compiled
+    function: bitwise the same results, at the same speed; but an exception raised in the rhs
+    cannot travel through that wrapper (it is printed and the run reads a null array). So this
+    is only for an rhs that does not raise on the arguments it gets: pecfin's own
+    (``error_model="numpy"``; it raises only if an array allocation fails, for a parameter
+    array not built by :class:`pecfin.model.build.Model`). Called from Python it is the rhs.
+    """
+
+    def __init__(self, rhs, address):
+        self.rhs = rhs
+        self._address = address
+
+    def __wrapper_address__(self):
+        return self._address
+
+    def signature(self):
+        return RHS_SIGNATURE
+
+    def __call__(self, t, y, p):
+        return self.rhs(t, y, p)
+
+
+_RESOLVED: dict = {}
+
+
+def resolved_rhs(rhs):
+    """``rhs`` as a :class:`ResolvedRhs` (one per rhs and process; its compiled overload for
+    ``RHS_SIGNATURE`` compiled or loaded on the first call), or ``rhs`` itself where it is
+    not a numba dispatcher (``NUMBA_DISABLE_JIT=1``) or already resolved. Only for an rhs that
+    cannot raise (see :class:`ResolvedRhs`).
+
+    Parameters
+    ----------
+    rhs : ``@njit`` function
+        ``rhs(t, y, p) -> float64[n]``, as :func:`~pecfin.solve.radau.solve` takes it.
+    """
+    if _get_wrapper_address is None or not isinstance(rhs, Dispatcher):
+        return rhs
+    got = _RESOLVED.get(rhs)
+    if got is None:
+        got = _RESOLVED[rhs] = ResolvedRhs(rhs, _get_wrapper_address(rhs, RHS_SIGNATURE))
+    return got
+
+
 class Integrator:
     """One run of :func:`~pecfin.solve.radau.solve` (same arguments) that advances on request.
 
     The constructor checks the arguments, allocates the workspace and sets the run up (the
     outputs at t0 and f(t0, y0)); :meth:`advance` continues it. ``y_out`` (NaN where not
-    reached yet) and ``stats`` fill as it goes.
+    reached yet) and ``stats`` fill as it goes. ``rhs`` may be a :class:`ResolvedRhs`
+    (:func:`resolved_rhs`: cheaper kernel calls for an rhs that does not raise).
     """
 
     def __init__(self, rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None,
@@ -295,7 +353,8 @@ def _compiled(kernel, signature):
 class BatchIntegrator:
     """B runs of :func:`~pecfin.solve.radau.solve_batch` (same arguments) advanced together:
     each :meth:`advance` gives every unfinished run at most ``n_steps`` more attempted steps,
-    the runs in parallel threads (numba's prange), then returns to Python."""
+    the runs in parallel threads (numba's prange), then returns to Python. ``rhs`` may be a
+    :class:`ResolvedRhs`, as for :class:`Integrator`."""
 
     def __init__(self, rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None,
                  struct=None):
