@@ -18,7 +18,6 @@ the collocation polynomial are all kept, so any chunking gives bitwise the resul
 import numpy as np
 from numba import njit, prange, types
 from numba.core.dispatcher import Dispatcher
-from numba.core.types import WrapperAddressProtocol
 
 from pecfin._jit import SOLVER_FASTMATH as FASTMATH, Compilation
 from pecfin.solve.radau.checks import _stops, batch_args, single_args
@@ -40,18 +39,28 @@ UNLIMITED = np.iinfo(np.int64).max
 
 
 # --- the rhs, resolved once --------------------------------------------------------------------
-class ResolvedRhs(WrapperAddressProtocol):
+class ResolvedRhs:
     """An ``@njit`` rhs with its compiled entry point looked up once (:func:`resolved_rhs`).
 
-    Passed to a kernel in place of the rhs, it saves the ~50 us that numba spends on every call
+    Passed to a kernel in place of the rhs, it saves the ~30 us that numba spends on every call
     with a jit function as an argument (typing it, finding its compiled overload and its two
-    addresses). The kernel then calls the rhs through numba's C wrapper of the same compiled
-    function: bitwise the same results, at the same speed; but an exception raised in the rhs
-    cannot travel through that wrapper (it is printed and the run reads a null array). So this
-    is only for an rhs that does not raise on the arguments it gets: pecfin's own
-    (``error_model="numpy"``; it raises only if an array allocation fails, for a parameter
-    array not built by :class:`pecfin.model.build.Model`). Called from Python it is the rhs.
+    addresses): numba reads its type from ``_numba_type_`` and its address from
+    ``__wrapper_address__`` (numba's wrapper-address protocol), ~4 us in all. The kernel then
+    calls the rhs through numba's C wrapper of the same compiled function: bitwise the same
+    results, at the same speed; but an exception raised in the rhs cannot travel through that
+    wrapper (it is printed and the run reads a null array). So this is only for an rhs that
+    does not raise on the arguments it gets: pecfin's own (``error_model="numpy"``; it raises
+    only if an array allocation fails, for a parameter array not built by
+    :class:`pecfin.model.build.Model`). Called from Python it is the rhs.
+
+    Parameters
+    ----------
+    rhs : ``@njit`` function
+        The rhs.
+    address : int
+        Its compiled C wrapper's address for ``RHS_SIGNATURE``.
     """
+    _numba_type_ = RHS_TYPE
 
     def __init__(self, rhs, address):
         self.rhs = rhs
@@ -80,6 +89,10 @@ def resolved_rhs(rhs):
     ----------
     rhs : ``@njit`` function
         ``rhs(t, y, p) -> float64[n]``, as :func:`~pecfin.solve.radau.solve` takes it.
+
+    Returns
+    -------
+    ResolvedRhs, or ``rhs``
     """
     if _get_wrapper_address is None or not isinstance(rhs, Dispatcher):
         return rhs
