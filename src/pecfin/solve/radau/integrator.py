@@ -14,6 +14,10 @@ the collocation polynomial are all kept, so any chunking gives bitwise the resul
     while run.running:
         run.advance(n_steps=5000)           # ~0.1 s; returns to Python
     status, y_out, stats, t_last, y_last = run.result()
+
+A caller that starts many short runs on an rhs that does not raise (pecfin's, in
+:mod:`pecfin.solve.batch`) passes :func:`resolved_rhs` of it: each kernel call then costs
+~5 us instead of the ~35 us numba spends typing and looking up a jit function argument.
 """
 import numpy as np
 from numba import njit, prange, types
