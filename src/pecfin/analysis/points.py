@@ -126,7 +126,8 @@ def steady(config: Config, mode: str | None = None, frequency: float | None = No
     cfg = config.replace({k: v for k, v in over.items() if v is not None})
     orbit_kw = {k: v for k, v in kw.items() if k in _ORBIT_KEYWORDS and v is not None}
     other = {k: v for k, v in kw.items() if k not in _ORBIT_KEYWORDS and k not in _ORBIT_TOLERATED}
-    cfg_o = cfg.replace({_ORBIT_KEYWORDS[k]: v for k, v in orbit_kw.items()})
+    # (Config is frozen: no keyword, no copy - a replace validates every field, ~70 us)
+    cfg_o = cfg.replace({_ORBIT_KEYWORDS[k]: v for k, v in orbit_kw.items()}) if orbit_kw else cfg
     model = build_model(cfg_o)
     if cfg.simulation.steady_method == "run" or other or cfg.simulation.solver != "radau5" \
             or not _periodic(model):
