@@ -29,9 +29,12 @@ from pecfin.solve.simulate import (MAX_STEPS, absolute_tolerances, output_times,
                                    stroke_switch_times)
 
 
-#: batches of at most this many problems run one after the other (the orbit solver's single
-#: points: a base run and three Jacobian columns)
-SERIAL_UP_TO = 4
+#: batches of at most this many problems run one after the other, without the thread pool. A
+#: single point's orbit solve integrates a base run and three Jacobian columns at once: in
+#: threads they took 4.0 ms (forward) and 7.2 ms (turn) at 1.5 Hz against 5.5 and 8.9 ms one
+#: after the other (2 cores, load 0.9; with both cores busy with other work 4.3 and 11.0 against
+#: 8.9 and 17.0 ms), so only a lone problem skips the pool (results bitwise the same either way)
+SERIAL_UP_TO = 1
 
 
 def integrate_cycles(models: Sequence[Model], durations: Sequence[float],
