@@ -243,6 +243,20 @@ def build_matrices(jac, h, e1, e2, q1, q2, core, pos, vloc, quad):
     _shifted(jac, quad, fac1, mc, q1, q2)
 
 
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def _subtract_hub_rows(e1, e2, r, row, hs, c0, c1):
+    """Row r of e1 and e2 less ``row`` times the hub rows (from ``hs`` on), in columns
+    c0..c1-1: the elimination step of :func:`couple_groups`."""
+    for col in range(c0, c1):
+        s1 = e1[r, col]
+        s2 = e2[r, col]
+        for b in range(row.shape[0]):
+            s1 -= row[b] * e1[hs + b, col]
+            s2 -= row[b] * e2[hs + b, col]
+        e1[r, col] = s1
+        e2[r, col] = s2
+
+
 @njit(cache=True, fastmath=FASTMATH)
 def couple_groups(e1, e2, gstart):
     """Make the core matrices e1 (real) and e2 (complex) block-arrow shaped (no-op without
@@ -284,22 +298,8 @@ def couple_groups(e1, e2, gstart):
                         acc += e1[r, x] * e1[hs + b, x]
                 row[b] = acc
             lu_solve(nrm, npiv, row)        # C_i's row r (nrm is symmetric)
-            for col in range(lo, hi):
-                s1 = e1[r, col]
-                s2 = e2[r, col]
-                for b in range(k):
-                    s1 -= row[b] * e1[hs + b, col]
-                    s2 -= row[b] * e2[hs + b, col]
-                e1[r, col] = s1
-                e2[r, col] = s2
-            for col in range(hs, m):
-                s1 = e1[r, col]
-                s2 = e2[r, col]
-                for b in range(k):
-                    s1 -= row[b] * e1[hs + b, col]
-                    s2 -= row[b] * e2[hs + b, col]
-                e1[r, col] = s1
-                e2[r, col] = s2
+            _subtract_hub_rows(e1, e2, r, row, hs, lo, hi)     # the group's own columns
+            _subtract_hub_rows(e1, e2, r, row, hs, hs, m)      # and the hub's
             for b in range(k):
                 e1[r, cs + b] = row[b]
                 e2[r, cs + b] = row[b]
