@@ -77,15 +77,15 @@ def integrate_cycles(models: Sequence[Model], durations: Sequence[float],
     atol = absolute_tolerances(sim, layout)
     struct = _structure(layout, any(m.has_current for m in models))
     budget = np.array([m.config.simulation.point_max_wall for m in models])
-    # pecfin's rhs looked up once per process, not on every kernel call (~50 us each; the
+    # pecfin's rhs looked up once per process, not on every kernel call (~30 us each; the
     # models' parameter arrays are built by Model, on which it does not raise)
     fn = resolved_rhs(rhs)
     why: list[str | None] = [None] * B
     if causes is not None:
         causes[:] = why
     if B <= SERIAL_UP_TO:
-        # a few problems: one after the other through the single-run integrator, which gives
-        # exactly the batch kernel's rows, without starting (or waking) its thread pool
+        # a lone problem: through the single-run integrator, which gives exactly the batch
+        # kernel's row, without starting (or waking) its thread pool
         out = []
         for i, m in enumerate(models):
             one = Integrator(fn, float(t0s[i]), y0[i], times[i], m.p, float(sim.rtol), atol,
