@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import pecfin
+from pecfin.physics import layout as L
 from pecfin.control import (PID, ControllerError, HeadingHold, Simulator, Tank,
                             WaypointFollower, differential, run_closed_loop)
 
@@ -92,3 +93,39 @@ def test_pid_saturates_and_does_not_wind_up():
         assert pid.update(5.0, 0.0, 0.1) == 1.0
     assert pid.integral == 0.0
     assert pid.update(-0.5, 0.0, 0.1) < 0.0     # the output turns at once
+
+
+@pytest.mark.parametrize("preset, steer, u_ref", [("aim2013", "pectoral", 0.012),
+                                                   ("aim2013", "pectoral", 0.025),
+                                                   ("aim2013-tail", "tail", 0.04)])
+def test_speed_set_point_is_held_in_the_cycle_mean(preset, steer, u_ref):
+    """The speed loop of the way-point follower (docs/control.md, "Speed"): on a straight
+    course, the surge speed averaged over each beat cycle settles within 3 % of the set-point
+    (0.012 and 0.025 m/s need 0.68 and 1.8 Hz strokes, the default 1.5 Hz swims 0.023 m/s)
+    and stays there; the frequency stays in its range."""
+    cfg = pecfin.preset(preset)
+    sim = Simulator(cfg)
+    follower = WaypointFollower(cfg, [(20.0, 0.0)], speed=u_ref, steer=steer)
+    res = run_closed_loop(sim, follower, 150.0, DT)
+    speed = follower.speed
+    T = speed.period(speed.frequency)
+    u = res.state[:, L.U]
+    late = [np.mean(u[(res.t > a) & (res.t <= a + T)]) for a in np.arange(90.0, 150.0 - T, T)]
+    assert len(late) >= 5
+    np.testing.assert_allclose(late, u_ref, rtol=0.03)
+    assert speed.f_min <= speed.frequency <= speed.f_max
+
+
+def test_an_unreachable_speed_saturates_at_the_servo_limit():
+    """A set-point above what the fins can give ends at f_max (the servo's top speed caps it:
+    pi f (end - start) / min(1, ratio) for the full stroke), with no command refused."""
+    cfg = pecfin.preset("aim2013").replace({"actuation.servo_max_rate": 8.0})
+    sim = Simulator(cfg)
+    follower = WaypointFollower(cfg, [(20.0, 0.0)], speed=0.2)
+    run_closed_loop(sim, follower, 40.0, DT)
+    a = cfg.actuation
+    top = 8.0 * min(1.0, a.recovery_ratio) / (math.pi * math.radians(a.power_end - a.power_start))
+    assert follower.speed.f_max == pytest.approx(top, rel=1e-8)
+    assert follower.speed.frequency == follower.speed.f_max
+    with pytest.raises(pecfin.ConfigError, match="speed"):
+        WaypointFollower(cfg, [(1.0, 0.0)], speed=-0.01)

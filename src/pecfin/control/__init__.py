@@ -3,8 +3,8 @@
 Controllers (:mod:`~pecfin.control.controllers`): :class:`PID` with anti-windup and saturation,
 :class:`HeadingAutopilot` (differential stroke amplitude), :class:`BrakeAutopilot` (a folded
 pectoral fin opened as a brake), :class:`TailAutopilot` (the caudal fin's bias, through
-:class:`~pecfin.solve.stepper.Beat`), :class:`SpeedController` (stroke
-frequency), :class:`LineOfSight` way-point guidance in a :class:`Tank`; closing the loop
+:class:`~pecfin.solve.stepper.Beat`), :class:`SpeedController` (the stroke or tail-beat
+frequency, :func:`speed_controller`), :class:`LineOfSight` way-point guidance in a :class:`Tank`; closing the loop
 (:mod:`~pecfin.control.loop`): :func:`run_closed_loop`, :class:`HeadingHold`,
 :class:`WaypointFollower`. The simulator itself is :class:`pecfin.solve.stepper.Simulator`,
 re-exported here with its commands.
@@ -12,7 +12,8 @@ re-exported here with its commands.
 from pecfin.solve.stepper import BatchSimulator, Beat, Hold, Servo, Simulator, Stroke
 from pecfin.control.controllers import (PID, STEER, BrakeAutopilot, HeadingAutopilot,
                                         LineOfSight, SpeedController, TailAutopilot, Tank,
-                                        autopilot, brake, differential, wrap)
+                                        autopilot, brake, differential, speed_controller,
+                                        wrap)
 from pecfin.control.loop import (ClosedLoopResult, ControllerError, HeadingHold,
                                  WaypointFollower, cross_track, run_closed_loop, step_metrics)
 
@@ -20,4 +21,4 @@ __all__ = ["BatchSimulator", "Beat", "BrakeAutopilot", "ClosedLoopResult", "Cont
            "HeadingAutopilot", "HeadingHold", "Hold", "LineOfSight", "PID", "Servo", "STEER",
            "Simulator", "SpeedController", "Stroke", "TailAutopilot", "Tank", "WaypointFollower",
            "autopilot", "brake", "cross_track", "differential", "run_closed_loop",
-           "step_metrics", "wrap"]
+           "speed_controller", "step_metrics", "wrap"]

@@ -11,7 +11,7 @@ from pecfin.errors import ConfigError, PecfinError
 from pecfin.model.config import Config
 from pecfin.physics import layout as L
 from pecfin.solve.stepper import Beat, Hold, Servo, Simulator, Stroke
-from pecfin.control.controllers import LineOfSight, SpeedController, Tank, autopilot
+from pecfin.control.controllers import LineOfSight, Tank, autopilot, speed_controller
 
 
 class ControllerError(PecfinError, RuntimeError):
@@ -186,7 +186,11 @@ class WaypointFollower:
         if speed is not None and steer == "brake":
             raise ConfigError("speed", speed, "None with brake steering (the tail beats at the "
                               "config's frequency)")
-        self.speed = None if speed is None else SpeedController()
+        if speed is not None and not (isinstance(speed, (int, float)) and speed > 0
+                                      and math.isfinite(speed)):
+            raise ConfigError("speed", speed, "a surge speed set-point > 0 m/s, or None")
+        self.speed = (None if speed is None else
+                      speed_controller(config, steer, self.autopilot.frequency))
         self.u_ref = speed
         self.psi_ref = math.nan
 
