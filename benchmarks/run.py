@@ -152,8 +152,20 @@ def versus_before(before_src, T=60.0, ns=(3, 6, 12, 24, 48), repeat=3, rounds=2)
     return rows
 
 
-def print_versus_before(rows, before_src, T=60.0):
+def _print_slopes(rows, keys):
+    """The log-log slope of the wall time from n = 6 to the largest n, for each of ``keys``."""
     import math
+    big = [r for r in rows if r["n"] >= 6]
+    if len(big) < 2:
+        return
+    for key in keys:
+        x = [math.log(r["n"]) for r in big]
+        y = [math.log(r[key]["wall_s"]) for r in big]
+        print(f"  log-log slope of the wall time, n = {big[0]['n']}..{big[-1]['n']}, "
+              f"{key}: {(y[-1] - y[0]) / (x[-1] - x[0]):.2f}")
+
+
+def print_versus_before(rows, before_src, T=60.0):
     print(f"one {T:.0f} s forward swim (aim2013, 1.5 Hz, today's defaults): this version "
           f"against {before_src}, alternating processes")
     print(f"{'n':>3s} {'before [ms]':>11s} {'x real':>7s} {'after [ms]':>10s} {'x real':>7s} "
@@ -164,17 +176,10 @@ def print_versus_before(rows, before_src, T=60.0):
               f"{1e3 * b['wall_s']:10.1f} {T / b['wall_s']:7.0f} "
               f"{a['wall_s'] / b['wall_s']:8.2f} {a['speed_cm_s']:9.4f} {b['speed_cm_s']:9.4f} "
               f"{r['load']:5.1f}")
-    big = [r for r in rows if r["n"] >= 6]
-    if len(big) >= 2:
-        for key in ("before", "after"):
-            x = [math.log(r["n"]) for r in big]
-            y = [math.log(r[key]["wall_s"]) for r in big]
-            print(f"  log-log slope of the wall time, n = {big[0]['n']}..{big[-1]['n']}, "
-                  f"{key}: {(y[-1] - y[0]) / (x[-1] - x[0]):.2f}")
+    _print_slopes(rows, ("before", "after"))
 
 
 def print_segments_table(rows, T=60.0):
-    import math
     print(f"one {T:.0f} s forward swim (aim2013, 1.5 Hz) by segments per fin n: this version "
           "(O(n) recursion, 12 elements per fin) vs the dense path (4 per segment), same run")
     print(f"{'n':>3s} {'new [ms]':>9s} {'x real':>7s} {'dense [ms]':>10s} {'x real':>7s} "
@@ -187,14 +192,7 @@ def print_segments_table(rows, T=60.0):
               f"{b['wall_s'] / a['wall_s']:6.2f} {a['steps']:6d} {a['rejected']:5d} "
               f"{a['rhs_calls']:9d} {a['jacobians']:5d} {a['lu']:5d} "
               f"{a['rhs_us_per_call']:7.2f} {100 * a['rhs_share']:5.0f} {a['speed_cm_s']:9.4f}")
-    big = [r for r in rows if r["n"] >= 6]
-    if len(big) >= 2:
-        for key in ("new", "dense"):
-            x = [math.log(r["n"]) for r in big]
-            y = [math.log(r[key]["wall_s"]) for r in big]
-            slope = (y[-1] - y[0]) / (x[-1] - x[0])
-            print(f"  log-log slope of the wall time, n = {big[0]['n']}..{big[-1]['n']}, "
-                  f"{key}: {slope:.2f}")
+    _print_slopes(rows, ("new", "dense"))
 
 
 def best(f, repeat=5):

@@ -405,8 +405,8 @@ def test_structured_solve_equals_dense_solve(struct):
     """Block elimination gives the solution of the full (c I - J) x = b, real and complex."""
     from pecfin.solve.radau.linalg import (build_matrices as _build_matrices,
                                            lu_factor as _lu_factor,
-                                           split_structure as _split_structure,
-                                           structured_solve as _structured_solve)
+                                           newton_solve as _newton_solve,
+                                           split_structure as _split_structure)
     rng = np.random.default_rng(3)
     n = 8 if struct.size != 9 else 6
     core, pos, vel, vloc, quad, cols = _split_structure(struct, n)
@@ -422,8 +422,8 @@ def test_structured_solve_equals_dense_solve(struct):
         assert _lu_factor(e, piv) == 0 and _lu_factor(q, qpiv) == 0
         b = rng.normal(size=n) + (1j * rng.normal(size=n) if dt is complex else 0.0)
         x = b.copy()
-        _structured_solve(c, e, piv, q, qpiv, J, x, np.empty(m, dt), np.empty(nq, dt), core, pos,
-                          vel, quad)
+        _newton_solve(c, e, piv, q, qpiv, J, x, np.empty(m, dt), np.empty(nq, dt), core, pos,
+                      vel, quad, np.empty(0, np.int64))              # (no groups)
         np.testing.assert_allclose(x, np.linalg.solve(c * np.eye(n) - J, b), rtol=1e-12,
                                    atol=1e-12 * np.abs(b).max())
 

@@ -13,7 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from pecfin.errors import ConfigError
-from pecfin.model.config import Config
+from pecfin.model.config import Config, stroke_peak_rate
+from pecfin.physics.actuation import cycle_period
 from pecfin.solve.stepper import Beat, Servo, Stroke
 
 
@@ -392,12 +393,10 @@ def speed_controller(config: Config, steer: str, frequency: float, **kw) -> Spee
     if steer == "pectoral":
         part = "left"
         a = config.actuation
-        ratio = a.recovery_ratio
-        top = (a.servo_max_rate * min(1.0, ratio)
-               / (math.pi * abs(math.radians(a.power_end - a.power_start))))
+        top = a.servo_max_rate * a.frequency / stroke_peak_rate(a)   # (the rate is ~ f)
 
         def period(f):
-            return (1.0 + ratio) / (2.0 * f)
+            return cycle_period(f, a.recovery_ratio)
     elif steer == "tail":
         part = "caudal"
         cd = config.caudal

@@ -255,8 +255,7 @@ def _beat_entry(t, theta, rate, freq, amp, bias, new):
     if amp <= 0.0 or hi < bias - amp - tol or lo > bias + amp + tol:
         return None
     w = 2.0 * math.pi * freq
-    s = min(1.0, max(-1.0, (theta - bias) / amp))
-    phase = math.asin(s) if rate >= 0.0 else math.pi - math.asin(s)
+    phase = _sine_phase(min(1.0, max(-1.0, (theta - bias) / amp)), rate)
     if theta > hi:          # it comes down to hi on the descending half of the sine
         target = math.pi - math.asin(min(1.0, max(-1.0, (hi - bias) / amp)))
     else:                   # it comes up to lo on the ascending half
@@ -284,9 +283,14 @@ def beat_origin(t, theta, rate, beat):
     if abs(s) > 1.0 + 1e-9:
         raise SimulationError(f"the tail servo at {theta:.6g} rad is outside the beat {beat} at "
                               f"t = {t:.6g} s", t=t)
-    s = min(1.0, max(-1.0, s))
-    phase = math.asin(s) if rate >= 0.0 else math.pi - math.asin(s)
+    phase = _sine_phase(min(1.0, max(-1.0, s)), rate)
     return t - phase / (2.0 * math.pi * beat.frequency)
+
+
+def _sine_phase(s, rate):
+    """The phase [rad] of a sine at the value s = sin(phase) in [-1, 1]: on its ascending
+    half if ``rate`` >= 0, else on its descending half."""
+    return math.asin(s) if rate >= 0.0 else math.pi - math.asin(s)
 
 
 def _angle(where, field, value):

@@ -49,7 +49,7 @@ Hairer's RADAU5 [HW]_ (Sec. IV.8), with the changes listed below.
   complex one ((alpha - i beta)/h I - J).  With a ``struct`` (positions whose
   rate is exactly a velocity state, and quadratures nothing else depends on:
   for a fish, the fin angles and X, Y, psi, energies) each is solved by block
-  elimination (:func:`~pecfin.solve.radau.linalg.structured_solve`): only the
+  elimination (:func:`~pecfin.solve.radau.linalg.newton_solve`): only the
   core (velocities and the rest) is LU-factorised, and the quadratures get
   their own small system; for pecfin's 22 states that is 9 + 7 instead of 22
   unknowns, an LU pair in 1.5 us instead of 5 us.  The factorisations are
@@ -233,7 +233,7 @@ def solve(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None, struct
         of the rejections at such points.  Omit it for none.
     struct : int64[3 + 2 n_pos + n_quad + n_inert], optional.  The structure
         ``[n_pos, n_quad, n_inert, pos..., vel..., quad..., inert...]`` that makes
-        the Newton systems small (see :func:`~pecfin.solve.radau.linalg.structured_solve`):
+        the Newton systems small (see :func:`~pecfin.solve.radau.linalg.newton_solve`):
         ``y[pos[k]]' = y[vel[k]]`` exactly; no derivative outside ``quad`` depends on the
         ``quad`` states; nothing depends on the ``inert`` states (their Jacobian
         columns are zero and are not differenced).  An optional tail

@@ -5,7 +5,7 @@ complement for the hub, :func:`couple_groups`), and the error norms.
 Every system the core solves is one of the two shifted matrices c I - J, c = gamma/h (real)
 or c = (alpha - i beta)/h (complex), of the block-diagonalised Radau IIA Newton matrix. The
 state's structure (:func:`split_structure`) shrinks them: positions are eliminated and the
-quadratures get their own small system (:func:`structured_solve`). The LU factorisation is
+quadratures get their own small system (:func:`newton_solve`). The LU factorisation is
 a small compiled partial-pivoting routine (LAPACK getrf convention), for real and complex
 matrices alike.
 
@@ -17,10 +17,6 @@ from numba import njit
 
 from pecfin._jit import SOLVER_FASTMATH as FASTMATH
 from pecfin.solve.radau.tableau import ALPHA, BETA, EPS, GAMMA, GROUP_MIN
-
-#: the ``gstart`` of a core solved without groups
-NO_GROUPS = np.empty(0, dtype=np.int64)
-
 
 # --- small dense LU with partial pivoting (real or complex) ----------------------------------
 @njit(cache=True, fastmath=FASTMATH, inline="always")
@@ -231,7 +227,7 @@ def _shifted(jac, idx, fac1, mc, e1, e2):
 @njit(cache=True, fastmath=FASTMATH)
 def build_matrices(jac, h, e1, e2, q1, q2, core, pos, vloc, quad):
     """The reduced iteration matrices for c = gamma/h (real: e1, q1) and c = (alpha - i beta)/h
-    (complex: e2, q2); see :func:`structured_solve`."""
+    (complex: e2, q2); see :func:`newton_solve`."""
     fac1 = GAMMA / h
     mc = complex(ALPHA / h, -BETA / h)
     _shifted(jac, core, fac1, mc, e1, e2)
@@ -366,12 +362,6 @@ def factor_solve(e, piv, gstart, x):
         for b in range(k):
             s -= e[r, hs + b] * x[hs + b]
         x[r] = s
-
-
-@njit(cache=True, fastmath=FASTMATH, inline="always")
-def structured_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad):
-    """:func:`newton_solve` for a core solved without groups."""
-    newton_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad, NO_GROUPS)
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
