@@ -135,8 +135,9 @@ def test_profiles_and_fixed_durations_use_the_run():
 @pytest.mark.slow
 def test_accuracy_against_300_cycle_runs_over_the_frequency_range():
     """docs/model.md §8: against runs of 300 cycles at rtol 1e-9, 0.5-2 Hz, both modes and
-    formulations, the default setting is within 1e-4 (measured worst 2.6e-5, with the
-    continuation of run_batch) and steady_rtol = 1e-6 within 1e-5 (measured worst 2.4e-6).
+    formulations, the default setting is within 1e-4 (measured worst 6.5e-5, with the
+    continuation of run_batch) and steady_rtol = 1e-6 within 1e-5 (measured worst 2.8e-6;
+    benchmarks/steady_accuracy.py prints them).
     ~3 min on 2 cores."""
     points = [(m, fo, f) for m in KEYS for fo in ("coupled", "paper")
               for f in (0.5, 1.0, 1.5, 2.0)]

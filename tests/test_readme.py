@@ -135,6 +135,9 @@ INLINE = {
         "regenerates the file in the copy; it must match the shipped one (the model unchanged)"),
 }
 
+INLINE["python benchmarks/steady_accuracy.py"] = (
+    "bash", "python benchmarks/steady_accuracy.py > acc.txt\ngrep -q 'run until steady' acc.txt",
+    "as written (~20 s), then a look at what it printed")
 INLINE["import pecfin.envs"] = (
     "python", "import pecfin.envs\nimport gymnasium as gym\nenv = gym.make('pecfin/Heading-v0')\n"
     "env.reset(seed=0)\n", "then the registered id made and reset")
