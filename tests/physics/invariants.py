@@ -54,3 +54,40 @@ def linear_chain(K, m2, c, I, l):
         M += m2 * np.outer(v, v) + c * (np.outer(v, e) + np.outer(e, v)) + I * np.outer(e, e)
     D = np.eye(n) - np.eye(n, k=-1)
     return D.T @ np.diag(K) @ D, M
+
+
+def rays_invariants(s, sv, p):
+    """(T + V, Px, Py, H) of a robot whose parts are two-direction fins (docs/model.md §12.9),
+    from the reference kinematics ray by ray: T = 1/2 nu^T M nu with each ray a chain of its
+    strip's inertia plus the rays' constant relative added mass, V the rays' joint springs
+    and the plate's chordwise and twist energy; momentum in inertial axes, H about the origin."""
+    from pecfin.physics.reference_chain import chain_geometry, generalised_velocities, \
+        twist_jacobian
+    ndof = int(p[L.ROBOT.n_dof])
+    M = np.zeros((ndof, ndof))
+    M[0, 0], M[1, 1], M[2, 2] = p[L.ROBOT.m_x], p[L.ROBOT.m_y], p[L.ROBOT.I_z]
+    M[1, 2] = M[2, 1] = p[L.ROBOT.Y_rdot]
+    V = 0.0
+    for f, a in enumerate(L.part_offsets(p)):
+        N, m = int(p[a + L.PART.n]), int(p[a + L.PART.rays])
+        ns, col, th_at = N // m, int(p[a + L.PART.col]), int(p[a + L.PART.theta_at])
+        inertia = L.part_array(p, a, "ray_inertia").reshape(m, 4)
+        KS = L.part_array(p, a, "K_S").reshape(m, ns)
+        for j in range(m):
+            th = s[th_at + j * ns:th_at + (j + 1) * ns]
+            geo = chain_geometry(th, p[a + L.PART.sigma], p[a + L.PART.seg_len],
+                                 p[a + L.PART.mount_x], p[a + L.PART.mount_y],
+                                 p[a + L.PART.mount_cos], p[a + L.PART.mount_sin])
+            J1, J2, Jw = twist_jacobian(*geo, p[a + L.PART.sigma], col + j * ns, ndof, True)
+            m1, m2, kc, ki = inertia[j]
+            M += m1 * J1.T @ J1 + m2 * J2.T @ J2 + kc * (J2.T @ Jw + Jw.T @ J2) + ki * Jw.T @ Jw
+            V += 0.5 * np.sum(KS[j] * np.diff(np.concatenate([[sv[2 * f]], th])) ** 2)
+        K = L.part_array(p, a, "plate_K").reshape(N, N)
+        M[col:col + N, col:col + N] += L.part_array(p, a, "plate_M").reshape(N, N)
+        rel = s[th_at:th_at + N] - sv[2 * f]
+        V += 0.5 * rel @ K @ rel
+    nu = generalised_velocities(s, p)
+    mom = M @ nu
+    c, sn = np.cos(s[L.PSI]), np.sin(s[L.PSI])
+    Px, Py = c * mom[0] - sn * mom[1], sn * mom[0] + c * mom[1]
+    return 0.5 * nu @ mom + V, Px, Py, mom[2] + s[L.X] * Py - s[L.Y] * Px

@@ -17,6 +17,7 @@ from pecfin.model.assembly import (derived_values as derived_values,
                                    part_chains as part_chains, part_values as part_values,
                                    robot_values as robot_values, use_recursion as use_recursion)
 from pecfin.model.config import Config, common_period
+from pecfin.model.plate_values import plate_values
 from pecfin.model.part_values import (caudal_factors as caudal_factors,
                                       caudal_values as caudal_values,
                                       feathering_values as feathering_values,
@@ -27,7 +28,7 @@ from pecfin.physics.actuation import (CallableProfile, SampledProfile, cycle_per
                                       servo_angles)
 from pecfin.physics.hydro.added_mass import body_added_mass
 from pecfin.physics.hydro.current import current_body_axes
-from pecfin.physics.layout import PART, PART_CHAIN, ROBOT, StateLayout, part_offsets
+from pecfin.physics.layout import PART, PART_PLATE, ROBOT, StateLayout, part_offsets
 
 
 @dataclass(frozen=True)
@@ -80,8 +81,8 @@ class Model:
     def dry_mass(self) -> float:
         """Body and every part's structural mass [kg]."""
         return float(self.p[ROBOT.m_b] + sum(
-            self.p[a + PART.m_seg] * (self.p[a + PART.n] if self.p[a + PART.kind] == PART_CHAIN
-                                      else 1.0) for a in part_offsets(self.p)))
+            self.p[a + PART.m_seg] * (1.0 if self.p[a + PART.kind] == PART_PLATE
+                                      else self.p[a + PART.n]) for a in part_offsets(self.p)))
 
     @property
     def stroke_cycle(self) -> float:
@@ -145,7 +146,7 @@ class Model:
             y[L.U:L.R + 1] = (tow, 0.0, 0.0)
         s = self.servo(0.0)
         for i, a in enumerate(part_offsets(self.p)):
-            if self.p[a + PART.kind] == PART_CHAIN:
+            if self.p[a + PART.kind] != PART_PLATE:     # chains and two-direction fins
                 y[self.layout.angles(i)] = s[2 * i]
                 if self.p[a + PART.rigid_root] == 1.0:     # a rigid fin moves with its servo
                     y[self.layout.rates(i)] = s[2 * i + 1]
@@ -234,6 +235,21 @@ def build_model(cfg: Config, profile: Any = None, energy: bool = True) -> Model:
     return model
 
 
+def part_coordinates(cfg: Config, chains: list) -> tuple[int, ...]:
+    """Each part's coordinates in the state, in part order: a chain's n segment angles; a
+    pectoral feathering plate's one feathering angle (none when locked, docs/model.md §10); a
+    two-direction fin's m n ray angles (n when its chord is held straight, §12.9)."""
+    fin = cfg.fins
+    if not fin.present or fin.kind == "chain":
+        pectoral = fin.segments
+    elif fin.kind == "feathering":
+        pectoral = 0 if cfg.feathering.locked else 1
+    else:
+        pectoral = fin.segments * (1 if cfg.plate.chord_rigid else cfg.plate.rays)
+    return tuple(pectoral if (fin.present and i < 2) else c[1].segments
+                 for i, c in enumerate(chains))
+
+
 def _build(cfg: Config, profile: Any, energy: bool) -> Model:
     """The model of ``cfg``: its parts (chains, feathering plates, the tail), the packed
     parameter array and the derived values reported with it."""
@@ -246,15 +262,15 @@ def _build(cfg: Config, profile: Any, energy: bool) -> Model:
             and not cfg.caudal.present:
         raise ConfigError(f"{profile.name}: caudal_deg", "a sampled tail angle",
                           "caudal.present = true (the robot has no caudal fin to drive)")
-    n_plate = 0 if cfg.feathering.locked else 1
-    layout = StateLayout(tuple(c[0] for c in chains),
-                         tuple(n_plate if (plate and i < 2) else c[1].segments
-                               for i, c in enumerate(chains)), energy)
+    layout = StateLayout(tuple(c[0] for c in chains), part_coordinates(cfg, chains), energy)
     if plate and isinstance(profile, CallableProfile):
         raise ConfigError("profile", profile.name, "strokes or a sampled profile with "
                           "fins.kind = 'feathering': the rowed plate needs the servo's "
                           "acceleration, which a Python callable does not give")
     parts, plate_derived, n_dof = part_values(cfg, chains, layout, plate, caudal_extra)
+    if cfg.fins.kind == "two_direction" and cfg.fins.present:
+        for i in range(2):                       # the pectoral fins as rays (§12.9)
+            parts[i], plate_derived = plate_values(cfg, parts[i])
     am = body_added_mass(cfg)
     robot = robot_values(cfg, am, layout, parts, n_dof)
     p = L.pack(robot, parts, table)

@@ -119,7 +119,8 @@ def chain_values(name: str, fins: Any, chain: Any, mount: tuple[float, float, fl
                 chord=chain.chord, seg_len=l, m1=m1, m2=m2, kc=c, ki=I,
                 m_p=m_s + m_a,                      # Eq. (27)
                 m_seg=m_s, K_S=KS, K_D=KD, nodes=nodes, weights=weights, **_NO_PLATE,
-                **_NO_CAUDAL, **servo)
+                **_NO_CAUDAL, **servo, rays=1.0, chord_rigid=0.0, ray_width=[chain.chord],
+                ray_height=[0.0], ray_inertia=[m1, m2, c, I], plate_K=[], plate_M=[])
 
 
 #: a pectoral fin's or an appendage's values of the caudal fin's fields: no trailing-edge

@@ -112,6 +112,13 @@ def kirchhoff_wrench(m1, m2, kc, a1, a2, w, b1, b2):
 
 @jit_inline
 def segment_loads(W, i, p, a, omi, u, v, r, rho, paper, diag, P1, P2, Sc, Ss):
+    """:func:`strip_loads` of a chain's segment i: the part's chord and segment inertia."""
+    return strip_loads(W, i, p, a, omi, u, v, r, rho, paper, diag, P1, P2, Sc, Ss,
+                       p[a + PART.chord], p[a + PART.m1], p[a + PART.m2], p[a + PART.kc])
+
+
+@jit_inline
+def strip_loads(W, i, p, a, omi, u, v, r, rho, paper, diag, P1, P2, Sc, Ss, chord, m1, m2, kc):
     """Segment i's twist, fluid load and inertial wrench, from the chain's part of its pivot
     velocity (P1, P2) = (e1, e2) . pdot_i and the centripetal sums (Sc, Ss) of
     :func:`twist_row` (frame and pivot read from W's rows E1X..PY). Writes the fluid force
@@ -123,11 +130,13 @@ def segment_loads(W, i, p, a, omi, u, v, r, rho, paper, diag, P1, P2, Sc, Ss):
     rate's column of the twist Jacobian, e1 . (z x p_i) and e2 . (z x p_i). The last segment
     of a chain with a trailing edge (``te_mass`` > 0) carries Lighthill's reactive force there
     in its fluid load, and a part with ``tail_law`` = 1 the caudal fin's cross-flow drag and
-    friction in place of the blade elements (docs/model.md §11.3).
+    friction in place of the blade elements (docs/model.md §11.3). ``chord`` [m] is the
+    blade elements' chord and (m1, m2, kc) the segment's inertia on its twist (D13): a chain's own, or
+    one ray's strip of a two-direction fin (docs/model.md §12.9).
     """
     e1x, e1y, e2x, e2y = W[E1X, i], W[E1Y, i], W[E2X, i], W[E2Y, i]
     px, py = W[PX, i], W[PY, i]
-    sigma, l, chord = p[a + PART.sigma], p[a + PART.seg_len], p[a + PART.chord]
+    sigma, l = p[a + PART.sigma], p[a + PART.seg_len]
     j1r = -(e2x * px + e2y * py)                         # e1 . (z x p_i)
     j2r = e1x * px + e1y * py                            # e2 . (z x p_i)
     a1 = e1x * u + e1y * v + j1r * r + P1                # twist relative to the water (D14)
@@ -169,8 +178,7 @@ def segment_loads(W, i, p, a, omi, u, v, r, rho, paper, diag, P1, P2, Sc, Ss):
     else:
         A1, A2, Wz, rr = a1, a2, w, r
     b1, b2 = twist_bias(A1, A2, omi, rr, P1, P2, Sc, Ss, sigma)
-    W1, W2, W3 = kirchhoff_wrench(p[a + PART.m1], p[a + PART.m2], p[a + PART.kc], A1, A2, Wz,
-                                  b1, b2)
+    W1, W2, W3 = kirchhoff_wrench(m1, m2, kc, A1, A2, Wz, b1, b2)
     return f1, f2, mh, W1, W2, W3, j1r, j2r
 
 

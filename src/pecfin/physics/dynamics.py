@@ -14,6 +14,8 @@ right-hand side is a short pipeline of named stages, each a kernel of its own mo
 3. assembly and solve: ``coupled`` scatters every part into one mass matrix M and force Q and
    solves M nudot = Q; ``paper`` solves each chain in the body frame and loads the body with
    its root force (:func:`paper_root_load`, Eqs. 22, 35-36), then Eqs. (3)-(5) as printed.
+   A fin flexible in two directions (:func:`~pecfin.physics.rays.rays_contribution`,
+   docs/model.md §12.9) writes its compact block as a chain does, ray by ray.
    A rigid root (the rigid caudal fin, docs/model.md §11.4) imposes its segment's
    acceleration on M nudot = Q before the solve.
    For a robot of chains (the default, ``p[ROBOT.recursive]``) stages 2-3 are instead
@@ -53,7 +55,8 @@ from pecfin.physics.hydro.body_forces import body_forces
 from pecfin.physics.joints import (constraint_torque, joint_torque, prescribe_coordinate,
                                    rigid_joint_acceleration)
 from pecfin.physics.layout import DIAG, DIAGNOSTICS, N_DIAG, PART, PART_CHAIN, R, ROBOT, U, V  # noqa: F401
-from pecfin.physics.layout import PART_PLATE
+from pecfin.physics.layout import PART_PLATE, PART_RAYS
+from pecfin.physics.rays import rays_contribution
 
 
 @jit_inline
@@ -211,6 +214,8 @@ def _parts_dense(t, y, p, servo, dy, diag, u, v, r, rho, paper, fx, fy, md):
         elif p[a + PART.kind] == PART_PLATE:       # coupled formulation only (build_model)
             plate_contribution(W, Mc, Kp, post, ip, y, p, a, th0, thd0,
                                servo_acceleration(t, p, a), u, v, r, rho, diag)
+        elif p[a + PART.kind] == PART_RAYS:        # coupled formulation only (build_model)
+            rays_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, rho, diag)
         th_at, om_at = int(p[a + PART.theta_at]), int(p[a + PART.omega_at])
         for i in range(int(p[a + PART.n])):
             dy[th_at + i] = y[om_at + i]

@@ -63,8 +63,9 @@ ROBOT_FIELDS = (
 PART_FIELDS = (
     Field("kind", "-", "what the part is: 0 a planar chain of rigid segments, 1 a rigid plate "
           "on a feathering joint (docs/model.md §10; for a plate n is 1, its one coordinate "
-          "the feathering angle phi, or 0 with the joint locked)"),
-    Field("n", "-", "segments of the chain"),
+          "the feathering angle phi, or 0 with the joint locked), 2 a fin flexible in two "
+          "directions, m rays of n/m segments each (docs/model.md §12)"),
+    Field("n", "-", "segments of the chain (of all its rays: m times the segments per ray)"),
     Field("k", "-", "Gauss-Legendre blade elements per segment (docs/model.md §4)"),
     Field("theta_at", "-", "offset of the segment angles in the state"),
     Field("omega_at", "-", "offset of the segment rates in the state"),
@@ -142,15 +143,35 @@ PART_FIELDS = (
           "(a rigid fin, docs/model.md §11.4); 0: a spring-damper joint"),
     Field("caudal", "-", "1: the part is the caudal fin, its fluid force is also reported as "
           "the caudal diagnostics"),
-    Field("K_S", "N m/rad", "joint stiffness per joint, Eq. (25), D12", "n"),
-    Field("K_D", "N m s/rad", "joint damping per joint, D12", "n"),
+    # the two-direction fin (kind 2, docs/model.md §12): m rays across the chord
+    Field("rays", "-", "m, the rays across the chord (1 for every other kind)"),
+    Field("chord_rigid", "-", "1: the chord held straight, a constraint: the rays share the "
+          "state of one chain, and the plate's chordwise energy and relative added mass drop "
+          "(docs/model.md §12.9, the reduction to the chain); 0: the rays move apart"),
+    Field("K_S", "N m/rad", "joint stiffness per joint, Eq. (25), D12 (ray by ray: n joints, "
+          "or m n with the chord held straight)", "joints"),
+    Field("K_D", "N m s/rad", "joint damping per joint, D12", "joints"),
     Field("nodes", "-", "quadrature nodes on [0, 1]", "k"),
     Field("weights", "-", "quadrature weights on [0, 1]", "k"),
+    Field("ray_width", "m", "strip width b_j of each ray (Eq. P1: the trapezoid rule across "
+          "the chord), the chord of its blade elements", "rays"),
+    Field("ray_height", "m", "height z_j of each ray above mid-chord, for the vertical "
+          "force's roll and pitch moments (docs/model.md §12.9)", "rays"),
+    Field("ray_inertia", "kg, kg, kg m, kg m^2", "each ray's segment inertia (m1, m2, kc, ki) "
+          "with its strip's structural mass and its share (A 1)_j of the sectional added mass "
+          "(docs/model.md §12.9)", "4 rays"),
+    Field("plate_K", "N m/rad", "the plate's chordwise-bending and twist stiffness on the "
+          "angles relative to the servo arm, Eqs. (P5)-(P6), (m n)^2 row-major; empty when "
+          "chord_rigid", "(m n)^2"),
+    Field("plate_M", "kg m^2", "the sectional added mass's part that moves the rays apart, "
+          "(A - diag(A 1)) (x) M_s on the rays' rates, Eqs. (P7)-(P8), (m n)^2; empty when "
+          "chord_rigid", "(m n)^2"),
 )
 
 #: part kinds (layout field ``kind``)
 PART_CHAIN = 0.0
 PART_PLATE = 1.0
+PART_RAYS = 2.0
 
 #: the body's part of the state
 BODY_STATE = (
@@ -270,7 +291,7 @@ def pack(robot: dict, parts: list[dict], table: np.ndarray | None = None) -> np.
     starts = [_ROBOT.size + i * _PART.size for i in range(n_parts)]
     at = head_size
     at = _fill(_ROBOT, dict(robot, n_parts=n_parts), {"parts": starts}, head, tail, at, 0)
-    table_at = at + sum(int(d["n"]) * 2 + int(d["k"]) * 2 for d in parts)
+    table_at = at + sum(np.size(d[k]) for d in parts for k in _PART.array_names)
     for start, d in zip(starts, parts):
         d = dict(d, table_at=d.get("table_at", table_at if table is not None else -1.0))
         at = _fill(_PART, d, d, head, tail, at, start)
@@ -287,7 +308,9 @@ def part_offsets(p: np.ndarray) -> list[int]:
 
 def part_array(p: np.ndarray, a: int, name: str) -> np.ndarray:
     """One array field of the part block at offset ``a`` (a view)."""
-    size = {"n": int(p[a + PART.n]), "k": int(p[a + PART.k])}[_ARRAY_SIZE[name]]
+    n, m, rigid = int(p[a + PART.n]), int(p[a + PART.rays]), p[a + PART.chord_rigid] == 1.0
+    size = {"n": n, "k": int(p[a + PART.k]), "joints": m * n if rigid else n, "rays": m,
+            "4 rays": 4 * m, "(m n)^2": 0 if rigid else n * n}[_ARRAY_SIZE[name]]
     start = int(p[a + getattr(PART, name)])
     return p[start:start + size]
 

@@ -26,7 +26,7 @@ from pecfin.model.config.fields import (REMOVED, SECTIONS, field_info, is_int_fi
 from pecfin.model.config.fields import _base_type as _base_type, _field as _field
 from pecfin.model.config.fields import _split as _split
 from pecfin.model.config.robot import (AddedMass, Appendage, Body, Caudal, Coefficients,
-                                       Feathering, Fins, Fluid)
+                                       Feathering, Fins, Fluid, Plate)
 from pecfin.model.config.validation import (MAX_BEATS_PER_PERIOD, caudal_mount_x,
                                             common_period, feathering_hinge, stroke_peak_rate,
                                             validate)
@@ -38,14 +38,14 @@ from pecfin.model.config.configuration import _commented as _commented
 from pecfin.model.config.io import from_dict, load_config, loads_config
 from pecfin.model.config.io import _parse_toml as _parse_toml
 
-__all__ = ["Config", "Fluid", "Body", "AddedMass", "Fins", "Feathering", "Caudal",
+__all__ = ["Config", "Fluid", "Body", "AddedMass", "Fins", "Feathering", "Plate", "Caudal",
            "Coefficients", "Actuation", "Simulation", "Appendage", "SECTIONS", "REMOVED",
            "MAX_BEATS_PER_PERIOD", "field_info", "is_int_field", "numeric_fields", "validate",
            "caudal_mount_x", "common_period", "feathering_hinge", "stroke_peak_rate",
            "from_dict", "load_config", "loads_config"]
 
 # the classes and functions are documented, pickled and cited as pecfin.model.config.NAME
-for _obj in (Config, Fluid, Body, AddedMass, Fins, Feathering, Caudal, Coefficients, Actuation,
+for _obj in (Config, Fluid, Body, AddedMass, Fins, Feathering, Plate, Caudal, Coefficients, Actuation,
              Simulation, Appendage, field_info, is_int_field, numeric_fields, validate,
              caudal_mount_x, common_period, feathering_hinge, stroke_peak_rate, from_dict,
              load_config, loads_config):

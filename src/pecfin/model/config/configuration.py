@@ -12,7 +12,7 @@ import tomli_w
 from pecfin.model.config.experiment import Actuation, Simulation
 from pecfin.model.config.fields import SECTIONS, _field, _split
 from pecfin.model.config.robot import (AddedMass, Appendage, Body, Caudal, Coefficients,
-                                       Feathering, Fins, Fluid)
+                                       Feathering, Fins, Fluid, Plate)
 from pecfin.model.config.validation import _appendages, _coerce, validate
 
 
@@ -27,9 +27,9 @@ class Config:
 
     Parameters
     ----------
-    fluid, body, added_mass, fins, feathering, caudal, coefficients, actuation, simulation : section
+    fluid, body, added_mass, fins, feathering, plate, caudal, coefficients, actuation, simulation : section
         The sections (:class:`~pecfin.model.config.Fluid`, :class:`~pecfin.model.config.Body`, :class:`~pecfin.model.config.AddedMass`, :class:`~pecfin.model.config.Fins`,
-        :class:`~pecfin.model.config.Feathering`, :class:`~pecfin.model.config.Caudal`, :class:`~pecfin.model.config.Coefficients`, :class:`~pecfin.model.config.Actuation`, :class:`~pecfin.model.config.Simulation`); defaults: the
+        :class:`~pecfin.model.config.Feathering`, :class:`~pecfin.model.config.Plate`, :class:`~pecfin.model.config.Caudal`, :class:`~pecfin.model.config.Coefficients`, :class:`~pecfin.model.config.Actuation`, :class:`~pecfin.model.config.Simulation`); defaults: the
         ``aim2013`` values.
     appendages : tuple of Appendage, default ()
         Further chains beyond the two pectoral fins, in order (docs/model.md §5.3).
@@ -54,6 +54,7 @@ class Config:
     added_mass: AddedMass = field(default_factory=AddedMass)
     fins: Fins = field(default_factory=Fins)
     feathering: Feathering = field(default_factory=Feathering)
+    plate: Plate = field(default_factory=Plate)
     caudal: Caudal = field(default_factory=Caudal)
     coefficients: Coefficients = field(default_factory=Coefficients)
     actuation: Actuation = field(default_factory=Actuation)

@@ -9,12 +9,12 @@ from typing import Any
 from pecfin.errors import ConfigError
 from pecfin.model.config.experiment import Actuation, Simulation
 from pecfin.model.config.robot import (AddedMass, Body, Caudal, Coefficients, Feathering,
-                                       Fins, Fluid)
+                                       Fins, Fluid, Plate)
 
 
 #: TOML section name -> its dataclass, in file order
 SECTIONS: dict[str, Any] = {"fluid": Fluid, "body": Body, "added_mass": AddedMass, "fins": Fins,
-                            "feathering": Feathering, "caudal": Caudal,
+                            "feathering": Feathering, "plate": Plate, "caudal": Caudal,
                             "coefficients": Coefficients, "actuation": Actuation,
                             "simulation": Simulation}
 

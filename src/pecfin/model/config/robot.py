@@ -100,8 +100,9 @@ class Fins:
                                "per segment", choices=("strip", "eq27"))
     kind: str = _p("chain", "-", "'chain': the flexible fin, a chain of rigid segments "
                    "(docs/model.md §5); 'feathering': a rigid plate of the same span, chord and "
-                   "mass on a passive feathering joint ([feathering], docs/model.md §10)",
-                   choices=("chain", "feathering"))
+                   "mass on a passive feathering joint ([feathering], docs/model.md §10); "
+                   "'two_direction': flexible along span and chord, m rays of n segments "
+                   "([plate], docs/model.md §12)", choices=("chain", "feathering", "two_direction"))
     paper_segment_inertia: str = _p("lumped", "-", "paper formulation only: 'lumped': m_p of "
                                     "Eq. (27) lumped at mid-segment in the chain's rotation; "
                                     "'structural': the rod's I_p = m l^2/3 (Eq. 28) in the "
@@ -161,6 +162,36 @@ class Feathering:
                                   hi=1e6)
     contact_damping_ratio: float = _p(1.0, "-", "contact damping as a fraction of critical "
                                       "for the plate's inertia about the hinge", lo=0.0, hi=100.0)
+
+
+@dataclass(frozen=True)
+class Plate:
+    """The fin flexible in two directions (``fins.kind = "two_direction"``, docs/model.md §12):
+    m rays across the chord, each a chain of ``fins.segments`` segments; the sheet an
+    orthotropic Kirchhoff plate whose spanwise rigidity is fins.bending_stiffness per chord,
+    B1 = EI/c (so the chord held straight is today's chain), with the chordwise and twist
+    rigidities from the ratios below (the thickness cancels) or given directly."""
+
+    rays: int = _p(5, "-", "m, rays across the chord (the edge rays carry half strips, "
+                   "docs/model.md §12.2); the chordwise study's convergence sets it", lo=1, hi=33)
+    modulus_ratio: float = _p(1.0, "-", "E2/E1, the chordwise over the spanwise Young's "
+                              "modulus: 1 for the robot's isotropic plastic sheet; the "
+                              "orthotropic ratio of the chordwise study", lo=0.0, hi=1e6)
+    poisson: float = _p(0.4, "-", "nu12, the chordwise contraction under spanwise stress: "
+                        "polyethylene's 0.4-0.45 (pecfin's estimate; Leissa's tables use 0.3)",
+                        lo=0.0, hi=0.5, hi_open=True)
+    shear_ratio: float | None = _p(None, "-", "G12/E1 (default Huber's sqrt(E2/E1)/(2 (1 + "
+                                   "nu12 sqrt(E2/E1))) for an orthotropic sheet, the isotropic "
+                                   "1/(2 (1 + nu)) at E2 = E1; docs/model.md §12.9)",
+                                   lo=0.0, lo_open=True, hi=1e6, optional=True)
+    chordwise_rigidity: float | None = _p(None, "N m", "D2 given directly (default: B1 "
+                                          "modulus_ratio / (1 - nu12^2 modulus_ratio), Eq. P2)",
+                                          lo=0.0, hi=1e6, optional=True)
+    twist_rigidity: float | None = _p(None, "N m", "D66 given directly (default: B1 "
+                                      "shear_ratio, Eq. P2)", lo=0.0, lo_open=True, hi=1e6,
+                                      optional=True)
+    chord_rigid: bool = _p(False, "-", "true: the chord held straight, a constraint (the rays "
+                           "share one chain's state; docs/model.md §12.9): today's chain")
 
 
 @dataclass(frozen=True)

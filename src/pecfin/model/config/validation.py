@@ -144,11 +144,38 @@ def validate(cfg: Config) -> None:
                           "must lie between 1/100 and 100")
     if fin.kind == "feathering":
         _validate_feathering(cfg)
+    if fin.kind == "two_direction":
+        _validate_plate(cfg)
     if cfg.caudal.present:
         _validate_caudal(cfg)
     if am.strip_front <= am.strip_rear:
         raise ConfigError("added_mass.strip_front", am.strip_front,
                           f"must exceed added_mass.strip_rear = {am.strip_rear:g} m")
+
+
+#: the most bodies a two-direction fin may have, rays x segments (its dense parameter
+#: matrices hold (m n)^2 entries each)
+MAX_PLATE_BODIES = 256
+
+
+def _validate_plate(cfg: Config) -> None:
+    """The two-direction fin's limits that involve several fields (docs/model.md §12.9)."""
+    pl, fin = cfg.plate, cfg.fins
+    if cfg.simulation.formulation != "coupled":
+        raise ConfigError("simulation.formulation", cfg.simulation.formulation,
+                          "'coupled' with fins.kind = 'two_direction': the fin is defined in the "
+                          "momentum-consistent formulation only (docs/model.md §12.9)")
+    if fin.added_mass_model != "strip":
+        raise ConfigError("fins.added_mass_model", fin.added_mass_model,
+                          "'strip' with fins.kind = 'two_direction': the sectional added mass "
+                          "across the chord is the strip's (docs/model.md §12.6)")
+    if pl.rays * fin.segments > MAX_PLATE_BODIES:
+        raise ConfigError("plate.rays", pl.rays, f"at most {MAX_PLATE_BODIES // fin.segments} "
+                          f"with fins.segments = {fin.segments} (rays x segments <= "
+                          f"{MAX_PLATE_BODIES})")
+    if pl.chordwise_rigidity is None and not pl.poisson ** 2 * pl.modulus_ratio < 1.0:
+        raise ConfigError("plate.poisson", pl.poisson, "nu12^2 E2/E1 < 1 (plate.modulus_ratio = "
+                          f"{pl.modulus_ratio:g})")
 
 
 def _validate_feathering(cfg: Config) -> None:
