@@ -59,10 +59,11 @@ def linear_chain(K, m2, c, I, l):
 def rays_invariants(s, sv, p):
     """(T + V, Px, Py, H) of a robot whose parts are two-direction fins (docs/model.md §12.9),
     from the reference kinematics ray by ray: T = 1/2 nu^T M nu with each ray a chain of its
-    strip's inertia plus the rays' constant relative added mass, V the rays' joint springs
-    and the plate's chordwise and twist energy; momentum in inertial axes, H about the origin."""
-    from pecfin.physics.reference_chain import chain_geometry, generalised_velocities, \
-        twist_jacobian
+    strip's structural inertia and the sectional added mass coupling the rays' segments of
+    the same span (Eq. P8), V the rays' joint springs and the plate's chordwise and twist
+    energy; momentum in inertial axes, H about the origin."""
+    from pecfin.physics.reference_chain import (chain_geometry, generalised_velocities,
+                                                twist_jacobian)
     ndof = int(p[L.ROBOT.n_dof])
     M = np.zeros((ndof, ndof))
     M[0, 0], M[1, 1], M[2, 2] = p[L.ROBOT.m_x], p[L.ROBOT.m_y], p[L.ROBOT.I_z]
@@ -73,17 +74,25 @@ def rays_invariants(s, sv, p):
         ns, col, th_at = N // m, int(p[a + L.PART.col]), int(p[a + L.PART.theta_at])
         inertia = L.part_array(p, a, "ray_inertia").reshape(m, 4)
         KS = L.part_array(p, a, "K_S").reshape(m, ns)
+        A = L.part_array(p, a, "plate_A").reshape(m, m)
+        l = p[a + L.PART.seg_len]
+        rows = []
         for j in range(m):
             th = s[th_at + j * ns:th_at + (j + 1) * ns]
-            geo = chain_geometry(th, p[a + L.PART.sigma], p[a + L.PART.seg_len],
-                                 p[a + L.PART.mount_x], p[a + L.PART.mount_y],
-                                 p[a + L.PART.mount_cos], p[a + L.PART.mount_sin])
+            geo = chain_geometry(th, p[a + L.PART.sigma], l, p[a + L.PART.mount_x],
+                                 p[a + L.PART.mount_y], p[a + L.PART.mount_cos],
+                                 p[a + L.PART.mount_sin])
             J1, J2, Jw = twist_jacobian(*geo, p[a + L.PART.sigma], col + j * ns, ndof, True)
             m1, m2, kc, ki = inertia[j]
             M += m1 * J1.T @ J1 + m2 * J2.T @ J2 + kc * (J2.T @ Jw + Jw.T @ J2) + ki * Jw.T @ Jw
             V += 0.5 * np.sum(KS[j] * np.diff(np.concatenate([[sv[2 * f]], th])) ** 2)
+            rows.append((J2, Jw))
+        for j in range(m):               # the water: segment i of ray j with segment i of ray k
+            for k in range(m):
+                (J2j, Jwj), (J2k, Jwk) = rows[j], rows[k]
+                M += A[j, k] * (l * J2j.T @ J2k + 0.5 * l * l * (J2j.T @ Jwk + Jwj.T @ J2k)
+                                + l ** 3 / 3.0 * Jwj.T @ Jwk)
         K = L.part_array(p, a, "plate_K").reshape(N, N)
-        M[col:col + N, col:col + N] += L.part_array(p, a, "plate_M").reshape(N, N)
         rel = s[th_at:th_at + N] - sv[2 * f]
         V += 0.5 * rel @ K @ rel
     nu = generalised_velocities(s, p)

@@ -2,8 +2,9 @@
 (the artists on any Axes), :func:`draw_frame` (one frame), :class:`Renderer` and
 :func:`render_rgb` (RGB arrays: the environments' ``render_mode="rgb_array"`` and videos).
 
-The hull is an ellipse of the body's length and width centred on C, every fin segment a
-polyline through :func:`~pecfin.solve.geometry.chain_points`, and the servo arm (of no length
+The hull is an ellipse of the body's length and width centred on C, every fin a polyline
+through :func:`~pecfin.solve.geometry.ray_points` (each ray of a fin flexible in two
+directions, so its cupping shows as the rays part), and the servo arm (of no length
 in the model, docs/model.md D2) a stub of :data:`ARM_FRACTION` of the fin's span.
 """
 from __future__ import annotations
@@ -132,7 +133,9 @@ class TopView:
         nose = self._screen(self.hull_body[:1], pose)
         self.nose.set_data(nose[:, 0], nose[:, 1])
         for i, name in enumerate(self.model.parts):
-            pts = self._screen(geometry.chain_points(self.model, state, name), pose)
+            rays = geometry.ray_points(self.model, state, name)      # every ray, one line
+            pts = np.concatenate([np.vstack([self._screen(r, pose), [[np.nan, np.nan]]])
+                                  for r in rays])[:-1]
             self.parts[name].set_data(pts[:, 0], pts[:, 1])
             if servo is None:
                 self.arms[name].set_data([], [])

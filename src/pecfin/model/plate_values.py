@@ -40,39 +40,32 @@ def sectional_added_mass(cfg: Config) -> np.ndarray:
 
 def plate_values(cfg: Config, chain: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
     """A pectoral fin's layout values as m rays, from its chain's ``chain`` (n segments of
-    length l, structural mass m_s and added mass m_a each), and the derived values.
+    length l and structural mass m_s each), and the derived values.
 
-    Ray j (height z_j, strip width b_j, Eq. P1) has the structural mass m_s b_j/c, the added
-    mass (A 1)_j l (its row of the sectional added mass: the rigid chord's share, exact at any
-    amplitude), today's segment inertia of both (D13), and EI b_j/c, damping b b_j/c in its
-    joints (Eq. 24, D12). What is left of the added mass, (A - diag(A 1)), moves the rays
-    apart; it and the chordwise and twist stiffness (Eqs. P5-P6) couple the rays
-    (docs/model.md §12.9). With ``plate.chord_rigid`` the rays share the chain's n angles.
+    Ray j (height z_j, strip width b_j, Eq. P1) has the structural mass m_s b_j/c in today's
+    segment inertia (D13) and EI b_j/c, damping b b_j/c in its joints (Eq. 24, D12). The water
+    couples the rays' segments through the sectional added mass A (Eq. P8), the plate through
+    its chordwise and twist stiffness (Eqs. P5-P6; docs/model.md §12.9). With
+    ``plate.chord_rigid`` the rays share the chain's n angles.
     """
     fin, pl = cfg.fins, cfg.plate
     m, n, S, c = pl.rays, fin.segments, fin.span, fin.chord
     l, m_s = S / n, fin.mass / n
     z, b = P.rays(m, c)
     A = sectional_added_mass(cfg)
-    lumped = A.sum(axis=1)
-    inertia = np.array([segment_inertia(m_s * bj / c, aj * l, l, "coupled")
-                        for bj, aj in zip(b, lumped)])
+    inertia = np.array([segment_inertia(m_s * bj / c, 0.0, l, "coupled") for bj in b])
     KS, KD = zip(*(joint_constants(fin.bending_stiffness * bj / c, fin.damping * bj / c, S, n,
                                    fin.joint_rule, fin.root_stiffness_scale) for bj in b))
     R = plate_rigidities(cfg)
-    if pl.chord_rigid:
-        K = Mrel = np.zeros((0, 0))
-    else:
-        K = (P.chordwise_stiffness(m, n, S, c, R.D2, R.nu12)
-             + P.twist_stiffness(m, n, S, c, R.D66))
-        Mrel = np.kron(A - np.diag(lumped), P.segment_mass(n, S))
+    K = np.zeros((0, 0)) if pl.chord_rigid else (P.chordwise_stiffness(m, n, S, c, R.D2, R.nu12)
+                                                  + P.twist_stiffness(m, n, S, c, R.D66))
     bodies = n if pl.chord_rigid else m * n
     values = dict(chain, kind=PART_RAYS, n=bodies, m_seg=fin.mass / bodies, rays=float(m),
                   chord_rigid=1.0 if pl.chord_rigid else 0.0, ray_width=b,
-                  ray_height=0.5 * c - z, ray_inertia=inertia.ravel(),
-                  K_S=np.concatenate(KS), K_D=np.concatenate(KD), plate_K=K, plate_M=Mrel)
+                  ray_height=0.5 * c - z, ray_inertia=inertia.ravel(), plate_A=A,
+                  K_S=np.concatenate(KS), K_D=np.concatenate(KD), plate_K=K)
     derived = {"plate B1 = EI/c [N m]": R.B1, "plate D1 [N m]": R.D1, "plate D2 [N m]": R.D2,
                "plate D12 [N m]": R.D12, "plate D66 [N m]": R.D66,
                "plate rays m [-]": m, "plate bodies per fin [-]": m * n,
-               "sectional added mass, rigid heave [kg/m]": float(lumped.sum())}
+               "sectional added mass, rigid heave [kg/m]": float(A.sum())}
     return values, derived

@@ -146,8 +146,8 @@ PART_FIELDS = (
     # the two-direction fin (kind 2, docs/model.md §12): m rays across the chord
     Field("rays", "-", "m, the rays across the chord (1 for every other kind)"),
     Field("chord_rigid", "-", "1: the chord held straight, a constraint: the rays share the "
-          "state of one chain, and the plate's chordwise energy and relative added mass drop "
-          "(docs/model.md §12.9, the reduction to the chain); 0: the rays move apart"),
+          "state of one chain and the plate's chordwise energy drops (docs/model.md §12.9, "
+          "the reduction to the chain); 0: the rays move apart"),
     Field("K_S", "N m/rad", "joint stiffness per joint, Eq. (25), D12 (ray by ray: n joints, "
           "or m n with the chord held straight)", "joints"),
     Field("K_D", "N m s/rad", "joint damping per joint, D12", "joints"),
@@ -158,13 +158,12 @@ PART_FIELDS = (
     Field("ray_height", "m", "height z_j of each ray above mid-chord, for the vertical "
           "force's roll and pitch moments (docs/model.md §12.9)", "rays"),
     Field("ray_inertia", "kg, kg, kg m, kg m^2", "each ray's segment inertia (m1, m2, kc, ki) "
-          "with its strip's structural mass and its share (A 1)_j of the sectional added mass "
-          "(docs/model.md §12.9)", "4 rays"),
+          "of its strip's structural mass (D13; the fluid's is plate_A's)", "4 rays"),
+    Field("plate_A", "kg/m", "the sectional added mass across the chord, m x m row-major "
+          "(Eq. P8; docs/model.md §12.9): the inertia the water gives the rays' normal "
+          "velocities", "rays^2"),
     Field("plate_K", "N m/rad", "the plate's chordwise-bending and twist stiffness on the "
           "angles relative to the servo arm, Eqs. (P5)-(P6), (m n)^2 row-major; empty when "
-          "chord_rigid", "(m n)^2"),
-    Field("plate_M", "kg m^2", "the sectional added mass's part that moves the rays apart, "
-          "(A - diag(A 1)) (x) M_s on the rays' rates, Eqs. (P7)-(P8), (m n)^2; empty when "
           "chord_rigid", "(m n)^2"),
 )
 
@@ -310,7 +309,8 @@ def part_array(p: np.ndarray, a: int, name: str) -> np.ndarray:
     """One array field of the part block at offset ``a`` (a view)."""
     n, m, rigid = int(p[a + PART.n]), int(p[a + PART.rays]), p[a + PART.chord_rigid] == 1.0
     size = {"n": n, "k": int(p[a + PART.k]), "joints": m * n if rigid else n, "rays": m,
-            "4 rays": 4 * m, "(m n)^2": 0 if rigid else n * n}[_ARRAY_SIZE[name]]
+            "4 rays": 4 * m, "rays^2": m * m,
+            "(m n)^2": 0 if rigid else n * n}[_ARRAY_SIZE[name]]
     start = int(p[a + getattr(PART, name)])
     return p[start:start + size]
 

@@ -69,11 +69,54 @@ def chain_points(model: Model, state: Any, part: Part) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
-        Shape (..., n + 1, 2): A_1 (the mount), A_2, ..., A_n, the tip.
+        Shape (..., n + 1, 2): A_1 (the mount), A_2, ..., A_n, the tip. A fin flexible in
+        two directions gives its chord's mean line: each segment at its rays' angles
+        averaged with the strips' widths (docs/model.md §12.9); :func:`ray_points` gives
+        every ray.
     """
     a = _block(model, part)
-    state = np.asarray(state, dtype=float)
-    theta = state[..., model.layout.angles(part)]
+    theta = ray_angles(model, state, part)
+    width = L.part_array(model.p, a, "ray_width")
+    mean = np.einsum("...ji,j->...i", theta, width / width.sum())
+    return _polyline(model, a, part, mean)
+
+
+def ray_angles(model: Model, state: Any, part: Part) -> np.ndarray:
+    """A part's segment angles [rad] ray by ray, shape (..., m, n): m = 1 but for a fin
+    flexible in two directions (docs/model.md §12.9), whose chord held straight gives every
+    ray the same angles."""
+    a = _block(model, part)
+    theta = np.asarray(state, dtype=float)[..., model.layout.angles(part)]
+    m = int(model.p[a + PART.rays])
+    if model.p[a + PART.chord_rigid] == 1.0:
+        return np.repeat(theta[..., None, :], m, axis=-2)
+    return theta.reshape(theta.shape[:-1] + (m, theta.shape[-1] // m))
+
+
+def ray_points(model: Model, state: Any, part: Part) -> np.ndarray:
+    """Every ray's pivots and tip (body axes [m]), shape (..., m, n + 1, 2), rays from the
+    chord's upper edge down (:func:`chain_points` of each; one ray for a chain)."""
+    a = _block(model, part)
+    return _polyline(model, a, part, ray_angles(model, state, part))
+
+
+def chordwise_rotation(model: Model, state: Any, part: Part) -> np.ndarray:
+    """The largest chordwise rotation [rad] of a part at each state, max over nodes and
+    neighbouring rays of |w_j+1,k - w_jk| / h_z, w the small normal deflection: the measure of
+    the two-direction fin's small-deflection error (docs/model.md §12.1; 0 for one ray)."""
+    a = _block(model, part)
+    theta = ray_angles(model, state, part)
+    m = theta.shape[-2]
+    if m < 2:
+        return np.zeros(theta.shape[:-2])
+    hz = model.p[a + PART.chord] / (m - 1)
+    w = model.p[a + PART.seg_len] * np.cumsum(theta, axis=-1)      # the nodes past the root
+    rotation: np.ndarray = np.abs(np.diff(w, axis=-2)).max(axis=(-2, -1)) / hz
+    return rotation
+
+
+def _polyline(model: Model, a: int, part: Part, theta: np.ndarray) -> np.ndarray:
+    """The mount, the pivots and the tip of chains at angles ``theta`` (..., n), body axes."""
     e1x, e1y = span_axis(model, part, theta)
     l = model.p[a + PART.seg_len]
     pts = np.zeros(theta.shape[:-1] + (theta.shape[-1] + 1, 2))
@@ -102,7 +145,7 @@ def mount(model: Model, part: Part) -> tuple[float, float]:
 
 
 def span_length(model: Model, part: Part) -> float:
-    """A part's span n l [m].
+    """A part's span n l [m] (n the segments of one ray).
 
     Parameters
     ----------
@@ -115,7 +158,9 @@ def span_length(model: Model, part: Part) -> float:
     float
     """
     a = _block(model, part)
-    return float(model.p[a + PART.seg_len] * model.p[a + PART.n])
+    per_ray = model.p[a + PART.n] / (1 if model.p[a + PART.chord_rigid] == 1.0
+                                     else model.p[a + PART.rays])
+    return float(model.p[a + PART.seg_len] * per_ray)
 
 
 def hull_outline(config: Config, points: int = 73) -> np.ndarray:
