@@ -87,8 +87,8 @@ INTERNAL: dict[str, str] = {
     # the compiled model: documented equation by equation in docs/model.md
     "pecfin.physics": "the compiled equations (docs/model.md maps each to its function)",
     "pecfin.physics.*": "the compiled equations (docs/model.md maps each to its function)",
-    "pecfin.physics.plate": "the two-direction fin's structure, numpy, not yet on the compiled "
-                            "path (docs/model.md §12 maps each equation to its function)",
+    "pecfin.physics.plate": "the two-direction fin's structure, numpy: the matrices the "
+                            "compiled fin reads (docs/model.md §12 maps each equation)",
     "pecfin.solve.radau": "the compiled Radau IIA integrator (docs/model.md, Numerics)",
     "pecfin.solve.radau.*": "the compiled Radau IIA integrator (docs/model.md, Numerics)",
     "pecfin.solve.batch": "the parallel batch behind run_batch and BatchSimulator",
@@ -110,6 +110,7 @@ INTERNAL: dict[str, str] = {
     "pecfin.model.docfields": "docstrings filled from the field table",
     "pecfin.model.assembly": "the parts in order, the robot block: behind build_model",
     "pecfin.model.part_values": "each part kind's parameter values: behind build_model",
+    "pecfin.model.plate_values": "the two-direction fin's parameter values: behind build_model",
     # the engines behind steady, run_point and run_batch
     "pecfin.analysis.continuation": "behind run_batch (orbits solved in waves)",
     "pecfin.analysis.convergence": "segment-convergence helpers of the benchmarks and tests",
@@ -131,6 +132,7 @@ INTERNAL: dict[str, str] = {
     "pecfin.studies.cases.caudal_runs": "parts of pecfin.studies.cases.caudal",
     "pecfin.studies.cases.joint_timing": "numbers of docs/model.md §10.7, its study only",
     "pecfin.studies.cases.passive_joint": "the passive-joint study (pecfin reproduce --study)",
+    "pecfin.studies.cases.chordwise": "the chordwise study (pecfin reproduce --study)",
     "pecfin.studies.fit.*": "parts of pecfin.studies.fit, which re-exports what is public",
     "pecfin.studies.sweep.*": "parts of pecfin.studies.sweep, which re-exports what is public",
     "pecfin.studies.caudal": _DEPRECATED,
@@ -152,6 +154,7 @@ INTERNAL: dict[str, str] = {
     "pecfin.app.report": "report.md of pecfin reproduce",
     "pecfin.app.cases.aim2013": "pecfin reproduce --study aim2013",
     "pecfin.app.cases.passive_joint": "pecfin reproduce --study passive-joint",
+    "pecfin.app.cases.chordwise": "pecfin reproduce --study chordwise",
     "pecfin.app.caudal": _DEPRECATED,
     "pecfin.app.passive_joint": _DEPRECATED,
     # shared plumbing of every layer

@@ -18,7 +18,7 @@ from pecfin.figures import agg_figure
 #: the modules whose plot_* / draw_* functions are checked (the app's plots, the case
 #: studies', the figures layer's)
 MODULES = ("pecfin.app.plotting", "pecfin.app.cases.caudal", "pecfin.app.cases.passive_joint",
-           "pecfin.figures", "pecfin.figures.topview")
+           "pecfin.app.cases.chordwise", "pecfin.figures", "pecfin.figures.topview")
 
 
 @pytest.fixture(scope="module")
@@ -81,6 +81,16 @@ def _passive():
         stroke={1.5: (np.linspace(0, 1, 5), np.linspace(0, 1, 5), np.linspace(0, 0.5, 5))})
 
 
+def _chordwise():
+    f = (0.5, 1.5)
+    curve = {k: np.array([1.0, 2.0]) for k in ("speed", "cot", "turn_period", "turn_radius",
+                                                "rotation")}
+    grid = {k: np.array([[1.0, 2.0]]) for k in ("speed", "cot", "rotation")}
+    return SimpleNamespace(frequencies=f, designs={"chain": curve, "two directions": curve},
+                           ratios=(0.1, 1.0), ei_scales=(0.5, 2.0), sweep_frequencies=(1.5,),
+                           ratio_grid=grid, ei_grid=grid)
+
+
 def _loop(run):
     t = run.t[::10]
     n = t.size
@@ -106,6 +116,8 @@ CASES = {
     "pecfin.app.cases.passive_joint.plot_speed": (lambda r: _passive(), {}, 2),
     "pecfin.app.cases.passive_joint.plot_optimum": (lambda r: _passive(), {}, 4),
     "pecfin.app.cases.passive_joint.plot_stroke": (lambda r: _passive(), {}, None),
+    "pecfin.app.cases.chordwise.plot_figs": (lambda r: _chordwise(), {}, 3),
+    "pecfin.app.cases.chordwise.plot_sweeps": (lambda r: _chordwise(), {}, 4),
 }
 #: the plot functions that are not of the kind above, each tested on its own below
 OTHERS = {"pecfin.app.plotting.reproduce_figures", "pecfin.app.plotting.plot_figures",

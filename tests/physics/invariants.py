@@ -57,7 +57,7 @@ def linear_chain(K, m2, c, I, l):
 
 
 def rays_invariants(s, sv, p):
-    """(T + V, Px, Py, H) of a robot whose parts are two-direction fins (docs/model.md §12.9),
+    """(T + V, Px, Py, H) of a robot whose parts are two-direction fins (docs/model.md §12.8),
     from the reference kinematics ray by ray: T = 1/2 nu^T M nu with each ray a chain of its
     strip's structural inertia and the sectional added mass coupling the rays' segments of
     the same span (Eq. P8), V the rays' joint springs and the plate's chordwise and twist

@@ -1,4 +1,4 @@
-"""The fin flexible in two directions on the compiled path (docs/model.md §12.9): the exact
+"""The fin flexible in two directions on the compiled path (docs/model.md §12.8): the exact
 reduction to today's chain, the linearised structure against the plate's (Eqs. P1-P8), the
 conservation laws, mirror symmetry and bad input."""
 import numpy as np

@@ -83,6 +83,10 @@ SUBSTITUTIONS = [
     ("pecfin reproduce --study caudal --out out/caudal",
      "pecfin reproduce --study caudal --quick --out out/caudal",
      "the study's own short grids"),
+    # the chordwise study: 7 frequencies, 6 resolutions, 2 sweeps of 5 x 4; --quick is its 2 x 2
+    ("pecfin reproduce --study chordwise --out out/chordwise",
+     "pecfin reproduce --study chordwise --quick --out out/chordwise",
+     "the study's own short grids"),
     # examples/train_heading.py: 1e6 PPO steps (~100 s of one core) -> 3 rollouts of 16 fish x
     # 256 steps (the first 600-step episodes end in the third), then the report evaluates it
     ("python examples/train_heading.py --steps 1000000 --seed 0",
@@ -149,6 +153,9 @@ INLINE['gym.make_vec("pecfin/Heading-v1", num_envs=64)'] = (
     "assert isinstance(envs, pecfin.envs.FishVectorEnv) and envs.num_envs == 64\n"
     "envs.reset(seed=0)\nenvs.step(envs.action_space.sample())\n",
     "as written, then the batch env checked, reset and stepped")
+INLINE["pecfin simulate --preset aim2013-two-direction --duration 5 --json"] = (
+    "bash", "pecfin simulate --preset aim2013-two-direction --duration 5 --json > run.json\n"
+    "grep -q speed_m_s run.json", "as written, then a look at what it printed")
 INLINE["import pecfin.envs"] = (
     "python", "import pecfin.envs\nimport gymnasium as gym\nenv = gym.make('pecfin/Heading-v1')\n"
     "env.reset(seed=0)\n", "then the registered id made and reset")

@@ -238,7 +238,7 @@ def build_model(cfg: Config, profile: Any = None, energy: bool = True) -> Model:
 def part_coordinates(cfg: Config, chains: list) -> tuple[int, ...]:
     """Each part's coordinates in the state, in part order: a chain's n segment angles; a
     pectoral feathering plate's one feathering angle (none when locked, docs/model.md §10); a
-    two-direction fin's m n ray angles (n when its chord is held straight, §12.9)."""
+    two-direction fin's m n ray angles (n when its chord is held straight, §12.8)."""
     fin = cfg.fins
     if not fin.present or fin.kind == "chain":
         pectoral = fin.segments
@@ -269,7 +269,7 @@ def _build(cfg: Config, profile: Any, energy: bool) -> Model:
                           "acceleration, which a Python callable does not give")
     parts, plate_derived, n_dof = part_values(cfg, chains, layout, plate, caudal_extra)
     if cfg.fins.kind == "two_direction" and cfg.fins.present:
-        for i in range(2):                       # the pectoral fins as rays (§12.9)
+        for i in range(2):                       # the pectoral fins as rays (§12.8)
             parts[i], plate_derived = plate_values(cfg, parts[i])
     am = body_added_mass(cfg)
     robot = robot_values(cfg, am, layout, parts, n_dof)

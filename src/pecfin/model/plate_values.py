@@ -1,5 +1,5 @@
 """The layout values of a fin flexible in two directions (``fins.kind = "two_direction"``,
-docs/model.md §12.9) from its chain's: m rays with their strips' shares of the structure, the
+docs/model.md §12.8) from its chain's: m rays with their strips' shares of the structure, the
 sectional added mass and the spanwise joints, and the constant matrices that couple the rays
 (:mod:`pecfin.physics.plate`, Eqs. P1-P8)."""
 from __future__ import annotations
@@ -21,7 +21,7 @@ def plate_rigidities(cfg: Config) -> P.Rigidities:
     modulus and shear ratios (the thickness cancels: D2 = B1 (E2/E1)/(1 - nu12^2 E2/E1),
     D66 = B1 G12/E1, G12 by Huber's sqrt(E1 E2)/(2 (1 + sqrt(nu12 nu21))) unless given, the
     isotropic E/(2 (1 + nu)) at E2 = E1) unless [plate] gives them directly; D12 = nu12 D2
-    (docs/model.md §12.9)."""
+    (docs/model.md §12.8)."""
     pl, fin = cfg.plate, cfg.fins
     B1 = fin.bending_stiffness / fin.chord
     ratio = pl.modulus_ratio
@@ -45,7 +45,7 @@ def plate_values(cfg: Config, chain: dict[str, Any]) -> tuple[dict[str, Any], di
     Ray j (height z_j, strip width b_j, Eq. P1) has the structural mass m_s b_j/c in today's
     segment inertia (D13) and EI b_j/c, damping b b_j/c in its joints (Eq. 24, D12). The water
     couples the rays' segments through the sectional added mass A (Eq. P8), the plate through
-    its chordwise and twist stiffness (Eqs. P5-P6; docs/model.md §12.9). With
+    its chordwise and twist stiffness (Eqs. P5-P6; docs/model.md §12.8). With
     ``plate.chord_rigid`` the rays share the chain's n angles.
     """
     fin, pl = cfg.fins, cfg.plate

@@ -74,6 +74,14 @@ PRESETS: dict[str, tuple[str, dict[str, Any]]] = {
         {**CONSISTENT, "fins.kind": "feathering", "actuation.recovery_ratio": 1.0,
          "feathering.joint_length": 10e-3},
     ),
+    "aim2013-two-direction": (
+        "The aim2013 fin's 0.5 mm plastic sheet flexible along span and chord (docs/model.md "
+        "§12.8): 5 rays of 6 segments per fin, converged to 0.2 % in speed (§12.9), on the "
+        "consistent joint rule (D12); the sheet isotropic (plate.modulus_ratio = 1, Poisson's "
+        "ratio 0.4), its spanwise EI the chain's. C_D, C_L, C_M are the body's estimates (D10), "
+        "not fitted to the fin: they stay.",
+        {**CONSISTENT, "fins.kind": "two_direction", "fins.segments": 6, "plate.rays": 5},
+    ),
     "aim2013-caudal": (
         "The paper's robot with its caudal fin, which the paper leaves out (Sec. III-A) and "
         "names as future work: the aim2013 body and pectoral fins and a flexible 50 x 60 mm, "

@@ -132,7 +132,7 @@ def strip_loads(W, i, p, a, omi, u, v, r, rho, paper, diag, P1, P2, Sc, Ss, chor
     in its fluid load, and a part with ``tail_law`` = 1 the caudal fin's cross-flow drag and
     friction in place of the blade elements (docs/model.md §11.3). ``chord`` [m] is the
     blade elements' chord and (m1, m2, kc) the segment's inertia on its twist (D13): a chain's own, or
-    one ray's strip of a two-direction fin (docs/model.md §12.9).
+    one ray's strip of a two-direction fin (docs/model.md §12.8).
     """
     e1x, e1y, e2x, e2y = W[E1X, i], W[E1Y, i], W[E2X, i], W[E2Y, i]
     px, py = W[PX, i], W[PY, i]

@@ -15,7 +15,7 @@ right-hand side is a short pipeline of named stages, each a kernel of its own mo
    solves M nudot = Q; ``paper`` solves each chain in the body frame and loads the body with
    its root force (:func:`paper_root_load`, Eqs. 22, 35-36), then Eqs. (3)-(5) as printed.
    A fin flexible in two directions (:func:`~pecfin.physics.rays.rays_contribution`,
-   docs/model.md §12.9) writes its compact block as a chain does, ray by ray.
+   docs/model.md §12.8) writes its compact block as a chain does, ray by ray.
    A rigid root (the rigid caudal fin, docs/model.md §11.4) imposes its segment's
    acceleration on M nudot = Q before the solve.
    For a robot of chains (the default, ``p[ROBOT.recursive]``) stages 2-3 are instead

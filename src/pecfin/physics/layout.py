@@ -146,7 +146,7 @@ PART_FIELDS = (
     # the two-direction fin (kind 2, docs/model.md §12): m rays across the chord
     Field("rays", "-", "m, the rays across the chord (1 for every other kind)"),
     Field("chord_rigid", "-", "1: the chord held straight, a constraint: the rays share the "
-          "state of one chain and the plate's chordwise energy drops (docs/model.md §12.9, "
+          "state of one chain and the plate's chordwise energy drops (docs/model.md §12.8, "
           "the reduction to the chain); 0: the rays move apart"),
     Field("K_S", "N m/rad", "joint stiffness per joint, Eq. (25), D12 (ray by ray: n joints, "
           "or m n with the chord held straight)", "joints"),
@@ -156,11 +156,11 @@ PART_FIELDS = (
     Field("ray_width", "m", "strip width b_j of each ray (Eq. P1: the trapezoid rule across "
           "the chord), the chord of its blade elements", "rays"),
     Field("ray_height", "m", "height z_j of each ray above mid-chord, for the vertical "
-          "force's roll and pitch moments (docs/model.md §12.9)", "rays"),
+          "force's roll and pitch moments (docs/model.md §12.8)", "rays"),
     Field("ray_inertia", "kg, kg, kg m, kg m^2", "each ray's segment inertia (m1, m2, kc, ki) "
           "of its strip's structural mass (D13; the fluid's is plate_A's)", "4 rays"),
     Field("plate_A", "kg/m", "the sectional added mass across the chord, m x m row-major "
-          "(Eq. P8; docs/model.md §12.9): the inertia the water gives the rays' normal "
+          "(Eq. P8; docs/model.md §12.8): the inertia the water gives the rays' normal "
           "velocities", "rays^2"),
     Field("plate_K", "N m/rad", "the plate's chordwise-bending and twist stiffness on the "
           "angles relative to the servo arm, Eqs. (P5)-(P6), (m n)^2 row-major; empty when "

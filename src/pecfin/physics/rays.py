@@ -1,4 +1,4 @@
-"""The fin flexible in two directions, on the compiled path (docs/model.md §12.9).
+"""The fin flexible in two directions, on the compiled path (docs/model.md §12.8).
 
 The part of kind ``PART_RAYS`` (:mod:`pecfin.physics.layout`): m rays across the chord, each a
 chain of n segments as today's fin (docs/model.md §5) rowed by the one servo at the root and
@@ -50,7 +50,7 @@ def rays_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, rho, diag):
     W[QC] (coupled formulation; the body's three columns, then the rays' joint rates, ray by
     ray), as :func:`pecfin.physics.dynamics.chain_contribution` writes a chain's. Adds the
     fin's fluid force, moment and powers to ``diag``, and the vertical force of the strips'
-    tilted surface with its roll and pitch moments (docs/model.md §12.9)."""
+    tilted surface with its roll and pitch moments (docs/model.md §12.8)."""
     m, N = int(p[a + PART.rays]), int(p[a + PART.n])
     rigid = p[a + PART.chord_rigid] == 1.0
     ns = N if rigid else N // m
@@ -155,7 +155,7 @@ def ray_segment(Wj, Mc, tw, j, i, sj, y, p, a, u, v, r, rho, diag, w, rigid, m, 
 
 @jit_inline
 def sectional_added_mass(W, Mc, Wr, tw, i, p, a, m, ns, nb, rigid, l):
-    """The fluid's inertia on the rays' segments i (Eq. P8, docs/model.md §12.9): kinetic energy
+    """The fluid's inertia on the rays' segments i (Eq. P8, docs/model.md §12.8): kinetic energy
     T_i = 1/2 sum_jk A_jk int_0^l v_j v_k dxi of the normal velocities v_j = a2_j + xi w_j,
     A the sectional added mass [kg/m]. T_i depends on the segments' twists alone, so each
     segment obeys Kirchhoff's equations with the momentum mu_j = dT_i/dxi_j: into Mc the
@@ -191,7 +191,7 @@ def sectional_added_mass(W, Mc, Wr, tw, i, p, a, m, ns, nb, rigid, l):
 @jit_inline
 def plate_coupling(W, y, p, a, th0, thd0, N, nb):
     """The plate's chordwise-bending and twist stiffness K on vartheta = theta - theta_0
-    (Eqs. P5-P6, docs/model.md §12.9): Q -= K vartheta, whose reaction on the servo arm,
+    (Eqs. P5-P6, docs/model.md §12.8): Q -= K vartheta, whose reaction on the servo arm,
     -1^T K vartheta, is part of the servo's torque. Returns the servo's power into the
     chordwise springs [W]."""
     th_at, K_at = int(p[a + PART.theta_at]), int(p[a + PART.plate_K])

@@ -71,7 +71,7 @@ def chain_points(model: Model, state: Any, part: Part) -> np.ndarray:
     numpy.ndarray
         Shape (..., n + 1, 2): A_1 (the mount), A_2, ..., A_n, the tip. A fin flexible in
         two directions gives its chord's mean line: each segment at its rays' angles
-        averaged with the strips' widths (docs/model.md §12.9); :func:`ray_points` gives
+        averaged with the strips' widths (docs/model.md §12.8); :func:`ray_points` gives
         every ray.
     """
     a = _block(model, part)
@@ -83,7 +83,7 @@ def chain_points(model: Model, state: Any, part: Part) -> np.ndarray:
 
 def ray_angles(model: Model, state: Any, part: Part) -> np.ndarray:
     """A part's segment angles [rad] ray by ray, shape (..., m, n): m = 1 but for a fin
-    flexible in two directions (docs/model.md §12.9), whose chord held straight gives every
+    flexible in two directions (docs/model.md §12.8), whose chord held straight gives every
     ray the same angles."""
     a = _block(model, part)
     theta = np.asarray(state, dtype=float)[..., model.layout.angles(part)]

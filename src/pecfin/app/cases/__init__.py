@@ -19,6 +19,8 @@ STUDIES: dict[str, tuple[str, str]] = {
                                        "(docs/model.md §10)"),
     "caudal": ("caudal", "the tail fin's propulsion, turning and pectoral steering "
                          "(docs/model.md §11)"),
+    "chordwise": ("chordwise", "the fin flexible in two directions against the spanwise "
+                               "chain (docs/model.md §12.9)"),
 }
 #: the study of ``pecfin reproduce`` without ``--study``
 DEFAULT = "aim2013"

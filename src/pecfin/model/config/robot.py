@@ -182,7 +182,7 @@ class Plate:
                         lo=0.0, hi=0.5, hi_open=True)
     shear_ratio: float | None = _p(None, "-", "G12/E1 (default Huber's sqrt(E2/E1)/(2 (1 + "
                                    "nu12 sqrt(E2/E1))) for an orthotropic sheet, the isotropic "
-                                   "1/(2 (1 + nu)) at E2 = E1; docs/model.md §12.9)",
+                                   "1/(2 (1 + nu)) at E2 = E1; docs/model.md §12.8)",
                                    lo=0.0, lo_open=True, hi=1e6, optional=True)
     chordwise_rigidity: float | None = _p(None, "N m", "D2 given directly (default: B1 "
                                           "modulus_ratio / (1 - nu12^2 modulus_ratio), Eq. P2)",
@@ -191,7 +191,7 @@ class Plate:
                                       "shear_ratio, Eq. P2)", lo=0.0, lo_open=True, hi=1e6,
                                       optional=True)
     chord_rigid: bool = _p(False, "-", "true: the chord held straight, a constraint (the rays "
-                           "share one chain's state; docs/model.md §12.9): today's chain")
+                           "share one chain's state; docs/model.md §12.8): today's chain")
 
 
 @dataclass(frozen=True)

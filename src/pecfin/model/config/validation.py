@@ -159,12 +159,12 @@ MAX_PLATE_BODIES = 256
 
 
 def _validate_plate(cfg: Config) -> None:
-    """The two-direction fin's limits that involve several fields (docs/model.md §12.9)."""
+    """The two-direction fin's limits that involve several fields (docs/model.md §12.8)."""
     pl, fin = cfg.plate, cfg.fins
     if cfg.simulation.formulation != "coupled":
         raise ConfigError("simulation.formulation", cfg.simulation.formulation,
                           "'coupled' with fins.kind = 'two_direction': the fin is defined in the "
-                          "momentum-consistent formulation only (docs/model.md §12.9)")
+                          "momentum-consistent formulation only (docs/model.md §12.8)")
     if fin.added_mass_model != "strip":
         raise ConfigError("fins.added_mass_model", fin.added_mass_model,
                           "'strip' with fins.kind = 'two_direction': the sectional added mass "
