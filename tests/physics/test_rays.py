@@ -152,3 +152,21 @@ def test_two_direction_config_round_trips_through_toml(tmp_path):
     m = pecfin.build_model(back)
     assert m.layout.segments[:2] == (4 * 3, 4 * 3)
     assert m.derived["plate D66 [N m]"] == 1e-4
+
+
+def test_the_tools_take_the_fin_without_special_cases():
+    """The steady orbit (its speed against a run until steady), the batch (against one run)
+    and the closed loop (the heading autopilot turns it to 30 deg) run the fin as they run a
+    chain, through the config alone."""
+    import math
+    from pecfin.analysis.points import run_batch, run_point, steady
+    from pecfin.control import HeadingHold, Simulator, run_closed_loop
+    cfg = TWO.replace({"plate.rays": 3, "actuation.frequency": 1.5})
+    orbit = steady(cfg, "forward")
+    assert orbit.method == "orbit"
+    run = run_point(cfg.replace({"simulation.steady_method": "run"}), "forward", 1.5)[0]
+    assert orbit.metrics["speed_m_s"] == pytest.approx(run["speed_m_s"], rel=2e-3)
+    batch = run_batch([cfg.replace({"simulation.steady_method": "run"})])[0]
+    assert batch["speed_m_s"] == pytest.approx(run["speed_m_s"], rel=1e-6)
+    loop = run_closed_loop(Simulator(cfg), HeadingHold(cfg, math.radians(30.0)), duration=40.0)
+    assert abs(loop.column("psi")[-1] - math.radians(30.0)) < math.radians(3.0)
