@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from pecfin.errors import ConfigError
+from pecfin.model.assembly import Chain
 from pecfin.model.assembly import (derived_values as derived_values,
                                    part_chains as part_chains, part_values as part_values,
                                    robot_values as robot_values, use_recursion as use_recursion)
@@ -235,7 +236,7 @@ def build_model(cfg: Config, profile: Any = None, energy: bool = True) -> Model:
     return model
 
 
-def part_coordinates(cfg: Config, chains: list) -> tuple[int, ...]:
+def part_coordinates(cfg: Config, chains: list[Chain]) -> tuple[int, ...]:
     """Each part's coordinates in the state, in part order: a chain's n segment angles; a
     pectoral feathering plate's one feathering angle (none when locked, docs/model.md §10); a
     two-direction fin's m n ray angles (n when its chord is held straight, §12.8)."""

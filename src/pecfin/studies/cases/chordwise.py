@@ -8,7 +8,6 @@ of every run (the small-deflection model's measure, §12.1). Writing it is
 :mod:`pecfin.app.cases.chordwise`'s."""
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -148,8 +147,3 @@ def largest_rotation(res: ChordwiseResult) -> float:
     vals += [res.ratio_grid["rotation"], res.ei_grid["rotation"],
              np.array([c[3] for c in res.convergence])]
     return float(max(np.nanmax(v) for v in vals))
-
-
-def degrees(x: float) -> float:
-    """Radians to degrees (for the report)."""
-    return math.degrees(x)
