@@ -61,7 +61,7 @@ MODULES: dict[str, tuple[str, ...] | None] = {
     "pecfin.app.cases.caudal": ("STUDY", "report", "write_csv", "summary", "plot_speed",
                                 "plot_bias", "plot_steering", "plot_interaction", "FIGURES",
                                 "FILES", "QUICK"),
-    "pecfin.app.cases.chordwise": ("STUDY", "run", "report", "write_csv", "summary",
+    "pecfin.app.cases.chordwise": ("STUDY", "report", "write_csv", "summary",
                                    "plot_figs", "plot_sweeps", "FIGURES", "FILES", "QUICK"),
     "pecfin.figures": ("agg_figure", "subplots", "plot_doc", "save_figure", "interpolate"),
     "pecfin.figures.topview": ("TopView", "draw_frame", "Renderer", "render_rgb", "reach",

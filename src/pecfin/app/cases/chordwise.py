@@ -25,7 +25,7 @@ QUICK = dict(frequencies=(0.5, 1.5), ratios=(0.01, 1.0), ei_scales=(0.5, 2.0),
 FIGURES = {"figs6to8": "chordwise_figs6to8.png", "sweeps": "chordwise_sweeps.png"}
 
 
-def write_csv(res, path) -> None:
+def write_csv(res: Any, path: Any) -> None:
     """One row per run: what was run, the swept field and value [SI], frequency [Hz], speed
     [m/s], cost of transport [-], turning period [s] and radius [m], chordwise rotation [rad].
 
@@ -112,7 +112,7 @@ def _pct(a: float, b: float) -> str:
     return "—" if not (np.isfinite(a) and np.isfinite(b)) else f"{100 * (b / a - 1):+.2f} %"
 
 
-def report(res, command: str = "pecfin reproduce --study chordwise") -> str:
+def report(res: Any, command: str = "pecfin reproduce --study chordwise") -> str:
     """The study as Markdown: Figs. 6-8 side by side, the convergence, the sweeps and their
     optima, the largest chordwise rotation and the model's limits.
 
@@ -122,6 +122,10 @@ def report(res, command: str = "pecfin reproduce --study chordwise") -> str:
         The study.
     command : str
         The command that made it, quoted at the top.
+
+    Returns
+    -------
+    str
     """
     (n0, d0), (n1, d1) = res.designs.items()
     f = res.frequencies
@@ -180,13 +184,18 @@ def report(res, command: str = "pecfin reproduce --study chordwise") -> str:
     return "\n".join(out)
 
 
-def summary(res) -> list:
-    """What ``pecfin reproduce --study chordwise`` prints.
+def summary(res: Any) -> list[str]:
+    """What ``pecfin reproduce --study chordwise`` prints: the grid, the wall time, the change
+    in speed and the largest chordwise rotation.
 
     Parameters
     ----------
     res : ChordwiseResult
         The study.
+
+    Returns
+    -------
+    list of str
     """
     (_, d0), (_, d1) = res.designs.items()
     change = 100 * (d1["speed"] / d0["speed"] - 1)

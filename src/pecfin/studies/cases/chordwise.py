@@ -10,17 +10,19 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Sequence
 
 import numpy as np
 
 from pecfin.model.config import Config
+from pecfin.model.docfields import fill_fields
 from pecfin.model.presets import preset
 from pecfin.analysis.points import run_point
 from pecfin.solve import geometry
 
+#: the power-stroke frequencies of Figs. 6-8 [Hz]
 FREQUENCIES = (0.5, 0.75, 1.0, 1.25, 1.5, 1.75, 2.0)
-#: E2/E1 of the orthotropic sweep (the sheet's EI)
+#: E2/E1 of the orthotropic sweep (at the sheet's EI)
 RATIOS = (0.01, 0.03, 0.1, 0.3, 1.0)
 #: multiples of the sheet's EI (isotropic)
 EI_SCALES = (0.25, 0.5, 1.0, 2.0, 4.0)
@@ -34,8 +36,34 @@ SWEEP_FREQUENCIES = (0.5, 1.0, 1.5, 2.0)
 
 @dataclass
 class ChordwiseResult:
-    """The chordwise study. Speeds [m/s], periods [s], radii [m], rotations [rad]; grids
-    are indexed [frequency, swept value]; a run that did not settle holds NaN."""
+    """The chordwise study (:func:`chordwise`). Speeds [m/s], periods [s], radii [m],
+    rotations [rad]; grids are indexed [frequency, swept value]; a run that did not settle
+    holds NaN.
+
+    Parameters
+    ----------
+    rays, segments : int
+        m and n of the two-direction fin.
+    frequencies : tuple of float
+        Figs. 6-8's power-stroke frequencies [Hz].
+    designs : dict
+        Design name -> {"speed", "turn_period", "turn_radius", "cot", "rotation"}: arrays
+        over ``frequencies``.
+    convergence : list of tuple
+        (m, n, speed [m/s], rotation [rad]) at :data:`REFERENCE` Hz.
+    ratios, ei_scales : tuple of float
+        The swept E2/E1 and multiples of the sheet's EI.
+    sweep_frequencies : tuple of float
+        The sweeps' frequencies [Hz].
+    ratio_grid, ei_grid : dict
+        "speed", "cot", "rotation" -> arrays [frequency, swept value].
+    EI : float
+        The sheet's EI [N m^2].
+    wall_s : float
+        Wall time of the study [s].
+    optima : dict
+        "ratio", "EI" -> :func:`optima` of each sweep.
+    """
     rays: int
     segments: int
     frequencies: tuple
@@ -52,10 +80,27 @@ class ChordwiseResult:
     optima: dict = field(default_factory=dict)
 
 
-def point(cfg: Config, mode: str, frequency: float) -> dict:
+@fill_fields
+def point(cfg: Config, mode: str, frequency: float) -> dict[str, float]:
     """One steady point (:func:`pecfin.analysis.points.run_point`: the periodic orbit, or a
     run until steady): speed and cost of transport (forward) or turning period and radius
-    (turns), and the largest chordwise rotation of either fin on it."""
+    (turns), and the largest chordwise rotation of either fin on it.
+
+    Parameters
+    ----------
+    cfg : Config
+        The robot.
+    mode : str
+        {field:actuation.mode}
+    frequency : float
+        {field:actuation.frequency}
+
+    Returns
+    -------
+    dict of str to float
+        "speed" [m/s], "cot" [-], "turn_period" [s], "turn_radius" [m], "rotation" [rad];
+        NaN where the mode gives none.
+    """
     s, res = run_point(cfg, mode, frequency)
     rot = max(float(geometry.chordwise_rotation(res.model, res.state, side).max())
               for side in ("left", "right"))
@@ -87,9 +132,25 @@ def _grid(cfg: Config, field_name: str, values: tuple, frequencies: tuple,
                                                                        "rotation")}
 
 
-def optima(values: tuple, grid: dict, frequencies: tuple) -> list:
+def optima(values: tuple, grid: dict, frequencies: tuple) -> list[dict[str, Any]]:
     """Per frequency: the swept value of the fastest run and of the cheapest (lowest cost of
-    transport), and whether each lies at the grid's edge (the optimum then beyond it)."""
+    transport), and whether each lies at the grid's edge (the optimum then beyond it).
+
+    Parameters
+    ----------
+    values : tuple of float
+        The swept values.
+    grid : dict
+        "speed" and "cot" -> arrays [frequency, value].
+    frequencies : tuple of float
+        The grid's frequencies [Hz].
+
+    Returns
+    -------
+    list of dict
+        One per frequency: "frequency", "fastest", "cheapest", "fastest_at_edge",
+        "cheapest_at_edge".
+    """
     out = []
     for k, f in enumerate(frequencies):
         i, j = int(np.nanargmax(grid["speed"][k])), int(np.nanargmin(grid["cot"][k]))
@@ -99,8 +160,10 @@ def optima(values: tuple, grid: dict, frequencies: tuple) -> list:
     return out
 
 
-def chordwise(frequencies=FREQUENCIES, ratios=RATIOS, ei_scales=EI_SCALES,
-              convergence=CONVERGENCE, sweep_frequencies=SWEEP_FREQUENCIES) -> ChordwiseResult:
+def chordwise(frequencies: Sequence[float] = FREQUENCIES, ratios: Sequence[float] = RATIOS,
+              ei_scales: Sequence[float] = EI_SCALES,
+              convergence: Sequence[tuple[int, int]] = CONVERGENCE,
+              sweep_frequencies: Sequence[float] = SWEEP_FREQUENCIES) -> ChordwiseResult:
     """Run the study (about a minute on one core at the defaults).
 
     Parameters
@@ -142,7 +205,17 @@ def chordwise(frequencies=FREQUENCIES, ratios=RATIOS, ei_scales=EI_SCALES,
 
 
 def largest_rotation(res: ChordwiseResult) -> float:
-    """The largest chordwise rotation of every run of the study [rad]."""
+    """The largest chordwise rotation of every run of the study [rad].
+
+    Parameters
+    ----------
+    res : ChordwiseResult
+        The study.
+
+    Returns
+    -------
+    float
+    """
     vals: list[Any] = [d["rotation"] for d in res.designs.values()]
     vals += [res.ratio_grid["rotation"], res.ei_grid["rotation"],
              np.array([c[3] for c in res.convergence])]
