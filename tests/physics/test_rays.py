@@ -155,9 +155,9 @@ def test_two_direction_config_round_trips_through_toml(tmp_path):
 
 
 def test_the_tools_take_the_fin_without_special_cases():
-    """The steady orbit (its speed against a run until steady), the batch (against one run)
-    and the closed loop (the heading autopilot turns it to 30 deg) run the fin as they run a
-    chain, through the config alone."""
+    """The steady orbit (its speed against a run until steady), the batch (against one run),
+    the closed loop (the heading autopilot turns it to 30 deg) and a sweep over the modulus
+    ratio (against one point) run the fin as they run a chain, through the config alone."""
     import math
     from pecfin.analysis.points import run_batch, run_point, steady
     from pecfin.control import HeadingHold, Simulator, run_closed_loop
@@ -170,3 +170,7 @@ def test_the_tools_take_the_fin_without_special_cases():
     assert batch["speed_m_s"] == pytest.approx(run["speed_m_s"], rel=1e-6)
     loop = run_closed_loop(Simulator(cfg), HeadingHold(cfg, math.radians(30.0)), duration=40.0)
     assert abs(loop.column("psi")[-1] - math.radians(30.0)) < math.radians(3.0)
+    from pecfin.studies.sweep import sweep
+    ds = sweep(cfg, "forward", {"plate.modulus_ratio": [0.1, 1.0]}, workers=1, progress=False)
+    one = run_point(cfg.replace({"plate.modulus_ratio": 0.1}), "forward", 1.5)[0]
+    assert float(ds["speed_m_s"][0]) == pytest.approx(one["speed_m_s"], rel=1e-9)
