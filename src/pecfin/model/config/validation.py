@@ -161,10 +161,7 @@ MAX_PLATE_BODIES = 256
 def _validate_plate(cfg: Config) -> None:
     """The two-direction fin's limits that involve several fields (docs/model.md §12.8)."""
     pl, fin = cfg.plate, cfg.fins
-    if cfg.simulation.formulation != "coupled":
-        raise ConfigError("simulation.formulation", cfg.simulation.formulation,
-                          "'coupled' with fins.kind = 'two_direction': the fin is defined in the "
-                          "momentum-consistent formulation only (docs/model.md §12.8)")
+    _coupled_only(cfg, "fins.kind = 'two_direction'", "the fin", "§12.8")
     if fin.added_mass_model != "strip":
         raise ConfigError("fins.added_mass_model", fin.added_mass_model,
                           "'strip' with fins.kind = 'two_direction': the sectional added mass "
@@ -181,10 +178,7 @@ def _validate_plate(cfg: Config) -> None:
 def _validate_feathering(cfg: Config) -> None:
     """The feathering fin's limits that involve several fields (docs/model.md §10)."""
     fe, fin = cfg.feathering, cfg.fins
-    if cfg.simulation.formulation != "coupled":
-        raise ConfigError("simulation.formulation", cfg.simulation.formulation,
-                          "'coupled' with fins.kind = 'feathering': the feathering plate is "
-                          "defined in the momentum-consistent formulation only (docs/model.md §10)")
+    _coupled_only(cfg, "fins.kind = 'feathering'", "the feathering plate", "§10")
     if fe.locked:
         return
     if fe.stopper and fe.stopper_angle >= fe.limit:
@@ -273,11 +267,16 @@ def _validate_caudal(cfg: Config) -> None:
                           f"of whole numbers up to {MAX_BEATS_PER_PERIOD} (e.g. f_c = "
                           f"{round(cd.frequency * tc) / tc:.6g} Hz), or the swimming has no "
                           "steady period")
-    if cd.kind == "rigid" and cfg.simulation.formulation != "coupled":
+    if cd.kind == "rigid":
+        _coupled_only(cfg, "caudal.kind = 'rigid'", "the rigid fin's servo constraint", "§11.4")
+
+
+def _coupled_only(cfg: Config, kind: str, what: str, section: str) -> None:
+    """Refuse the paper formulation for a part defined in the coupled one only."""
+    if cfg.simulation.formulation != "coupled":
         raise ConfigError("simulation.formulation", cfg.simulation.formulation,
-                          "'coupled' with caudal.kind = 'rigid': the rigid fin's servo "
-                          "constraint is defined in the momentum-consistent formulation only "
-                          "(docs/model.md §11.4)")
+                          f"'coupled' with {kind}: {what} is defined in the "
+                          f"momentum-consistent formulation only (docs/model.md {section})")
 
 
 def feathering_hinge(fe: Feathering, chord: float) -> float:
