@@ -3,12 +3,13 @@
 The part of kind ``PART_RAYS`` (:mod:`pecfin.physics.layout`): m rays across the chord, each a
 chain of n segments as today's fin (docs/model.md §5) rowed by the one servo at the root and
 moving in its own horizontal plane, so the body stays planar and the fin is m n bodies. Ray j
-is a chain of its own: its strip's structural mass and its share of the sectional added mass
-in its segments' inertia, its strip's blade elements (Eqs. 15-23 with the strip width b_j as
-chord) and its share of the spanwise joints (Eq. 24). What couples the rays is linear in the
-small chordwise deflection (§12.1): the plate's chordwise-bending and twist energy (Eqs. P5-P6)
-on the angles relative to the servo arm, and the part of the sectional added mass that moves
-the rays apart, (A - diag(A 1)) on the deflection rates (Eqs. P7-P8), a constant inertia.
+is a chain of its own: its strip's structural mass in its segments' inertia, its strip's blade
+elements (Eqs. 15-23 with the strip width b_j as chord) and its share of the spanwise joints
+(Eq. 24). Two things couple the rays. The water's sectional added mass A (Eq. P8) couples the
+segments of one span station through their normal velocities, each segment obeying
+Kirchhoff's equations with the momentum of the whole section (exact at any amplitude). The
+plate's chordwise-bending and twist energy (Eqs. P5-P6) acts on the angles relative to the
+servo arm, linear in the small chordwise deflection (§12.1).
 With ``chord_rigid`` the rays share one chain's state (a constraint): the fin is the chain.
 """
 import numpy as np
