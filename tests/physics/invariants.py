@@ -92,7 +92,12 @@ def rays_invariants(s, sv, p):
                 (J2j, Jwj), (J2k, Jwk) = rows[j], rows[k]
                 M += A[j, k] * (l * J2j.T @ J2k + 0.5 * l * l * (J2j.T @ Jwk + Jwj.T @ J2k)
                                 + l ** 3 / 3.0 * Jwj.T @ Jwk)
-        K = L.part_array(p, a, "plate_K").reshape(N, N)
+        from pecfin.physics import plate as P     # K from the matrices, not the kernel's
+        R = P.Rigidities(1.0, p[a + L.PART.plate_D2], p[a + L.PART.plate_nu12],
+                         p[a + L.PART.plate_D66])
+        span, chord = l * ns, p[a + L.PART.chord]
+        K = (P.chordwise_stiffness(m, ns, span, chord, R.D2, R.nu12)
+             + P.twist_stiffness(m, ns, span, chord, R.D66))
         rel = s[th_at:th_at + N] - sv[2 * f]
         V += 0.5 * rel @ K @ rel
     nu = generalised_velocities(s, p)

@@ -174,3 +174,28 @@ def test_the_tools_take_the_fin_without_special_cases():
     ds = sweep(cfg, "forward", {"plate.modulus_ratio": [0.1, 1.0]}, workers=1, progress=False)
     one = run_point(cfg.replace({"plate.modulus_ratio": 0.1}), "forward", 1.5)[0]
     assert float(ds["speed_m_s"][0]) == pytest.approx(one["speed_m_s"], rel=1e-9)
+
+
+@pytest.mark.parametrize("m, n", [(3, 1), (4, 3), (5, 6)])
+def test_the_kernels_chordwise_force_is_the_plates_stiffness(m, n):
+    """physics/rays.py: plate_coupling applies K_chord + K_twist of physics/plate.py (Eqs.
+    P5-P6) in O(m n) without forming it: its forces on random angles equal -K vartheta to
+    round-off, and the servo's reaction is -1^T K vartheta."""
+    from pecfin.physics import chain as C
+    from pecfin.physics.rays import plate_coupling
+    cfg = TWO.replace({"plate.rays": m, "fins.segments": n, "plate.modulus_ratio": 0.3,
+                       "plate.poisson": 0.35})
+    model = pecfin.build_model(cfg)
+    p, a = model.p, L.part_offsets(model.p)[0]
+    rng = np.random.default_rng(m * 10 + n)
+    y = rng.normal(size=model.n_state)
+    th0, N = 0.3, m * n
+    W = np.zeros((C.N_ROWS, 3 + N))
+    power = plate_coupling.py_func(W, y, p, a, th0, 2.0, N, 3)
+    R = pecfin.model.plate_values.plate_rigidities(cfg)
+    S, c = cfg.fins.span, cfg.fins.chord
+    K = P.chordwise_stiffness(m, n, S, c, R.D2, R.nu12) + P.twist_stiffness(m, n, S, c, R.D66)
+    rel = y[model.layout.angles("left")] - th0
+    want = -K @ rel
+    np.testing.assert_allclose(W[C.QC, 3:], want, rtol=0, atol=1e-12 * np.abs(want).max())
+    assert power == pytest.approx(2.0 * want.sum(), rel=1e-12, abs=1e-15)

@@ -120,7 +120,8 @@ def chain_values(name: str, fins: Any, chain: Any, mount: tuple[float, float, fl
                 m_p=m_s + m_a,                      # Eq. (27)
                 m_seg=m_s, K_S=KS, K_D=KD, nodes=nodes, weights=weights, **_NO_PLATE,
                 **_NO_CAUDAL, **servo, rays=1.0, chord_rigid=0.0, ray_width=[chain.chord],
-                ray_height=[0.0], ray_inertia=[m1, m2, c, I], plate_A=[m_a / l], plate_K=[])
+                ray_height=[0.0], ray_inertia=[m1, m2, c, I], plate_A=[m_a / l], plate_D2=0.0,
+                plate_nu12=0.0, plate_D66=0.0)
 
 
 #: a pectoral fin's or an appendage's values of the caudal fin's fields: no trailing-edge

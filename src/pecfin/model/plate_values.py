@@ -57,13 +57,13 @@ def plate_values(cfg: Config, chain: dict[str, Any]) -> tuple[dict[str, Any], di
     KS, KD = zip(*(joint_constants(fin.bending_stiffness * bj / c, fin.damping * bj / c, S, n,
                                    fin.joint_rule, fin.root_stiffness_scale) for bj in b))
     R = plate_rigidities(cfg)
-    K = np.zeros((0, 0)) if pl.chord_rigid else (P.chordwise_stiffness(m, n, S, c, R.D2, R.nu12)
-                                                  + P.twist_stiffness(m, n, S, c, R.D66))
     bodies = n if pl.chord_rigid else m * n
     values = dict(chain, kind=PART_RAYS, n=bodies, m_seg=fin.mass / bodies, rays=float(m),
                   chord_rigid=1.0 if pl.chord_rigid else 0.0, ray_width=b,
                   ray_height=0.5 * c - z, ray_inertia=inertia.ravel(), plate_A=A,
-                  K_S=np.concatenate(KS), K_D=np.concatenate(KD), plate_K=K)
+                  K_S=np.concatenate(KS), K_D=np.concatenate(KD),
+                  plate_D2=0.0 if pl.chord_rigid else R.D2, plate_nu12=R.nu12,
+                  plate_D66=0.0 if pl.chord_rigid else R.D66)
     derived = {"plate B1 = EI/c [N m]": R.B1, "plate D1 [N m]": R.D1, "plate D2 [N m]": R.D2,
                "plate D12 [N m]": R.D12, "plate D66 [N m]": R.D66,
                "plate rays m [-]": m, "plate bodies per fin [-]": m * n,

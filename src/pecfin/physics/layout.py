@@ -148,6 +148,10 @@ PART_FIELDS = (
     Field("chord_rigid", "-", "1: the chord held straight, a constraint: the rays share the "
           "state of one chain and the plate's chordwise energy drops (docs/model.md §12.8, "
           "the reduction to the chain); 0: the rays move apart"),
+    Field("plate_D2", "N m", "the plate's chordwise rigidity D2 (Eq. P2; 0: no chordwise "
+          "energy, as with the chord held straight)"),
+    Field("plate_nu12", "-", "its Poisson coupling D12/D2 (Eq. P3)"),
+    Field("plate_D66", "N m", "its twist rigidity D66 (Eq. P2; 0 with the chord held straight)"),
     Field("K_S", "N m/rad", "joint stiffness per joint, Eq. (25), D12 (ray by ray: n joints, "
           "or m n with the chord held straight)", "joints"),
     Field("K_D", "N m s/rad", "joint damping per joint, D12", "joints"),
@@ -162,9 +166,6 @@ PART_FIELDS = (
     Field("plate_A", "kg/m", "the sectional added mass across the chord, m x m row-major "
           "(Eq. P8; docs/model.md §12.8): the inertia the water gives the rays' normal "
           "velocities", "rays^2"),
-    Field("plate_K", "N m/rad", "the plate's chordwise-bending and twist stiffness on the "
-          "angles relative to the servo arm, Eqs. (P5)-(P6), (m n)^2 row-major; empty when "
-          "chord_rigid", "(m n)^2"),
 )
 
 #: part kinds (layout field ``kind``)
@@ -309,8 +310,7 @@ def part_array(p: np.ndarray, a: int, name: str) -> np.ndarray:
     """One array field of the part block at offset ``a`` (a view)."""
     n, m, rigid = int(p[a + PART.n]), int(p[a + PART.rays]), p[a + PART.chord_rigid] == 1.0
     size = {"n": n, "k": int(p[a + PART.k]), "joints": m * n if rigid else n, "rays": m,
-            "4 rays": 4 * m, "rays^2": m * m,
-            "(m n)^2": 0 if rigid else n * n}[_ARRAY_SIZE[name]]
+            "4 rays": 4 * m, "rays^2": m * m}[_ARRAY_SIZE[name]]
     start = int(p[a + getattr(PART, name)])
     return p[start:start + size]
 

@@ -191,16 +191,56 @@ def sectional_added_mass(W, Mc, Wr, tw, i, p, a, m, ns, nb, rigid, l):
 
 @jit_inline
 def plate_coupling(W, y, p, a, th0, thd0, N, nb):
-    """The plate's chordwise-bending and twist stiffness K on vartheta = theta - theta_0
-    (Eqs. P5-P6, docs/model.md §12.8): Q -= K vartheta, whose reaction on the servo arm,
-    -1^T K vartheta, is part of the servo's torque. Returns the servo's power into the
-    chordwise springs [W]."""
-    th_at, K_at = int(p[a + PART.theta_at]), int(p[a + PART.plate_K])
+    """The plate's chordwise-bending and twist stiffness on vartheta = theta - theta_0
+    (Eqs. P5-P6, docs/model.md §12.8): Q -= K vartheta with K = K_chord + K_twist of
+    :func:`pecfin.physics.plate.stiffness_matrix`, applied in O(m n) without forming K:
+    K_chord vartheta = D2 C^T (h_z w_k C vartheta), C vartheta the inner rays' chordwise
+    curvature plus nu12 their hinge curvature at the nodes (the node deflections a running
+    sum, C^T a running sum back), K_twist from the neighbouring rays' slope differences. The
+    reaction -1^T K vartheta on the servo arm is part of the servo's torque. Returns the
+    servo's power into the chordwise springs [W]."""
+    m, th_at = int(p[a + PART.rays]), int(p[a + PART.theta_at])
+    ns, l = N // m, p[a + PART.seg_len]
+    D2, nu, D66 = p[a + PART.plate_D2], p[a + PART.plate_nu12], p[a + PART.plate_D66]
+    hz = p[a + PART.chord] / (m - 1) if m > 1 else 1.0
+    F = np.zeros(N)                            # K vartheta
+    if D2 > 0.0 and m >= 3:
+        w = np.zeros((m, ns + 1))              # node deflections, w_j0 = 0 at the root
+        G = np.zeros((m, ns + 1))              # C^T's node-map part, before the running sum
+        for j in range(m):
+            for k in range(ns):
+                w[j, k + 1] = w[j, k] + l * (y[th_at + j * ns + k] - th0)
+        for j in range(1, m - 1):
+            prev = 0.0                         # vartheta at the servo arm
+            for k in range(ns + 1):
+                node = l if 0 < k < ns else 0.5 * l          # trapezoid weight along the span
+                ell = 0.5 * l if k == 0 else l               # the hinge's span (§12.3)
+                vt = y[th_at + j * ns + k] - th0 if k < ns else 0.0
+                ks = (vt - prev) / ell if k < ns else 0.0    # no moment at the tip
+                cz = (w[j - 1, k] - 2.0 * w[j, k] + w[j + 1, k]) / (hz * hz) + nu * ks
+                sm = D2 * hz * node * cz
+                G[j - 1, k] += sm / (hz * hz)
+                G[j, k] -= 2.0 * sm / (hz * hz)
+                G[j + 1, k] += sm / (hz * hz)
+                if k < ns:
+                    F[j * ns + k] += nu * sm / ell
+                    if k > 0:
+                        F[j * ns + k - 1] -= nu * sm / ell
+                prev = vt
+        for j in range(m):                     # F_ji += l sum_{k > i} G_jk
+            acc = 0.0
+            for i in range(ns - 1, -1, -1):
+                acc += G[j, i + 1]
+                F[j * ns + i] += l * acc
+    if D66 > 0.0 and m >= 2:
+        kt = 4.0 * D66 * l / hz
+        for j in range(m - 1):
+            for i in range(ns):
+                t = kt * (y[th_at + (j + 1) * ns + i] - y[th_at + j * ns + i])
+                F[(j + 1) * ns + i] += t
+                F[j * ns + i] -= t
     reaction = 0.0
     for q in range(N):
-        s = 0.0
-        for q2 in range(N):
-            s += p[K_at + q * N + q2] * (y[th_at + q2] - th0)
-        W[C.QC, nb + q] -= s
-        reaction += s
+        W[C.QC, nb + q] -= F[q]
+        reaction += F[q]
     return -reaction * thd0

@@ -153,8 +153,8 @@ def validate(cfg: Config) -> None:
                           f"must exceed added_mass.strip_rear = {am.strip_rear:g} m")
 
 
-#: the most bodies a two-direction fin may have, rays x segments (its dense parameter
-#: matrices hold (m n)^2 entries each)
+#: the most bodies a two-direction fin may have, rays x segments (the dense assembly of its
+#: right-hand side costs O((m n)^3), docs/model.md §12.9)
 MAX_PLATE_BODIES = 256
 
 
