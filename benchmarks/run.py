@@ -7,6 +7,8 @@
     python benchmarks/run.py --segments --before ../old/src   # and against another checkout
     python benchmarks/run.py --steady   # only the steady figures: orbit solver vs run until steady
     python benchmarks/run.py --caudal   # only the caudal-fin robots vs the two-fin robot
+    python benchmarks/run.py --chain    # only the cost by segments per fin (chain_scaling.py)
+    python benchmarks/run.py --chain --before ../old/src   # and against another checkout
 
 Baseline: the same equations as vectorised NumPy (pecfin.physics.reference with numba disabled)
 integrated by scipy's solve_ivp(method="BDF", rtol=1e-6), in a subprocess
@@ -304,8 +306,11 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--segments", action="store_true",
                     help="only the table by segments per fin (new vs dense path)")
+    ap.add_argument("--chain", action="store_true",
+                    help="only the cost of a 60 s swim by segments per fin, consistent joint "
+                         "rule (benchmarks/chain_scaling.py)")
     ap.add_argument("--before", metavar="SRC",
-                    help="with --segments: also time today's defaults against the package in "
+                    help="with --segments or --chain: also time today's defaults against the package in "
                          "SRC (another checkout's src directory), alternating processes")
     ap.add_argument("--control", action="store_true",
                     help="only the closed-loop and vector-environment figures")
@@ -322,6 +327,11 @@ def main(argv=None):
     if args.caudal:
         c = caudal_bench()
         print(json.dumps(c)) if args.json else print_caudal(c)
+        return
+    if args.chain:
+        import chain_scaling
+        chain_scaling.main((["--json"] if args.json else [])
+                           + (["--before", args.before] if args.before else []))
         return
     if args.segments:
         rows = segments_table()
