@@ -1,15 +1,15 @@
 """Where the time of a 60 s forward swim goes, by segments per fin n (docs/model.md, "Cost in n").
 
-One 60 s swim of ``aim2013`` at 1.5 Hz with the default tolerances gives the integrator's
+One 60 s swim of ``aim2013`` at 1.5 Hz (``fins.joint_rule = "consistent"``, as
+benchmarks/chain_scaling.py) with the default tolerances gives the integrator's
 counts (accepted and rejected steps, right-hand-side calls, Jacobians, LU pairs). Each kind of
 work is then timed alone, in compiled loops of the same process, on the Jacobian of a state
 of that run: one right-hand side, one LU pair (the two shifted Newton matrices built,
 coupled by fin and factorised, with their quadrature blocks), one pair of Newton solves (real
 and complex). Count times cost gives each share; what is left (the per-step vector work, the
-error estimate's arithmetic, dense output) is the rest. The Newton iterations are estimated
-as the right-hand-side calls outside the Jacobians over 3 (one call per Radau stage; a few
-are the error estimate's refinements), each with a real and a complex solve, and every step
-adds one real solve for its error estimate. The shares are therefore estimates: timed alone,
+error estimate's arithmetic, dense output) is the rest. The Newton iterations are the
+integrator's count (n_newton), each with 3 right-hand sides, a real and a complex solve,
+and every step adds one real solve for its error estimate. The shares are therefore estimates: timed alone,
 in a hot cache, a kind of work can cost a little less or more than inside the run.
 
 Usage: python benchmarks/cost_breakdown.py [n ...]   (default: 3 6 12 24 48)
@@ -28,6 +28,8 @@ from pecfin.solve.radau.linalg import (build_matrices, couple_groups, factor, fd
                                        group_bounds, lu_factor, newton_solve, split_structure)
 from pecfin.solve.radau.tableau import ALPHA, BETA, GAMMA
 from pecfin.solve.simulate import absolute_tolerances, stroke_switch_times
+
+from chain_scaling import chain_config
 
 #: the step size at which the Newton matrices are built for timing [s] (the power stroke's)
 H = 0.01
@@ -80,7 +82,7 @@ def breakdown(n: int, T: float = 60.0) -> dict:
     T : float
         Simulated time [s].
     """
-    cfg = pecfin.preset("aim2013").replace({"fins.segments": n})
+    cfg = chain_config(n)
     m = build_model(cfg)
     sim = cfg.simulation
     t_out = np.linspace(0.0, T, int(T) + 1)
@@ -93,7 +95,7 @@ def breakdown(n: int, T: float = 60.0) -> dict:
     _, out, stats, *_ = solve(rhs, 0.0, y0, t_out, m.p, sim.rtol, atol, 0.0, 10**7, stops,
                               struct)
     wall = time.perf_counter() - t0
-    nacc, nrej, nfev, njac, nlu = (int(v) for v in stats)
+    nacc, nrej, nfev, njac, nlu, nrej_newton, newton = (int(v) for v in stats)
     y = out[len(out) // 6].copy()
     N, p = y.size, m.p
     core, pos, vel, vloc, quad, cols = split_structure(struct, N)
@@ -115,26 +117,28 @@ def breakdown(n: int, T: float = 60.0) -> dict:
     t_complex = _per_call(_solve_loop, complex(ALPHA / H, -BETA / H), e2, piv2, q2, qp2, J, b2,
                           core, pos, vel, quad, gstart, k=3000)
     t_solve = t_real + t_complex
-    jac_rhs = njac * cols.size
-    solves = (nfev - jac_rhs) / 3.0             # Newton iterations: a real and a complex solve
+    jac_rhs = njac * int(cols.sum())
+    solves = newton                             # Newton iterations: a real and a complex solve
     shares = {"rhs, Newton": (nfev - jac_rhs) * t_rhs, "rhs, Jacobians": jac_rhs * t_rhs,
               "LU pairs": nlu * t_lu,
               "Newton solves": solves * t_solve + (nacc + nrej) * t_real}  # + error estimates
     shares["rest"] = wall - sum(shares.values())
-    return {"n": n, "wall_s": wall, "steps": nacc, "rejected": nrej, "rhs": nfev,
-            "jacobians": njac, "columns": int(cols.size), "lu": nlu, "solves": solves,
+    return {"n": n, "wall_s": wall, "steps": nacc, "rejected": nrej,
+            "rejected_newton": nrej_newton, "rhs": nfev,
+            "jacobians": njac, "columns": int(cols.sum()), "lu": nlu, "solves": solves,
             "t_rhs": t_rhs, "t_lu": t_lu, "t_solve": t_solve, "shares": shares}
 
 
 def main(ns) -> None:
     print("one 60 s forward swim (aim2013, 1.5 Hz, default tolerances): counts, cost of one "
           "of each, and shares of the wall time")
-    print(f"{'n':>3s} {'wall':>8s} {'steps':>11s} {'rhs':>6s} {'us/rhs':>6s} {'Jac x cols':>10s} "
+    print(f"{'n':>3s} {'wall':>8s} {'steps+rejN+rejE':>16s} {'rhs':>6s} {'us/rhs':>6s} {'Jac x cols':>10s} "
           f"{'LU':>5s} {'us/LU':>6s} {'solves':>6s} {'us/sol':>6s}   shares")
     for n in ns:
         r = breakdown(n)
         sh = "  ".join(f"{k} {v / r['wall_s']:.0%}" for k, v in r["shares"].items())
-        print(f"{n:3d} {r['wall_s'] * 1e3:6.0f}ms {r['steps']:6d}+{r['rejected']:<4d} "
+        rej = f"{r['steps']}+{r['rejected_newton']}+{r['rejected'] - r['rejected_newton']}"
+        print(f"{n:3d} {r['wall_s'] * 1e3:6.0f}ms {rej:>16s} "
               f"{r['rhs']:6d} {r['t_rhs'] * 1e6:6.2f} {r['jacobians']:4d} x {r['columns']:<3d} "
               f"{r['lu']:5d} {r['t_lu'] * 1e6:6.0f} {r['solves']:6.0f} {r['t_solve'] * 1e6:6.1f}"
               f"   {sh}", flush=True)

@@ -15,7 +15,8 @@ from pecfin.physics.actuation import stroke as servo_stroke
 from pecfin.solve.radau import STATS_FIELDS, solve, solve_batch
 
 N_STEPS, N_REJ, N_RHS, N_JAC, N_LU = range(5)
-assert STATS_FIELDS == ("n_steps", "n_rejected", "n_rhs", "n_jac", "n_lu")
+assert STATS_FIELDS == ("n_steps", "n_rejected", "n_rhs", "n_jac", "n_lu", "n_rejected_newton",
+                        "n_newton")
 
 
 # --------------------------------------------------------------------------
@@ -191,6 +192,36 @@ def test_robertson_against_scipy_radau():
     assert stats[N_JAC] < stats[N_STEPS] / 10
 
 
+def test_counters_add_up():
+    """The split counters account for every rhs call: f(t0, y0), the initial step's estimate
+    (h0 <= 0), 3 per Newton iteration, one per differenced Jacobian column, f(t, y) after every
+    accepted step but the last, and at most one error refinement per attempt after a
+    rejection, a stop or at the start. Robertson's first steps fail in Newton, the stroked
+    chain's rejections are all error-test failures (Newton converges on a linear problem)."""
+    N_REJ_NEWTON, N_NEWTON = 5, 6
+    y0 = np.array([1.0, 0.0, 0.0])
+    t_out = np.array([0.0, 1e-4, 1e-2, 1.0, 40.0, 1e3, 1e4, 1e5])
+    atol = np.array([1e-10, 1e-14, 1e-10])
+    cases = [(robertson_rhs, y0, t_out, ROBERTSON_P, 1e-7, atol, h0, None, 3)
+             for h0 in (0.0, 1.0)]
+    cases += [(chain_rhs, CHAIN_Y0, CHAIN_T_OUT, CHAIN_P, 1e-6, 1e-8, 0.0, stops, 4)
+              for stops in (None, CHAIN_STOPS)]
+    newton_rejections = {}
+    for f, y, t, p, rtol, at, h0, stops, cols in cases:
+        st, _, stats, _, _ = solve(f, 0.0, y, t, p, rtol, at, h0, 100_000, stops)
+        assert st == 0
+        n_stops = 0 if stops is None else len(stops)
+        assert 0 <= stats[N_REJ_NEWTON] <= stats[N_REJ]
+        assert stats[N_NEWTON] >= stats[N_STEPS] + stats[N_REJ] - stats[N_REJ_NEWTON]
+        refinements = (stats[N_RHS] - 1 - (h0 <= 0.0) - 3 * stats[N_NEWTON]
+                       - cols * stats[N_JAC] - (stats[N_STEPS] - 1))
+        assert 0 <= refinements <= stats[N_REJ] + 1 + n_stops, refinements
+        newton_rejections[f] = newton_rejections.get(f, 0) + stats[N_REJ_NEWTON]
+        if f is chain_rhs:
+            assert stats[N_REJ] > 0 and stats[N_REJ_NEWTON] == 0
+    assert newton_rejections[robertson_rhs] > 0
+
+
 def test_chain_with_c1_strokes_against_scipy_radau(chain_reference):
     results = {}
     for label, stops in (("plain", None), ("t_stops", CHAIN_STOPS)):
@@ -322,7 +353,7 @@ def test_solve_batch_equals_serial():
     t_out = np.linspace(0.0, 2.0, 21)
     st, y_out, stats, t_last, y_last = solve_batch(chain_rhs, 0.0, y0s, t_out, ps, 1e-6, 1e-8,
                                                    0.0, 100_000)
-    assert y_out.shape == (3, 21, 4) and stats.shape == (3, 5)
+    assert y_out.shape == (3, 21, 4) and stats.shape == (3, len(STATS_FIELDS))
     for b in range(3):
         s1, y1, st1, tl1, yl1 = solve(chain_rhs, 0.0, y0s[b], t_out, ps[b], 1e-6, 1e-8, 0.0,
                                       100_000)

@@ -176,7 +176,7 @@ from pecfin.solve.radau.checks import single_args
 from pecfin.solve.radau.core import RHS_SIGNATURE, RHS_TYPE, radau5
 from pecfin.solve.radau.batch_integrator import BatchIntegrator
 from pecfin.solve.radau.integrator import Integrator
-from pecfin.solve.radau.workspace import RUNNING
+from pecfin.solve.radau.workspace import N_STATS, RUNNING, STATS_FIELDS
 
 __all__ = ["solve", "solve_batch", "Integrator", "BatchIntegrator", "RUNNING",
            "STATUS_MESSAGES", "STATS_FIELDS", "RHS_SIGNATURE"]
@@ -187,7 +187,6 @@ STATUS_MESSAGES = {
     2: "step size became too small",
     3: "non-finite value in the state or its derivative",
 }
-STATS_FIELDS = ("n_steps", "n_rejected", "n_rhs", "n_jac", "n_lu")
 
 
 # --- single problem ----------------------------------------------------------------------------
@@ -203,7 +202,7 @@ _SOLVE_ARGS = (RHS_TYPE, _F64, _A1, _A1, _A1, _F64, _A1, _F64, _I64, _A1, _IA1)
 
 def _solve_py(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct):
     y_out = np.full((t_out.shape[0], y0.shape[0]), np.nan)
-    stats = np.zeros(5, dtype=np.int64)
+    stats = np.zeros(N_STATS, dtype=np.int64)
     status, t_last, y_last = radau5(rhs, t0, y0.copy(), t_out, p, rtol, atol, h0, max_steps,
                                     t_stops, struct, y_out, stats)
     return status, y_out, stats, t_last, y_last.copy()
@@ -277,10 +276,11 @@ def solve(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None, struct
         Solution at ``t_out`` from the dense output (``y0`` exactly where
         ``t_out == t0``, the step-end value exactly at ``t_out[-1]``); rows
         not reached because of a failure are NaN.
-    stats : int64[5]
+    stats : int64[7]
         (n_steps accepted, n_rejected (error test + Newton failures), n_rhs
         calls (Jacobian columns included), n_jac evaluations, n_lu
-        factorisations (each = one real + one complex LU)); see STATS_FIELDS.
+        factorisations (each = one real + one complex LU), n_rejected_newton
+        (the rejections by a Newton failure), n_newton iterations); see STATS_FIELDS.
     t_last : float
         ``t_out[-1]`` on success, else the time of the failure (the last
         accepted point).
@@ -305,7 +305,7 @@ def solve_batch(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None, 
     over its own times; the rhs sees its ``p`` row padded).  Threads: numba's
     (``numba.set_num_threads``).
 
-    Returns ``(status int64[B], y_out float64[B, m, n], stats int64[B, 5],
+    Returns ``(status int64[B], y_out float64[B, m, n], stats int64[B, 7],
     t_last float64[B], y_last float64[B, n])``, m the longest output grid; row b is exactly
     what ``solve(rhs, t0[b], y0[b], t_out[b], p[b], rtol, atol, h0, max_steps, t_stops[b],
     struct)`` returns, its outputs in ``y_out[b, :len(t_out[b])]`` (the rows past them NaN).

@@ -11,7 +11,8 @@ from pecfin.solve.radau.checks import batch_args, check_stops
 from pecfin.solve.radau.control import resume_run
 from pecfin.solve.radau.core import RHS_TYPE, radau5_advance, radau5_start
 from pecfin.solve.radau.watch import UNLIMITED, batch_states_at, dense_state
-from pecfin.solve.radau.workspace import F_H, F_T, I_STATUS, RUNNING, STOPPED, V_Y, allocate
+from pecfin.solve.radau.workspace import (F_H, F_T, I_STATUS, N_STATS, RUNNING, STOPPED, V_Y,
+                                          allocate)
 
 
 def _batch_start_py(rhs, t0, y0, t_out, n_out, p, rtol, atol, h0, t_stops, n_stops, struct,
@@ -94,7 +95,7 @@ class BatchIntegrator:
         nb, n = y0.shape
         self.rhs = rhs
         self.y_out = np.full((nb, T.shape[1], n), np.nan)
-        self.stats = np.zeros((nb, 5), dtype=np.int64)
+        self.stats = np.zeros((nb, N_STATS), dtype=np.int64)
         self.ws = allocate(n, s, batch=nb)
         self._fixed = (T, n_out, P, max_steps, S, n_stops, s)
         self._tol = (rtol, atolv.copy())       # as Integrator's: a restart's own copy
@@ -250,7 +251,7 @@ class BatchIntegrator:
             self.ws[1][b, I_STATUS] = STOPPED
 
     def result(self):
-        """(status [B], y_out [B, m, n], stats [B, 5], t_last [B], y_last [B, n]) as
+        """(status [B], y_out [B, m, n], stats [B, 7], t_last [B], y_last [B, n]) as
         :func:`~pecfin.solve.radau.solve_batch`."""
         return (self.status, self.y_out, self.stats, self.ws[0][:, F_T].copy(),
                 self.ws[2][:, V_Y].copy())

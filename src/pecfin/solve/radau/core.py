@@ -321,6 +321,7 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
             newton_solve(mc, e2, piv2, eq2, qpiv2, jac, rc, xr2, xq2, core, pos, vel, quad,
                          gstart)
             newt += 1
+            stats[6] += 1
             dyno = 0.0
             for i in range(n):
                 s = iscal[i]
@@ -352,6 +353,7 @@ def radau5_advance(rhs, t_out, p, max_steps, t_stops, struct,
                 break
         if not newton_ok:
             stats[1] += 1
+            stats[5] += 1       # of which Newton failures (the rest: the error test)
             if not nonfinite:
                 h_newton = h
             h *= hfail

@@ -32,8 +32,8 @@ try:        # the lookup numba itself does on every call with an @njit rhs
 except ImportError:     # pragma: no cover - another numba: the rhs is passed as it is
     _get_wrapper_address = None
 from pecfin.solve.radau.watch import UNLIMITED, dense_state, state_at, watched_advance
-from pecfin.solve.radau.workspace import (F_H, F_HOLD, F_T, I_STATUS, RUNNING, STOPPED, V_Y,
-                                          allocate)
+from pecfin.solve.radau.workspace import (F_H, F_HOLD, F_T, I_STATUS, N_STATS, RUNNING,
+                                          STOPPED, V_Y, allocate)
 
 
 # --- the rhs, resolved once --------------------------------------------------------------------
@@ -116,7 +116,7 @@ class Integrator:
         self.rhs = rhs
         self.t_out = t_out
         self.y_out = np.full((t_out.shape[0], y0.shape[0]), np.nan)
-        self.stats = np.zeros(5, dtype=np.int64)
+        self.stats = np.zeros(N_STATS, dtype=np.int64)
         self.ws = allocate(y0.shape[0], struct)
         self._fixed = (p, max_steps, stops, struct)
         # the tolerances kept apart from the workspace, which a restart interrupted half-way

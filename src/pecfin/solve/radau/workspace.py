@@ -33,6 +33,12 @@ NFW = 16
 NIW = 13
 V_Y, V_F0, V_ATOL, V_ISCAL, V_CONT1, V_CONT2, V_CONT3 = range(7)
 NVEC = 7
+#: a run's counters ``stats`` (int64[N_STATS]), in order: n_rejected counts every rejected
+#: step, n_rejected_newton those of them whose Newton iteration failed (the rest failed the
+#: error test), n_newton the Newton iterations (each 3 rhs calls, a real and a complex solve)
+STATS_FIELDS = ("n_steps", "n_rejected", "n_rhs", "n_jac", "n_lu", "n_rejected_newton",
+                "n_newton")
+N_STATS = len(STATS_FIELDS)
 
 
 @njit(cache=True)
