@@ -52,12 +52,14 @@ def swim(n, T=60.0, repeat=3):
     t_out = output_times(0.0, T, sim.output_rate, m.cycle)
     args = (m.p, sim.rtol, absolute_tolerances(sim, m.layout), 0.0, max_steps_for(T),
             stroke_switch_times(m, 0.0, T), m.newton_structure())
-    radau.solve(rhs, 0.0, y0, t_out[:2], *args)                 # compile / load, warm up
+    radau.Integrator(rhs, 0.0, y0, t_out[:2], *args).advance()  # compile / load, warm up
     wall = math.inf
     for _ in range(repeat):
         t0 = time.perf_counter()
-        status, out, stats, _, _ = radau.solve(rhs, 0.0, y0, t_out, *args)
+        run = radau.Integrator(rhs, 0.0, y0, t_out, *args)      # as pecfin.simulate runs it
+        run.advance()
         wall = min(wall, time.perf_counter() - t0)
+    status, out, stats, _, _ = run.result()
     if status != 0:
         raise RuntimeError(f"n = {n}: solver status {status}")
     counts = dict(zip(radau.STATS_FIELDS, (int(v) for v in stats)))

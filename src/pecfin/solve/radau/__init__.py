@@ -69,7 +69,14 @@ Hairer's RADAU5 [HW]_ (Sec. IV.8), with the changes listed below.
   equals the dense solve to the Jacobian's accuracy (``tests/solve/test_radau_groups.py``).
 * **Newton.**  Simplified Newton with Hairer's convergence-rate control
   (theta, faccon, predicted divergence -> smaller step); starting values are
-  extrapolated from the previous step's collocation polynomial.  Stopping
+  extrapolated from the previous step's collocation polynomial.  The verdict
+  waits for the third iteration (``NEWT_VERDICT``; RADAU5 judges the second):
+  with extrapolated starting values the first increment is small, and on the
+  refined fins (n >= 6) the second is often as large (theta 0.5-1.3) while the
+  third is 10-100 x smaller, so RADAU5's test rejected steps whose iteration
+  converges; a deferred second iteration does not count as converged, and the
+  rate is then estimated from the third alone.  On a 60 s swim at n = 48 this
+  turns 467 Newton failures, 137 Jacobians and 4497 steps into 30, 1 and 1418.  Stopping
   test: predicted remaining error <= 0.03 of the tolerance (RADAU5:
   min(0.03, sqrt(rtol)), which costs ~40 % more rhs calls at rtol 1e-6 for the
   same accuracy).

@@ -14,7 +14,7 @@ from numba import njit
 
 from pecfin._jit import SOLVER_FASTMATH as FASTMATH
 from pecfin.solve.radau.linalg import rms
-from pecfin.solve.radau.tableau import EPS, FACL, FACR, HMIN_REL, NIT, SAFE
+from pecfin.solve.radau.tableau import EPS, FACL, FACR, HMIN_REL, NEWT_VERDICT, NIT, SAFE
 from pecfin.solve.radau.workspace import (F_BTOL, F_H, F_HPROP, F_T, F_TB, F_TEND, I_ISTOP,
                                           I_LAND, I_LANDED, I_NEED_LU, V_F0, V_Y)
 
@@ -76,11 +76,13 @@ def too_small(h, t, hmin_base):
 def newton_rate(newt, dyno, dynold, thqold, theta, faccon, hfail, fnewt):
     """Hairer's convergence control after iteration ``newt`` (increment norms dyno, dynold):
     the rate theta, faccon = theta / (1 - theta), and whether the iteration diverges or will
-    not reach ``fnewt`` within NIT iterations (then retry with h * hfail).
-    Returns (give_up, theta, thqold, faccon, hfail)."""
+    not reach ``fnewt`` within NIT iterations (then retry with h * hfail). A verdict before
+    iteration NEWT_VERDICT is deferred (see the tableau): the iteration goes on, not counted
+    as converged, and the rate estimate starts anew at the next iteration (thqold < 0 marks
+    it). Returns (give_up, theta, thqold, faccon, hfail)."""
     if newt > 1 and newt < NIT:
         thq = dyno / dynold
-        if newt == 2:
+        if newt == 2 or thqold < 0.0:
             theta = thq
         else:
             theta = np.sqrt(thq * thqold)
@@ -89,9 +91,13 @@ def newton_rate(newt, dyno, dynold, thqold, theta, faccon, hfail, fnewt):
             faccon = theta / (1.0 - theta)
             dyth = faccon * dyno * theta ** (NIT - 1 - newt) / fnewt
             if dyth >= 1.0:
+                if newt < NEWT_VERDICT:
+                    return False, theta, -1.0, faccon, hfail
                 qnewt = max(1e-4, min(20.0, dyth))
                 hfail = 0.8 * qnewt ** (-1.0 / (4.0 + NIT - 1 - newt))
                 return True, theta, thqold, faccon, hfail
+        elif newt < NEWT_VERDICT:
+            return False, theta, -1.0, 99.0, hfail    # faccon as for theta = 0.99
         else:
             return True, theta, thqold, faccon, hfail
     return False, theta, thqold, faccon, hfail

@@ -57,6 +57,7 @@ TI = np.array([[TI11, TI12, TI13], [TI21, TI22, TI23], [TI31, TI32, TI33]])
 # --- step control (RADAU5 defaults unless noted; the module docstring says why) --------------
 EPS = 2.220446049250313e-16   # double precision unit roundoff (RADAU5: UROUND)
 NIT = 7          # max Newton iterations
+NEWT_VERDICT = 3  # the first iteration whose rate can end it (RADAU5: 2; see pecfin.solve.radau)
 SAFE = 0.9       # safety factor of the step-size proposal
 FACL = 5.0       # h_new >= h / FACL
 FACR = 0.125     # h_new <= h / FACR
