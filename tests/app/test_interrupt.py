@@ -136,8 +136,13 @@ def test_run_batch_interrupted_keeps_the_finished_configurations(monkeypatch):
 
 
 # --- runs that crawl: progress, a wall-time budget, Ctrl-C ----------------------------------
+#: simulated time of the crawling runs [s]
+CRAWL = 60.0
+
+
 def _stiff_config():
-    """64 stiff fin segments: ~10 ms a step, ~1 simulated second in a minute."""
+    """64 stiff fin segments: ~1 ms a step, a 60 s run in ~20 s (CRAWL: the runs below end
+    long before it)."""
     import pecfin
     return pecfin.preset("aim2013").replace({"fins.segments": 64,
                                               "fins.bending_stiffness": 1e6})
@@ -150,12 +155,12 @@ def test_max_wall_stops_a_crawling_run_naming_why(capsys):
     limit = Limit(EXIT_WITHIN)
     start = time.monotonic()
     with pytest.raises(pecfin.SimulationError) as info:
-        pecfin.simulate(cfg, duration=2.0, max_wall=1.0)
+        pecfin.simulate(cfg, duration=CRAWL, max_wall=1.0)
     limit.check(time.monotonic() - start - 1.0, "stop after max_wall = 1 s")
     msg = str(info.value)
     assert "max_wall = 1 s" in msg and "step size" in msg and "ms per step" in msg
     assert "the whole run would take about" in msg
-    assert 0.0 < info.value.t < 2.0 and "max_wall" in info.value.cause
+    assert 0.0 < info.value.t < CRAWL and "max_wall" in info.value.cause
     err = capsys.readouterr().err
     assert "simulating" in err and "total ~" in err       # progress, with the predicted total
     with pytest.raises(pecfin.ConfigError):
@@ -179,7 +184,7 @@ def test_sigint_stops_a_crawling_run():
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            pecfin.simulate(cfg, duration=2.0)
+            pecfin.simulate(cfg, duration=CRAWL)
     finally:
         timer.cancel()
     limit.check(time.monotonic() - start - 0.5, "stop after SIGINT")
@@ -193,7 +198,7 @@ def test_batch_and_sweep_points_have_a_default_wall_budget():
     pecfin.run_batch([stalled], duration=1e-3, until_steady=False)    # compile / load first
     limit = Limit(10.0)        # the stalled point's 0.3 s and the good point's run
     start = time.monotonic()
-    out = pecfin.run_batch([stalled, good], duration=2.0, until_steady=False)
+    out = pecfin.run_batch([stalled, good], duration=CRAWL, until_steady=False)
     took = time.monotonic() - start
     assert "simulation.point_max_wall = 0.3 s used up" in out[0]["error"]
     assert "step size" in out[0]["error"] and "ms per step" in out[0]["error"]
