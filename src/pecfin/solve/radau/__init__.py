@@ -22,7 +22,7 @@ Layout
 As SciPy's ``integrate/_ivp`` (one solver, its helpers apart) and diffrax (the
 tableau as data): :mod:`~pecfin.solve.radau.tableau` holds the coefficients and
 the step-control constants, :mod:`~pecfin.solve.radau.linalg` the Jacobian, the
-LU routines, the structured Newton-system solve and the norms,
+structured Newton-system solve and the norms, :mod:`~pecfin.solve.radau.lu` the LU,
 :mod:`~pecfin.solve.radau.control` the scalar step control (initial step, stops,
 Newton rate, step-size proposal), :mod:`~pecfin.solve.radau.core` the stepping
 loop ``radau5_advance`` (its docstring says why it is one function) and its set-up,
@@ -55,7 +55,7 @@ Hairer's RADAU5 [HW]_ (Sec. IV.8), with the changes listed below.
   core (velocities and the rest) is LU-factorised, and the quadratures get
   their own small system; for pecfin's 22 states that is 9 + 7 instead of 22
   unknowns, an LU pair in 1.5 us instead of 5 us.  The factorisations are
-  small compiled partial-pivoting routines (:mod:`~pecfin.solve.radau.linalg`).
+  small compiled partial-pivoting routines (:mod:`~pecfin.solve.radau.lu`).
   The result equals the dense solve.  **Groups** (the struct's optional tail):
   sets of core states (a fish's parts' rates) whose rates read another group's
   states only through the remaining core states, the hub (the body's accelerations),
@@ -69,7 +69,14 @@ Hairer's RADAU5 [HW]_ (Sec. IV.8), with the changes listed below.
   equals the dense solve to the Jacobian's accuracy (``tests/solve/test_radau_groups.py``).
 * **Newton.**  Simplified Newton with Hairer's convergence-rate control
   (theta, faccon, predicted divergence -> smaller step); starting values are
-  extrapolated from the previous step's collocation polynomial.  Stopping
+  extrapolated from the previous step's collocation polynomial.  The verdict
+  waits for the third iteration (``NEWT_VERDICT``; RADAU5 judges the second):
+  with extrapolated starting values the first increment is small, and on the
+  refined fins (n >= 6) the second is often as large (theta 0.5-1.3) while the
+  third is 10-100 x smaller, so RADAU5's test rejected steps whose iteration
+  converges; a deferred second iteration does not count as converged, and the
+  rate is then estimated from the third alone.  On a 60 s swim at n = 48 this
+  turns 467 Newton failures, 137 Jacobians and 4497 steps into 30, 1 and 1418.  Stopping
   test: predicted remaining error <= 0.03 of the tolerance (RADAU5:
   min(0.03, sqrt(rtol)), which costs ~40 % more rhs calls at rtol 1e-6 for the
   same accuracy).
@@ -176,7 +183,7 @@ from pecfin.solve.radau.checks import single_args
 from pecfin.solve.radau.core import RHS_SIGNATURE, RHS_TYPE, radau5
 from pecfin.solve.radau.batch_integrator import BatchIntegrator
 from pecfin.solve.radau.integrator import Integrator
-from pecfin.solve.radau.workspace import RUNNING
+from pecfin.solve.radau.workspace import N_STATS, RUNNING, STATS_FIELDS
 
 __all__ = ["solve", "solve_batch", "Integrator", "BatchIntegrator", "RUNNING",
            "STATUS_MESSAGES", "STATS_FIELDS", "RHS_SIGNATURE"]
@@ -187,7 +194,6 @@ STATUS_MESSAGES = {
     2: "step size became too small",
     3: "non-finite value in the state or its derivative",
 }
-STATS_FIELDS = ("n_steps", "n_rejected", "n_rhs", "n_jac", "n_lu")
 
 
 # --- single problem ----------------------------------------------------------------------------
@@ -203,7 +209,7 @@ _SOLVE_ARGS = (RHS_TYPE, _F64, _A1, _A1, _A1, _F64, _A1, _F64, _I64, _A1, _IA1)
 
 def _solve_py(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops, struct):
     y_out = np.full((t_out.shape[0], y0.shape[0]), np.nan)
-    stats = np.zeros(5, dtype=np.int64)
+    stats = np.zeros(N_STATS, dtype=np.int64)
     status, t_last, y_last = radau5(rhs, t0, y0.copy(), t_out, p, rtol, atol, h0, max_steps,
                                     t_stops, struct, y_out, stats)
     return status, y_out, stats, t_last, y_last.copy()
@@ -277,10 +283,11 @@ def solve(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None, struct
         Solution at ``t_out`` from the dense output (``y0`` exactly where
         ``t_out == t0``, the step-end value exactly at ``t_out[-1]``); rows
         not reached because of a failure are NaN.
-    stats : int64[5]
+    stats : int64[7]
         (n_steps accepted, n_rejected (error test + Newton failures), n_rhs
         calls (Jacobian columns included), n_jac evaluations, n_lu
-        factorisations (each = one real + one complex LU)); see STATS_FIELDS.
+        factorisations (each = one real + one complex LU), n_rejected_newton
+        (the rejections by a Newton failure), n_newton iterations); see STATS_FIELDS.
     t_last : float
         ``t_out[-1]`` on success, else the time of the failure (the last
         accepted point).
@@ -305,7 +312,7 @@ def solve_batch(rhs, t0, y0, t_out, p, rtol, atol, h0, max_steps, t_stops=None, 
     over its own times; the rhs sees its ``p`` row padded).  Threads: numba's
     (``numba.set_num_threads``).
 
-    Returns ``(status int64[B], y_out float64[B, m, n], stats int64[B, 5],
+    Returns ``(status int64[B], y_out float64[B, m, n], stats int64[B, 7],
     t_last float64[B], y_last float64[B, n])``, m the longest output grid; row b is exactly
     what ``solve(rhs, t0[b], y0[b], t_out[b], p[b], rtol, atol, h0, max_steps, t_stops[b],
     struct)`` returns, its outputs in ``y_out[b, :len(t_out[b])]`` (the rows past them NaN).

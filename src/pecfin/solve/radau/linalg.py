@@ -1,13 +1,12 @@
-"""The linear algebra of the Newton iterations: the finite-difference Jacobian, small LU
-routines, the structured solve of (c I - J) x = b (with groups: one LU per group and a Schur
+"""The linear algebra of the Newton iterations: the finite-difference Jacobian, the
+structured solve of (c I - J) x = b (with groups: one LU per group and a Schur
 complement for the hub, :func:`couple_groups`), and the error norms.
 
 Every system the core solves is one of the two shifted matrices c I - J, c = gamma/h (real)
 or c = (alpha - i beta)/h (complex), of the block-diagonalised Radau IIA Newton matrix. The
 state's structure (:func:`split_structure`) shrinks them: positions are eliminated and the
-quadratures get their own small system (:func:`newton_solve`). The LU factorisation is
-a small compiled partial-pivoting routine (LAPACK getrf convention), for real and complex
-matrices alike.
+quadratures get their own small system (:func:`newton_solve`). The LU factorisations are
+those of :mod:`~pecfin.solve.radau.lu` (re-exported here).
 
 Functions marked inline are inlined into their caller at numba's IR level, under the
 caller's fast-math flags.
@@ -16,74 +15,9 @@ import numpy as np
 from numba import njit
 
 from pecfin._jit import SOLVER_FASTMATH as FASTMATH
+from pecfin.solve.radau.lu import (LONG, lu_block, lu_factor, lu_solve,  # noqa: F401
+                                   lu_solve_block)
 from pecfin.solve.radau.tableau import ALPHA, BETA, EPS, GAMMA, GROUP_MIN
-
-# --- small dense LU with partial pivoting (real or complex) ----------------------------------
-@njit(cache=True, fastmath=FASTMATH, inline="always")
-def lu_block(a, lo, hi, piv):
-    """In-place LU with row pivoting (LAPACK getrf convention) of the diagonal block
-    a[lo:hi, lo:hi] (rows swapped within the block's columns only); piv[k] the absolute row
-    swapped with row k. 0 if regular."""
-    info = 0
-    for k in range(lo, hi):
-        m = k
-        amax = abs(a[k, k])
-        for i in range(k + 1, hi):
-            v = abs(a[i, k])
-            if v > amax:
-                amax = v
-                m = i
-        piv[k] = m
-        if amax == 0.0:
-            info = k - lo + 1
-            continue
-        if m != k:
-            for j in range(lo, hi):
-                tmp = a[k, j]
-                a[k, j] = a[m, j]
-                a[m, j] = tmp
-        inv = 1.0 / a[k, k]
-        for i in range(k + 1, hi):
-            lik = a[i, k] * inv
-            a[i, k] = lik
-            if lik != 0.0:
-                for j in range(k + 1, hi):
-                    a[i, j] -= lik * a[k, j]
-    return info
-
-
-@njit(cache=True, fastmath=FASTMATH, inline="always")
-def lu_solve_block(a, lo, hi, piv, b):
-    """Solve a[lo:hi, lo:hi] x = b[lo:hi] in place with factors from :func:`lu_block`."""
-    for k in range(lo, hi):
-        m = piv[k]
-        if m != k:
-            tmp = b[k]
-            b[k] = b[m]
-            b[m] = tmp
-    for i in range(lo, hi):
-        s = b[i]
-        for j in range(lo, i):
-            s -= a[i, j] * b[j]
-        b[i] = s
-    for i in range(hi - 1, lo - 1, -1):
-        s = b[i]
-        for j in range(i + 1, hi):
-            s -= a[i, j] * b[j]
-        b[i] = s / a[i, i]
-
-
-@njit(cache=True, fastmath=FASTMATH)
-def lu_factor(a, piv):
-    """In-place LU with row pivoting (LAPACK getrf convention). 0 if regular."""
-    return lu_block(a, 0, a.shape[0], piv)
-
-
-@njit(cache=True, fastmath=FASTMATH, inline="always")
-def lu_solve(a, piv, b):
-    """Solve a x = b in place (b overwritten) with factors from lu_factor."""
-    lu_solve_block(a, 0, a.shape[0], piv, b)
-
 
 # --- norms and checks ------------------------------------------------------------------------
 @njit(cache=True, fastmath=FASTMATH, inline="always")
@@ -231,11 +165,13 @@ def build_matrices(jac, h, e1, e2, q1, q2, core, pos, vloc, quad):
     fac1 = GAMMA / h
     mc = complex(ALPHA / h, -BETA / h)
     _shifted(jac, core, fac1, mc, e1, e2)
+    inv1 = 1.0 / fac1
+    invc = 1.0 / mc
     for a in range(core.shape[0]):
         for k in range(pos.shape[0]):           # J_CP x_P with x_P = (b_P + x_V) / c
             jk = jac[core[a], pos[k]]
-            e1[a, vloc[k]] -= jk / fac1
-            e2[a, vloc[k]] -= jk / mc
+            e1[a, vloc[k]] -= jk * inv1
+            e2[a, vloc[k]] -= jk * invc
     _shifted(jac, quad, fac1, mc, q1, q2)
 
 
@@ -278,9 +214,10 @@ def couple_groups(e1, e2, gstart):
         for a in range(k):
             for b in range(k):
                 acc = 0.0
-                for x in range(hs):
-                    if x < lo or x >= hi:
-                        acc += e1[hs + a, x] * e1[hs + b, x]
+                for x in range(lo):
+                    acc += e1[hs + a, x] * e1[hs + b, x]
+                for x in range(hi, hs):
+                    acc += e1[hs + a, x] * e1[hs + b, x]
                 nrm[a, b] = acc
             tr += nrm[a, a]
         for a in range(k):
@@ -289,9 +226,10 @@ def couple_groups(e1, e2, gstart):
         for r in range(lo, hi):
             for b in range(k):
                 acc = 0.0
-                for x in range(hs):
-                    if x < lo or x >= hi:
-                        acc += e1[r, x] * e1[hs + b, x]
+                for x in range(lo):
+                    acc += e1[r, x] * e1[hs + b, x]
+                for x in range(hi, hs):
+                    acc += e1[r, x] * e1[hs + b, x]
                 row[b] = acc
             lu_solve(nrm, npiv, row)        # C_i's row r (nrm is symmetric)
             _subtract_hub_rows(e1, e2, r, row, hs, lo, hi)     # the group's own columns
@@ -380,10 +318,28 @@ def newton_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad, gsta
     m = core.shape[0]
     npos = pos.shape[0]
     ci = 1.0 / c
-    for a in range(m):
-        s = b[core[a]]
-        for k in range(npos):
-            s += jac[core[a], pos[k]] * b[pos[k]] * ci
+    for a in range(m):          # b_C + J_CP b_P / c (long rows: four partial sums, lu.dot4)
+        r = core[a]
+        s = b[r]
+        if npos > LONG:
+            s0 = jac[r, pos[0]] * b[pos[0]]
+            s1 = s0 * 0.0
+            s2 = s1
+            s3 = s1
+            k = 1
+            while k + 4 <= npos:
+                s0 += jac[r, pos[k]] * b[pos[k]]
+                s1 += jac[r, pos[k + 1]] * b[pos[k + 1]]
+                s2 += jac[r, pos[k + 2]] * b[pos[k + 2]]
+                s3 += jac[r, pos[k + 3]] * b[pos[k + 3]]
+                k += 4
+            while k < npos:
+                s0 += jac[r, pos[k]] * b[pos[k]]
+                k += 1
+            s += ((s0 + s1) + (s2 + s3)) * ci
+        else:
+            for k in range(npos):
+                s += jac[r, pos[k]] * b[pos[k]] * ci
         xr[a] = s
     factor_solve(e, piv, gstart, xr)
     nq = quad.shape[0]
