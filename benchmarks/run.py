@@ -9,6 +9,7 @@
     python benchmarks/run.py --caudal   # only the caudal-fin robots vs the two-fin robot
     python benchmarks/run.py --chain    # only the cost by segments per fin (chain_scaling.py)
     python benchmarks/run.py --chain --before ../old/src   # and against another checkout
+    python benchmarks/run.py --two-direction   # the two-direction fin beside the chain
 
 Baseline: the same equations as vectorised NumPy (pecfin.physics.reference with numba disabled)
 integrated by scipy's solve_ivp(method="BDF", rtol=1e-6), in a subprocess
@@ -309,6 +310,9 @@ def main(argv=None):
     ap.add_argument("--chain", action="store_true",
                     help="only the cost of a 60 s swim by segments per fin, consistent joint "
                          "rule (benchmarks/chain_scaling.py)")
+    ap.add_argument("--two-direction", action="store_true",
+                    help="only the fin flexible in two directions beside the chain, cost per "
+                         "body and step (benchmarks/two_direction.py)")
     ap.add_argument("--before", metavar="SRC",
                     help="with --segments or --chain: also time today's defaults against the package in "
                          "SRC (another checkout's src directory), alternating processes")
@@ -327,6 +331,10 @@ def main(argv=None):
     if args.caudal:
         c = caudal_bench()
         print(json.dumps(c)) if args.json else print_caudal(c)
+        return
+    if args.two_direction:
+        import two_direction
+        two_direction.main(["--json"] if args.json else [])
         return
     if args.chain:
         import chain_scaling
