@@ -1,6 +1,7 @@
-"""What the physics tests share: the invariants of the conservation tests, random states of a
-model for the tests that compare two evaluations of the equations, and the linearised chain
-(K, M) the discretisation and plate tests compare against."""
+"""What the physics tests share: the invariants of the conservation tests (of chains, and of
+two-direction fins ray by ray), random states of a model for the tests that compare two
+evaluations of the equations, the linearised chain (K, M) the discretisation and plate tests
+compare against, and the mirror check of the turns."""
 import numpy as np
 
 from pecfin.physics import layout as L
@@ -105,3 +106,19 @@ def rays_invariants(s, sv, p):
     c, sn = np.cos(s[L.PSI]), np.sin(s[L.PSI])
     Px, Py = c * mom[0] - sn * mom[1], sn * mom[0] + c * mom[1]
     return 0.5 * nu @ mom + V, Px, Py, mom[2] + s[L.X] * Py - s[L.Y] * Px
+
+
+def check_mirror(cfg, duration=3.0, **kw):
+    """Forward swimming stays straight (v, r below 1e-9) and the turns mirror: turn-left's Y,
+    psi and right fin are turn-right's -Y, -psi and left fin, to 1e-9. ``kw``: simulate's
+    tolerances. Returns turn-left's run."""
+    import pecfin
+    kw = dict(frequency=1.5, duration=duration, **kw)
+    fwd = pecfin.simulate(cfg, mode="forward", **kw)
+    assert np.max(np.abs(fwd.v)) < 1e-9 and np.max(np.abs(fwd.r)) < 1e-9
+    left = pecfin.simulate(cfg, mode="turn-left", **kw)
+    right = pecfin.simulate(cfg, mode="turn-right", **kw)
+    np.testing.assert_allclose(left.Y, -right.Y, atol=1e-9)
+    np.testing.assert_allclose(left.psi, -right.psi, atol=1e-9)
+    np.testing.assert_allclose(left.fin_angles("right"), right.fin_angles("left"), atol=1e-9)
+    return left

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import pecfin
+from invariants import check_mirror
 from pecfin.physics import layout as L
 from pecfin.physics.dynamics import evaluate
 from pecfin.physics.feathering import plate_state
@@ -186,14 +187,7 @@ def test_energy_balance_with_feathering(cfg):
 
 
 def test_turns_mirror_and_forward_swimming_stays_straight():
-    kw = dict(frequency=1.5, duration=3.0, **TIGHT)
-    fwd = pecfin.simulate(TRO, mode="forward", **kw)
-    assert np.max(np.abs(fwd.v)) < 1e-9 and np.max(np.abs(fwd.r)) < 1e-9
-    left = pecfin.simulate(TRO, mode="turn-left", **kw)
-    right = pecfin.simulate(TRO, mode="turn-right", **kw)
-    np.testing.assert_allclose(left.Y, -right.Y, atol=1e-9)
-    np.testing.assert_allclose(left.psi, -right.psi, atol=1e-9)
-    np.testing.assert_allclose(left.fin_angles("right"), right.fin_angles("left"), atol=1e-9)
+    left = check_mirror(TRO, **TIGHT)
     assert np.max(np.abs(left.psi)) > 1e-3
 
 

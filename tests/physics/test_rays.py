@@ -6,7 +6,7 @@ import pytest
 import scipy.linalg
 
 import pecfin
-from invariants import random_states, rays_invariants
+from invariants import check_mirror, random_states, rays_invariants
 from pecfin.errors import ConfigError
 from pecfin.physics import layout as L
 from pecfin.physics import plate as P
@@ -105,14 +105,8 @@ def test_energy_balance_with_two_direction_fins(cfg):
 
 
 def test_turns_mirror_and_forward_swimming_stays_straight():
-    kw = dict(frequency=1.5, duration=2.0, **TIGHT)
-    fwd = pecfin.simulate(TWO, mode="forward", **kw)
-    assert np.max(np.abs(fwd.v)) < 1e-9 and np.max(np.abs(fwd.r)) < 1e-9
-    left = pecfin.simulate(TWO, mode="turn-left", **kw)
-    right = pecfin.simulate(TWO, mode="turn-right", **kw)
-    np.testing.assert_allclose(left.Y, -right.Y, atol=1e-9)
-    np.testing.assert_allclose(left.psi, -right.psi, atol=1e-9)
-    np.testing.assert_allclose(left.fin_angles("right"), right.fin_angles("left"), atol=1e-9)
+    left = check_mirror(TWO, duration=2.0, **TIGHT)
+    assert np.max(np.abs(left.psi)) > 1e-3
 
 
 def test_a_symmetric_chord_cups_without_net_lift():
