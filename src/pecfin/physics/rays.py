@@ -14,7 +14,7 @@ With ``chord_rigid`` the rays share one chain's state (a constraint): the fin is
 """
 import numpy as np
 
-from pecfin._jit import jit_inline
+from pecfin._jit import jit, jit_inline
 from pecfin.physics import chain as C
 from pecfin.physics.chain import strip_loads, twist_bias, twist_row
 from pecfin.physics.joints import joint_torque
@@ -45,7 +45,7 @@ def chordwise_slope(w, j, i, ns, p, a, m):
     return (w[hi * ns + i] - w[lo * ns + i]) / (p[z_at + hi] - p[z_at + lo])
 
 
-@jit_inline
+@jit
 def rays_contribution(W, Mc, y, p, a, th0, thd0, u, v, r, rho, diag):
     """The two-direction fin's compact mass matrix Mc (lower triangle) and generalised forces
     W[QC] (coupled formulation; the body's three columns, then the rays' joint rates, ray by
