@@ -15,8 +15,7 @@ import numpy as np
 from numba import njit
 
 from pecfin._jit import SOLVER_FASTMATH as FASTMATH
-from pecfin.solve.radau.lu import (LONG, lu_block, lu_factor, lu_solve,  # noqa: F401
-                                   lu_solve_block)
+from pecfin.solve.radau.lu import lu_block, lu_factor, lu_solve, lu_solve_block  # noqa: F401
 from pecfin.solve.radau.tableau import ALPHA, BETA, EPS, GAMMA, GROUP_MIN
 
 # --- norms and checks ------------------------------------------------------------------------
@@ -318,10 +317,10 @@ def newton_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad, gsta
     m = core.shape[0]
     npos = pos.shape[0]
     ci = 1.0 / c
-    for a in range(m):          # b_C + J_CP b_P / c (long rows: four partial sums, lu.dot4)
+    for a in range(m):          # b_C + J_CP b_P / c, in four partial sums (see lu.dot4)
         r = core[a]
         s = b[r]
-        if npos > LONG:
+        if npos > 0:
             s0 = jac[r, pos[0]] * b[pos[0]]
             s1 = s0 * 0.0
             s2 = s1
@@ -337,9 +336,6 @@ def newton_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad, gsta
                 s0 += jac[r, pos[k]] * b[pos[k]]
                 k += 1
             s += ((s0 + s1) + (s2 + s3)) * ci
-        else:
-            for k in range(npos):
-                s += jac[r, pos[k]] * b[pos[k]] * ci
         xr[a] = s
     factor_solve(e, piv, gstart, xr)
     nq = quad.shape[0]

@@ -5,15 +5,11 @@ matrices alike, and its triangular solves: the factorisations of the Newton syst
 The loops are written for a compiler without reassociation (``SOLVER_FASTMATH``, which keeps
 runs bitwise reproducible across processes): the LU's row updates run through row slices, which
 vectorise, and the triangular solves' sums in four interleaved partial sums (:func:`dot4`),
-which pipeline; short rows (up to LONG entries) take the plain loops. Functions marked inline are inlined into their caller at numba's IR level.
+which pipeline. Functions marked inline are inlined into their caller at numba's IR level.
 """
 from numba import njit
 
 from pecfin._jit import SOLVER_FASTMATH as FASTMATH
-
-#: rows of at most this many entries take the plain loops (slices and partial sums cost more
-#: than they save there: the n = 3 fish's 9 x 9 systems)
-LONG = 12
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
@@ -40,22 +36,14 @@ def lu_block(a, lo, hi, piv):
                 a[k, j] = a[m, j]
                 a[m, j] = tmp
         inv = 1.0 / a[k, k]
-        if hi - k > LONG:
-            ak = a[k, k + 1:hi]     # row slices: the update loop vectorises (real a: 2 x)
-            for i in range(k + 1, hi):
-                lik = a[i, k] * inv
-                a[i, k] = lik
-                if lik != 0.0:
-                    ai = a[i, k + 1:hi]
-                    for j in range(ak.shape[0]):
-                        ai[j] -= lik * ak[j]
-        else:
-            for i in range(k + 1, hi):
-                lik = a[i, k] * inv
-                a[i, k] = lik
-                if lik != 0.0:
-                    for j in range(k + 1, hi):
-                        a[i, j] -= lik * a[k, j]
+        ak = a[k, k + 1:hi]         # row slices: the update loop vectorises (real a: 2 x)
+        for i in range(k + 1, hi):
+            lik = a[i, k] * inv
+            a[i, k] = lik
+            if lik != 0.0:
+                ai = a[i, k + 1:hi]
+                for j in range(ak.shape[0]):
+                    ai[j] -= lik * ak[j]
     return info
 
 
@@ -92,18 +80,6 @@ def lu_solve_block(a, lo, hi, piv, b):
             tmp = b[k]
             b[k] = b[m]
             b[m] = tmp
-    if hi - lo <= LONG:
-        for i in range(lo, hi):
-            s = b[i]
-            for j in range(lo, i):
-                s -= a[i, j] * b[j]
-            b[i] = s
-        for i in range(hi - 1, lo - 1, -1):
-            s = b[i]
-            for j in range(i + 1, hi):
-                s -= a[i, j] * b[j]
-            b[i] = s / a[i, i]
-        return
     for i in range(lo + 1, hi):
         b[i] = b[i] - dot4(a, i, lo, i, b)
     b[hi - 1] = b[hi - 1] / a[hi - 1, hi - 1]
