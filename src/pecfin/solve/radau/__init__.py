@@ -22,7 +22,7 @@ Layout
 As SciPy's ``integrate/_ivp`` (one solver, its helpers apart) and diffrax (the
 tableau as data): :mod:`~pecfin.solve.radau.tableau` holds the coefficients and
 the step-control constants, :mod:`~pecfin.solve.radau.linalg` the Jacobian, the
-structured Newton-system solve and the norms, :mod:`~pecfin.solve.radau.lu` the LU,
+LU routines, the structured Newton-system solve and the norms,
 :mod:`~pecfin.solve.radau.control` the scalar step control (initial step, stops,
 Newton rate, step-size proposal), :mod:`~pecfin.solve.radau.core` the stepping
 loop ``radau5_advance`` (its docstring says why it is one function) and its set-up,
@@ -55,7 +55,7 @@ Hairer's RADAU5 [HW]_ (Sec. IV.8), with the changes listed below.
   core (velocities and the rest) is LU-factorised, and the quadratures get
   their own small system; for pecfin's 22 states that is 9 + 7 instead of 22
   unknowns, an LU pair in 1.5 us instead of 5 us.  The factorisations are
-  small compiled partial-pivoting routines (:mod:`~pecfin.solve.radau.lu`).
+  small compiled partial-pivoting routines (:mod:`~pecfin.solve.radau.linalg`).
   The result equals the dense solve.  **Groups** (the struct's optional tail):
   sets of core states (a fish's parts' rates) whose rates read another group's
   states only through the remaining core states, the hub (the body's accelerations),

@@ -1,12 +1,13 @@
-"""The linear algebra of the Newton iterations: the finite-difference Jacobian, the
-structured solve of (c I - J) x = b (with groups: one LU per group and a Schur
+"""The linear algebra of the Newton iterations: the finite-difference Jacobian, small LU
+routines, the structured solve of (c I - J) x = b (with groups: one LU per group and a Schur
 complement for the hub, :func:`couple_groups`), and the error norms.
 
 Every system the core solves is one of the two shifted matrices c I - J, c = gamma/h (real)
 or c = (alpha - i beta)/h (complex), of the block-diagonalised Radau IIA Newton matrix. The
 state's structure (:func:`split_structure`) shrinks them: positions are eliminated and the
-quadratures get their own small system (:func:`newton_solve`). The LU factorisations are
-those of :mod:`~pecfin.solve.radau.lu` (re-exported here).
+quadratures get their own small system (:func:`newton_solve`). The LU factorisation is
+a small compiled partial-pivoting routine (LAPACK getrf convention), for real and complex
+matrices alike.
 
 Functions marked inline are inlined into their caller at numba's IR level, under the
 caller's fast-math flags.
@@ -15,8 +16,95 @@ import numpy as np
 from numba import njit
 
 from pecfin._jit import SOLVER_FASTMATH as FASTMATH
-from pecfin.solve.radau.lu import lu_block, lu_factor, lu_solve, lu_solve_block  # noqa: F401
 from pecfin.solve.radau.tableau import ALPHA, BETA, EPS, GAMMA, GROUP_MIN
+
+# --- small dense LU with partial pivoting (real or complex) ----------------------------------
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def lu_block(a, lo, hi, piv):
+    """In-place LU with row pivoting (LAPACK getrf convention) of the diagonal block
+    a[lo:hi, lo:hi] (rows swapped within the block's columns only); piv[k] the absolute row
+    swapped with row k. 0 if regular."""
+    info = 0
+    for k in range(lo, hi):
+        m = k
+        amax = abs(a[k, k])
+        for i in range(k + 1, hi):
+            v = abs(a[i, k])
+            if v > amax:
+                amax = v
+                m = i
+        piv[k] = m
+        if amax == 0.0:
+            info = k - lo + 1
+            continue
+        if m != k:
+            for j in range(lo, hi):
+                tmp = a[k, j]
+                a[k, j] = a[m, j]
+                a[m, j] = tmp
+        inv = 1.0 / a[k, k]
+        ak = a[k, k + 1:hi]         # row slices: the update loop vectorises (real a: 2 x)
+        for i in range(k + 1, hi):
+            lik = a[i, k] * inv
+            a[i, k] = lik
+            if lik != 0.0:
+                ai = a[i, k + 1:hi]
+                for j in range(ak.shape[0]):
+                    ai[j] -= lik * ak[j]
+    return info
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def _dot4(a, i, j0, j1, b):
+    """sum_j a[i, j] b[j] over j0 <= j < j1 (j0 < j1) in four interleaved partial sums: four
+    independent chains of multiply-adds that pipeline without reassociation (SOLVER_FASTMATH
+    has none), where a single chain waits on each add."""
+    s0 = a[i, j0] * b[j0]
+    s1 = s0 * 0.0
+    s2 = s1
+    s3 = s1
+    j = j0 + 1
+    while j + 4 <= j1:
+        s0 += a[i, j] * b[j]
+        s1 += a[i, j + 1] * b[j + 1]
+        s2 += a[i, j + 2] * b[j + 2]
+        s3 += a[i, j + 3] * b[j + 3]
+        j += 4
+    while j < j1:
+        s0 += a[i, j] * b[j]
+        j += 1
+    return (s0 + s1) + (s2 + s3)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def lu_solve_block(a, lo, hi, piv, b):
+    """Solve a[lo:hi, lo:hi] x = b[lo:hi] in place with factors from :func:`lu_block`."""
+    if hi <= lo:
+        return
+    for k in range(lo, hi):
+        m = piv[k]
+        if m != k:
+            tmp = b[k]
+            b[k] = b[m]
+            b[m] = tmp
+    for i in range(lo + 1, hi):
+        b[i] = b[i] - _dot4(a, i, lo, i, b)
+    b[hi - 1] = b[hi - 1] / a[hi - 1, hi - 1]
+    for i in range(hi - 2, lo - 1, -1):
+        b[i] = (b[i] - _dot4(a, i, i + 1, hi, b)) / a[i, i]
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def lu_factor(a, piv):
+    """In-place LU with row pivoting (LAPACK getrf convention). 0 if regular."""
+    return lu_block(a, 0, a.shape[0], piv)
+
+
+@njit(cache=True, fastmath=FASTMATH, inline="always")
+def lu_solve(a, piv, b):
+    """Solve a x = b in place (b overwritten) with factors from lu_factor."""
+    lu_solve_block(a, 0, a.shape[0], piv, b)
+
 
 # --- norms and checks ------------------------------------------------------------------------
 @njit(cache=True, fastmath=FASTMATH, inline="always")
@@ -317,7 +405,7 @@ def newton_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad, gsta
     m = core.shape[0]
     npos = pos.shape[0]
     ci = 1.0 / c
-    for a in range(m):          # b_C + J_CP b_P / c, in four partial sums (see lu.dot4)
+    for a in range(m):          # b_C + J_CP b_P / c, in four partial sums (see _dot4)
         r = core[a]
         s = b[r]
         if npos > 0:
