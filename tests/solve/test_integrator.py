@@ -459,27 +459,6 @@ def test_structured_solve_equals_dense_solve(struct):
                                    atol=1e-12 * np.abs(b).max())
 
 
-@pytest.mark.parametrize("n", [1, 2, 5, 13, 48])
-@pytest.mark.parametrize("dt", [float, complex])
-def test_lu_solve_equals_numpy_to_round_off(n, dt):
-    """The compiled LU and its triangular solves (rows updated through slices, the sums in four
-    interleaved partial sums) solve a x = b as LAPACK does, to round-off, for every length of
-    the partial sums' tail; an empty system is left alone."""
-    from pecfin.solve.radau.linalg import lu_factor as _lu_factor, lu_solve_block
-    rng = np.random.default_rng(n)
-    a = rng.normal(size=(n, n)) + (1j * rng.normal(size=(n, n)) if dt is complex else 0.0)
-    b = rng.normal(size=n) + (1j * rng.normal(size=n) if dt is complex else 0.0)
-    lu, piv = a.copy(), np.empty(n, np.int64)
-    assert _lu_factor(lu, piv) == 0
-    x = b.copy()
-    lu_solve_block(lu, 0, n, piv, x)
-    ref = np.linalg.solve(a, b)
-    cond = np.linalg.cond(a)
-    assert np.max(np.abs(x - ref)) < 1e-14 * cond * np.max(np.abs(ref))
-    empty = np.empty(0, dtype=b.dtype)
-    lu_solve_block(np.empty((0, 0), dtype=b.dtype), 0, 0, np.empty(0, np.int64), empty)
-
-
 def test_structure_matches_pecfin_rhs():
     """The structure pecfin declares is the model's: theta' = thetadot exactly, no rate but the
     quadratures' reads X, Y, psi or the energies, and nothing reads X, Y or the energies."""

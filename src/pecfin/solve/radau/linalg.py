@@ -43,55 +43,34 @@ def lu_block(a, lo, hi, piv):
                 a[k, j] = a[m, j]
                 a[m, j] = tmp
         inv = 1.0 / a[k, k]
-        ak = a[k, k + 1:hi]         # row slices: the update loop vectorises (real a: 2 x)
         for i in range(k + 1, hi):
             lik = a[i, k] * inv
             a[i, k] = lik
             if lik != 0.0:
-                ai = a[i, k + 1:hi]
-                for j in range(ak.shape[0]):
-                    ai[j] -= lik * ak[j]
+                for j in range(k + 1, hi):
+                    a[i, j] -= lik * a[k, j]
     return info
-
-
-@njit(cache=True, fastmath=FASTMATH, inline="always")
-def _dot4(a, i, j0, j1, b):
-    """sum_j a[i, j] b[j] over j0 <= j < j1 (j0 < j1) in four interleaved partial sums: four
-    independent chains of multiply-adds that pipeline without reassociation (SOLVER_FASTMATH
-    has none), where a single chain waits on each add."""
-    s0 = a[i, j0] * b[j0]
-    s1 = s0 * 0.0
-    s2 = s1
-    s3 = s1
-    j = j0 + 1
-    while j + 4 <= j1:
-        s0 += a[i, j] * b[j]
-        s1 += a[i, j + 1] * b[j + 1]
-        s2 += a[i, j + 2] * b[j + 2]
-        s3 += a[i, j + 3] * b[j + 3]
-        j += 4
-    while j < j1:
-        s0 += a[i, j] * b[j]
-        j += 1
-    return (s0 + s1) + (s2 + s3)
 
 
 @njit(cache=True, fastmath=FASTMATH, inline="always")
 def lu_solve_block(a, lo, hi, piv, b):
     """Solve a[lo:hi, lo:hi] x = b[lo:hi] in place with factors from :func:`lu_block`."""
-    if hi <= lo:
-        return
     for k in range(lo, hi):
         m = piv[k]
         if m != k:
             tmp = b[k]
             b[k] = b[m]
             b[m] = tmp
-    for i in range(lo + 1, hi):
-        b[i] = b[i] - _dot4(a, i, lo, i, b)
-    b[hi - 1] = b[hi - 1] / a[hi - 1, hi - 1]
-    for i in range(hi - 2, lo - 1, -1):
-        b[i] = (b[i] - _dot4(a, i, i + 1, hi, b)) / a[i, i]
+    for i in range(lo, hi):
+        s = b[i]
+        for j in range(lo, i):
+            s -= a[i, j] * b[j]
+        b[i] = s
+    for i in range(hi - 1, lo - 1, -1):
+        s = b[i]
+        for j in range(i + 1, hi):
+            s -= a[i, j] * b[j]
+        b[i] = s / a[i, i]
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -252,13 +231,11 @@ def build_matrices(jac, h, e1, e2, q1, q2, core, pos, vloc, quad):
     fac1 = GAMMA / h
     mc = complex(ALPHA / h, -BETA / h)
     _shifted(jac, core, fac1, mc, e1, e2)
-    inv1 = 1.0 / fac1
-    invc = 1.0 / mc
     for a in range(core.shape[0]):
         for k in range(pos.shape[0]):           # J_CP x_P with x_P = (b_P + x_V) / c
             jk = jac[core[a], pos[k]]
-            e1[a, vloc[k]] -= jk * inv1
-            e2[a, vloc[k]] -= jk * invc
+            e1[a, vloc[k]] -= jk / fac1
+            e2[a, vloc[k]] -= jk / mc
     _shifted(jac, quad, fac1, mc, q1, q2)
 
 
@@ -301,10 +278,9 @@ def couple_groups(e1, e2, gstart):
         for a in range(k):
             for b in range(k):
                 acc = 0.0
-                for x in range(lo):
-                    acc += e1[hs + a, x] * e1[hs + b, x]
-                for x in range(hi, hs):
-                    acc += e1[hs + a, x] * e1[hs + b, x]
+                for x in range(hs):
+                    if x < lo or x >= hi:
+                        acc += e1[hs + a, x] * e1[hs + b, x]
                 nrm[a, b] = acc
             tr += nrm[a, a]
         for a in range(k):
@@ -313,10 +289,9 @@ def couple_groups(e1, e2, gstart):
         for r in range(lo, hi):
             for b in range(k):
                 acc = 0.0
-                for x in range(lo):
-                    acc += e1[r, x] * e1[hs + b, x]
-                for x in range(hi, hs):
-                    acc += e1[r, x] * e1[hs + b, x]
+                for x in range(hs):
+                    if x < lo or x >= hi:
+                        acc += e1[r, x] * e1[hs + b, x]
                 row[b] = acc
             lu_solve(nrm, npiv, row)        # C_i's row r (nrm is symmetric)
             _subtract_hub_rows(e1, e2, r, row, hs, lo, hi)     # the group's own columns
@@ -405,25 +380,10 @@ def newton_solve(c, e, piv, qm, qpiv, jac, b, xr, xq, core, pos, vel, quad, gsta
     m = core.shape[0]
     npos = pos.shape[0]
     ci = 1.0 / c
-    for a in range(m):          # b_C + J_CP b_P / c, in four partial sums (see _dot4)
-        r = core[a]
-        s = b[r]
-        if npos > 0:
-            s0 = jac[r, pos[0]] * b[pos[0]]
-            s1 = s0 * 0.0
-            s2 = s1
-            s3 = s1
-            k = 1
-            while k + 4 <= npos:
-                s0 += jac[r, pos[k]] * b[pos[k]]
-                s1 += jac[r, pos[k + 1]] * b[pos[k + 1]]
-                s2 += jac[r, pos[k + 2]] * b[pos[k + 2]]
-                s3 += jac[r, pos[k + 3]] * b[pos[k + 3]]
-                k += 4
-            while k < npos:
-                s0 += jac[r, pos[k]] * b[pos[k]]
-                k += 1
-            s += ((s0 + s1) + (s2 + s3)) * ci
+    for a in range(m):
+        s = b[core[a]]
+        for k in range(npos):
+            s += jac[core[a], pos[k]] * b[pos[k]] * ci
         xr[a] = s
     factor_solve(e, piv, gstart, xr)
     nq = quad.shape[0]
