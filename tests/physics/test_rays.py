@@ -193,3 +193,25 @@ def test_the_kernels_chordwise_force_is_the_plates_stiffness(m, n):
     want = -K @ rel
     np.testing.assert_allclose(W[C.QC, 3:], want, rtol=0, atol=1e-12 * np.abs(want).max())
     assert power == pytest.approx(2.0 * want.sum(), rel=1e-12, abs=1e-15)
+
+
+def test_the_fin_shapes_view_shows_the_cupping():
+    """result.plot('fin_shapes') on the fin gets a third panel, the chord at the tip along the
+    span: one line per snapshot, each ray's tip from the chord's mean line
+    (geometry.chord_section), which is symmetric about mid-chord in straight swimming and
+    averages to zero with the strips' widths; a chain keeps its two panels."""
+    from pecfin.app.plotting import plot_fin_shapes
+    from pecfin.figures import agg_figure
+    from pecfin.solve import geometry
+    res = pecfin.simulate(TWO.replace({"plate.modulus_ratio": 0.01}), duration=2.0)
+    fig = plot_fin_shapes(res, snapshots=5, part="left", fig=agg_figure())
+    axes = [a for a in fig.axes if a.get_lines() and a.get_label() != "<colorbar>"]
+    assert len(axes) == 3 and len(axes[2].get_lines()) == 5 + 1         # and the zero line
+    sec = geometry.chord_section(res.model, res.state, "left")
+    width = L.part_array(res.model.p, L.part_offsets(res.model.p)[0], "ray_width")
+    np.testing.assert_allclose(sec[..., 1], sec[..., ::-1, 1], atol=1e-12)
+    assert np.max(np.abs(sec[..., 1] @ width)) < 1e-3 * np.max(np.abs(sec[..., 1])) * width.sum()
+    assert np.max(np.abs(sec[..., 1])) > 1e-5                           # the chord does cup
+    chain = pecfin.simulate(BASE, duration=1.0)
+    two = [a for a in plot_fin_shapes(chain, fig=agg_figure()).axes if a.get_lines()]
+    assert len(two) == 2

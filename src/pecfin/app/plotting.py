@@ -83,13 +83,16 @@ def plot_run(result: Any, path: Any = None, *, ax: Any = None, fig: Figure | Non
     return save_figure(fig, path)
 
 
-@plot_doc("SimulationResult", "sequence of 2 matplotlib.axes.Axes", name="result", extra=FIN_SHAPES)
+@plot_doc("SimulationResult", "sequence of 2 matplotlib.axes.Axes (3 for a fin flexible in two "
+          "directions)", name="result", extra=FIN_SHAPES)
 def plot_fin_shapes(result: Any, path: Any = None, *, part: str | None = None,
                     snapshots: int = 12, cycle: float | None = None, ax: Any = None,
                     fig: Figure | None = None) -> Figure:
     """The shape of one fin through its last whole stroke cycle: snapshots in the body frame
     around its root (left), and the same shapes in the servo arm's axes (right: the
-    deflection from a rigid fin at the servo angle, which the left panel's scale hides).
+    deflection from a rigid fin at the servo angle, which the left panel's scale hides). A fin
+    flexible in two directions gets a third panel, its chord at the tip seen along the span
+    (each ray from the chord's mean line: the cupping, :func:`~pecfin.solve.geometry.chord_section`).
     """
     from pecfin.solve import geometry
     from pecfin.errors import ConfigError
@@ -116,7 +119,8 @@ def plot_fin_shapes(result: Any, path: Any = None, *, part: str | None = None,
     from matplotlib import colormaps
     cmap = colormaps["viridis"]
     own = ax is None
-    fig, ax = subplots(ax, fig, (1, 2), figsize=(11, 4.8))
+    rays = geometry.ray_angles(result.model, result.state[-1], part).shape[-2] > 1
+    fig, ax = subplots(ax, fig, (1, 3) if rays else (1, 2), figsize=(16 if rays else 11, 4.8))
     phase = (times - t0) / T
     for j in range(snapshots):            # body axes drawn with y to the left, x up
         c = cmap(phase[j])
@@ -125,6 +129,9 @@ def plot_fin_shapes(result: Any, path: Any = None, *, part: str | None = None,
         ax[0].plot(rigid[:, 1], rigid[:, 0], ":", color=c, lw=0.8)
         ax[0].plot(pts[j, :, 1], pts[j, :, 0], "-o", color=c, lw=1.5, ms=3)
         ax[1].plot(sw[j, :, 0] * 1000.0, sw[j, :, 1] * 1000.0, "-o", color=c, lw=1.5, ms=3)
+        if rays:
+            sec = geometry.chord_section(result.model, state[j], part)
+            ax[2].plot(sec[:, 1] * 1000.0, sec[:, 0] * 1000.0, "-o", color=c, lw=1.5, ms=3)
     hull = geometry.hull_outline(result.config)
     ax[0].fill(hull[:, 1], hull[:, 0], facecolor="0.9", edgecolor="0.4", lw=0.8, zorder=0)
     ax[0].set_xlim(root[1] + 1.25 * span, root[1] - 1.25 * span)
@@ -136,6 +143,11 @@ def plot_fin_shapes(result: Any, path: Any = None, *, part: str | None = None,
     ax[1].set(xlabel="distance along the servo arm [mm]",
               ylabel="deflection from the servo arm [mm] (+: tip aft)",
               title="the same shapes relative to the servo arm")
+    if rays:
+        ax[2].axvline(0.0, color="0.5", lw=0.5)
+        ax[2].set(xlabel="tip of each ray from the chord's mean line [mm] (+: aft)",
+                  ylabel="height above mid-chord [mm]",
+                  title="the chord at the tip, along the span (cupping)")
     sm = _scalar_mappable(cmap)
     fig.colorbar(sm, ax=ax, label=f"phase in the cycle from t = {t0:.3g} s (T = {T:.3g} s)")
     if own:

@@ -82,9 +82,23 @@ def chain_points(model: Model, state: Any, part: Part) -> np.ndarray:
 
 
 def ray_angles(model: Model, state: Any, part: Part) -> np.ndarray:
-    """A part's segment angles [rad] ray by ray, shape (..., m, n): m = 1 but for a fin
-    flexible in two directions (docs/model.md §12.8), whose chord held straight gives every
-    ray the same angles."""
+    """A part's segment angles [rad] ray by ray: m = 1 but for a fin flexible in two
+    directions (docs/model.md §12.8), whose chord held straight gives every ray the same
+    angles.
+
+    Parameters
+    ----------
+    model : Model
+    state : ndarray, shape (..., n_state)
+        One state or a time series of them.
+    part : str or int
+        The part's name or index.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (..., m, n).
+    """
     a = _block(model, part)
     theta = np.asarray(state, dtype=float)[..., model.layout.angles(part)]
     m = int(model.p[a + PART.rays])
@@ -94,16 +108,75 @@ def ray_angles(model: Model, state: Any, part: Part) -> np.ndarray:
 
 
 def ray_points(model: Model, state: Any, part: Part) -> np.ndarray:
-    """Every ray's pivots and tip (body axes [m]), shape (..., m, n + 1, 2), rays from the
-    chord's upper edge down (:func:`chain_points` of each; one ray for a chain)."""
+    """Every ray's pivots and tip (body axes [m]), rays from the chord's upper edge down
+    (:func:`chain_points` of each; one ray for a chain).
+
+    Parameters
+    ----------
+    model : Model
+    state : ndarray, shape (..., n_state)
+        One state or a time series of them.
+    part : str or int
+        The part's name or index.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (..., m, n + 1, 2).
+    """
     a = _block(model, part)
     return _polyline(model, a, part, ray_angles(model, state, part))
+
+
+def chord_section(model: Model, state: Any, part: Part) -> np.ndarray:
+    """The chord at the fin's tip, seen along the span: each ray's height z_j [m] above
+    mid-chord and its tip's distance [m] from the tip of the chord's mean line
+    (:func:`chain_points`), along that line's last normal, positive in the theta sense; the
+    fin's cupping (docs/model.md §12.8).
+
+    Parameters
+    ----------
+    model : Model
+    state : ndarray, shape (..., n_state)
+        One state or a time series of them.
+    part : str or int
+        The part's name or index.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (..., m, 2): (z_j, distance) per ray; one ray at (0, 0) for a chain.
+    """
+    a = _block(model, part)
+    tips = ray_points(model, state, part)[..., -1, :]                 # (..., m, 2)
+    mean = chain_points(model, state, part)
+    d = mean[..., -1, :] - mean[..., -2, :]
+    d = d / np.linalg.norm(d, axis=-1, keepdims=True)
+    sigma = model.p[a + PART.sigma]
+    rel = tips - mean[..., -1:, :]
+    w = sigma * (rel[..., 1] * d[..., None, 0] - rel[..., 0] * d[..., None, 1])
+    z = np.broadcast_to(L.part_array(model.p, a, "ray_height"), w.shape)
+    return np.stack([z, w], axis=-1)
 
 
 def chordwise_rotation(model: Model, state: Any, part: Part) -> np.ndarray:
     """The largest chordwise rotation [rad] of a part at each state, max over nodes and
     neighbouring rays of |w_j+1,k - w_jk| / h_z, w the small normal deflection: the measure of
-    the two-direction fin's small-deflection error (docs/model.md §12.1; 0 for one ray)."""
+    the two-direction fin's small-deflection error (docs/model.md §12.1; 0 for one ray).
+
+    Parameters
+    ----------
+    model : Model
+    state : ndarray, shape (..., n_state)
+        One state or a time series of them.
+    part : str or int
+        The part's name or index.
+
+    Returns
+    -------
+    numpy.ndarray
+        Shape (...,).
+    """
     a = _block(model, part)
     theta = ray_angles(model, state, part)
     m = theta.shape[-2]
