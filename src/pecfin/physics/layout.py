@@ -62,9 +62,8 @@ ROBOT_FIELDS = (
 #: one appendage: a chain of n rigid segments, its mount, hydrodynamics and servo
 PART_FIELDS = (
     Field("kind", "-", "what the part is: 0 a planar chain of rigid segments, 1 a rigid plate "
-          "on a feathering joint (docs/model.md §10; for a plate n is 1, its one coordinate "
-          "the feathering angle phi, or 0 with the joint locked), 2 a fin flexible in two "
-          "directions, m rays of n/m segments each (docs/model.md §12)"),
+          "on a feathering joint (docs/model.md §10; n is 1, the feathering angle, or 0 when "
+          "locked), 2 a fin flexible in two directions, m rays of n/m segments (§12)"),
     Field("n", "-", "segments of the chain (of all its rays: m times the segments per ray)"),
     Field("k", "-", "Gauss-Legendre blade elements per segment (docs/model.md §4)"),
     Field("theta_at", "-", "offset of the segment angles in the state"),
@@ -145,27 +144,18 @@ PART_FIELDS = (
           "the caudal diagnostics"),
     # the two-direction fin (kind 2, docs/model.md §12): m rays across the chord
     Field("rays", "-", "m, the rays across the chord (1 for every other kind)"),
-    Field("chord_rigid", "-", "1: the chord held straight, a constraint: the rays share the "
-          "state of one chain and the plate's chordwise energy drops (docs/model.md §12.8, "
-          "the reduction to the chain); 0: the rays move apart"),
-    Field("plate_D2", "N m", "the plate's chordwise rigidity D2 (Eq. P2; 0: no chordwise "
-          "energy, as with the chord held straight)"),
+    Field("chord_rigid", "-", "1: the chord held straight, a constraint (docs/model.md §12.8)"),
+    Field("plate_D2", "N m", "the plate's chordwise rigidity D2 (Eq. P2; 0: no chordwise energy)"),
     Field("plate_nu12", "-", "its Poisson coupling D12/D2 (Eq. P3)"),
     Field("plate_D66", "N m", "its twist rigidity D66 (Eq. P2; 0 with the chord held straight)"),
-    Field("K_S", "N m/rad", "joint stiffness per joint, Eq. (25), D12 (ray by ray: n joints, "
-          "or m n with the chord held straight)", "joints"),
+    Field("K_S", "N m/rad", "joint stiffness per joint, ray by ray, Eq. (25), D12", "joints"),
     Field("K_D", "N m s/rad", "joint damping per joint, D12", "joints"),
     Field("nodes", "-", "quadrature nodes on [0, 1]", "k"),
     Field("weights", "-", "quadrature weights on [0, 1]", "k"),
-    Field("ray_width", "m", "strip width b_j of each ray (Eq. P1: the trapezoid rule across "
-          "the chord), the chord of its blade elements", "rays"),
-    Field("ray_height", "m", "height z_j of each ray above mid-chord, for the vertical "
-          "force's roll and pitch moments (docs/model.md §12.8)", "rays"),
-    Field("ray_inertia", "kg, kg, kg m, kg m^2", "each ray's segment inertia (m1, m2, kc, ki) "
-          "of its strip's structural mass (D13; the fluid's is plate_A's)", "4 rays"),
-    Field("plate_A", "kg/m", "the sectional added mass across the chord, m x m row-major "
-          "(Eq. P8; docs/model.md §12.8): the inertia the water gives the rays' normal "
-          "velocities", "rays^2"),
+    Field("ray_width", "m", "strip width b_j of each ray, its blade elements' chord (P1)", "rays"),
+    Field("ray_height", "m", "height z_j of each ray above mid-chord (roll, pitch)", "rays"),
+    Field("ray_inertia", "kg, kg, kg m, kg m^2", "each ray's dry (m1, m2, kc, ki), D13", "4 rays"),
+    Field("plate_A", "kg/m", "the water's sectional added mass, m x m (Eq. P8)", "rays^2"),
 )
 
 #: part kinds (layout field ``kind``)
@@ -213,8 +203,8 @@ DIAGNOSTIC_FIELDS = (
     Field("p_diss", "W", "joint dissipation sum K_D (dthetadot)^2"),
     Field("p_water", "W", "power given to the water"),
     Field("p_servo_positive", "W", "servo power counting positive parts only"),
-    Field("fin_fz", "N", "parts' hydrodynamic force, vertical (feathering plates; diagnostic: "
-          "the body stays planar, docs/model.md §10.4)"),
+    Field("fin_fz", "N", "parts' hydrodynamic force, vertical (feathering plates, two-direction "
+          "fins; diagnostic: the body stays planar, docs/model.md §10.4, §12.8)"),
     Field("fin_mx", "N m", "its roll moment about C (diagnostic)"),
     Field("fin_my", "N m", "its pitch moment about C (diagnostic)"),
     Field("caudal_fx", "N", "the caudal fin's hydrodynamic force on the robot, body x "

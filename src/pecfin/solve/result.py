@@ -372,8 +372,7 @@ class SimulationResult:
         kind : str
             "run": trajectory, speed, fin angles and bending (``pecfin.app.plotting.plot_run``,
             four axes); "fin_shapes": a fin's shape through one stroke
-            (``pecfin.app.plotting.plot_fin_shapes``, two axes; three for a fin flexible in
-            two directions, its chord at the tip).
+            (``pecfin.app.plotting.plot_fin_shapes``, two axes; three for a two-direction fin).
         path : str or path-like, optional
             Also save the figure there.
         **options
