@@ -4,6 +4,7 @@ sectional added mass and the spanwise joints, and the constant matrices that cou
 (:mod:`pecfin.physics.plate`, Eqs. P1-P8)."""
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import numpy as np
@@ -34,8 +35,16 @@ def plate_rigidities(cfg: Config) -> P.Rigidities:
 
 
 def sectional_added_mass(cfg: Config) -> np.ndarray:
-    """The m x m sectional added mass [kg/m] across the chord (Eq. P8)."""
-    return P.added_mass(cfg.plate.rays, cfg.fins.chord, cfg.fluid.density)
+    """The m x m sectional added mass [kg/m] across the chord (Eq. P8), read-only: computed
+    once per (m, chord, density), not once per fin and model (a few ms each)."""
+    return _added_mass(cfg.plate.rays, cfg.fins.chord, cfg.fluid.density)
+
+
+@functools.lru_cache(maxsize=64)
+def _added_mass(m: int, chord: float, rho: float) -> np.ndarray:
+    A = P.added_mass(m, chord, rho)
+    A.flags.writeable = False
+    return A
 
 
 def plate_values(cfg: Config, chain: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
