@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import pecfin
-from invariants import momenta_and_centre_of_mass, stored_energy
+from invariants import linear_chain, momenta_and_centre_of_mass, stored_energy
 from pecfin.physics import layout as L
 from pecfin.physics.dynamics import evaluate, rhs
 from pecfin.physics.hydro.blade_element import segment_fluid_forces
@@ -175,15 +175,7 @@ def test_free_oscillations_have_the_linear_chain_eigenfrequencies(n):
     omega_model = np.sort(np.abs(lam.imag[lam.imag > 1e-3]))
     # independent reference: uniform rods, transverse velocity l sum_{j<k} thd_j + s thd_k
     m, l, KS = cfg.fins.mass / n, cfg.fins.span / n, cfg.fins.bending_stiffness / (cfg.fins.span / n)
-    M = np.zeros((n, n))
-    for k in range(n):
-        a = np.zeros(n)
-        a[:k] = l
-        b = np.zeros(n)
-        b[k] = 1.0
-        M += m * (np.outer(a, a) + 0.5 * l * (np.outer(a, b) + np.outer(b, a)) + l * l / 3 * np.outer(b, b))
-    D = np.eye(n) - np.eye(n, k=-1)
-    K = KS * D.T @ D
+    K, M = linear_chain(np.full(n, KS), m, m * l / 2, m * l * l / 3, l)
     omega_ref = np.sort(np.sqrt(np.linalg.eigvals(np.linalg.solve(M, K)).real))
     omega_ref = np.sort(np.concatenate([omega_ref, omega_ref]))       # both fins
     np.testing.assert_allclose(omega_model, omega_ref, rtol=1e-5)
