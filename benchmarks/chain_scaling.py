@@ -35,9 +35,11 @@ def chain_config(n):
                                              "fins.joint_rule": "consistent"})
 
 
-def swim(n, T=60.0, repeat=3):
-    """One T-second swim at n segments per fin, ``repeat`` times: the counts, the best wall
-    time, the multiple of real time and the speed U [cm/s]."""
+def integrate(cfg, T=60.0, repeat=3):
+    """One T-second swim of ``cfg`` integrated as ``pecfin.simulate`` runs it (the compiled
+    Radau IIA on the compiled rhs, the model's stops, Newton structure and absolute
+    tolerances), ``repeat`` times after a warm-up: (best wall time [s], the integrator's
+    counts by ``STATS_FIELDS``, the SimulationResult of the last run)."""
     from pecfin.model.build import build_model
     from pecfin.physics.dynamics import rhs
     from pecfin.solve import radau
@@ -45,7 +47,6 @@ def swim(n, T=60.0, repeat=3):
     from pecfin.solve.simulate import (absolute_tolerances, max_steps_for, output_times,
                                        stroke_switch_times)
 
-    cfg = chain_config(n)
     sim = cfg.simulation
     m = build_model(cfg)
     y0 = m.initial_state()
@@ -61,10 +62,17 @@ def swim(n, T=60.0, repeat=3):
         wall = min(wall, time.perf_counter() - t0)
     status, out, stats, _, _ = run.result()
     if status != 0:
-        raise RuntimeError(f"n = {n}: solver status {status}")
+        raise RuntimeError(f"{cfg.name}: solver status {status}")
     counts = dict(zip(radau.STATS_FIELDS, (int(v) for v in stats)))
     res = SimulationResult(t=t_out, state=out, model=m, wall_s=wall, solver="radau5",
                            n_steps=counts["n_steps"], n_rhs=counts["n_rhs"])
+    return wall, counts, res
+
+
+def swim(n, T=60.0, repeat=3):
+    """One T-second swim at n segments per fin, ``repeat`` times: the counts, the best wall
+    time, the multiple of real time and the speed U [cm/s]."""
+    wall, counts, res = integrate(chain_config(n), T, repeat)
     speed = res.metrics()["speed_m_s"]          # None for a swim too short to measure it
     return {"n": n, "wall_s": wall, "x_real_time": T / wall, **counts,
             "speed_cm_s": math.nan if speed is None else 100.0 * speed,

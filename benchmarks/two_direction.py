@@ -12,9 +12,9 @@ and attempted step, and the ratio of that cost to the n = 3 chain's measured in 
 """
 import argparse
 import json
-import math
 import sys
-import time
+
+from chain_scaling import integrate
 
 #: (label, fins.kind, rays m, segments n)
 DESIGNS = (("chain", "chain", 1, 3), ("chain", "chain", 1, 6), ("chain", "chain", 1, 30),
@@ -24,32 +24,12 @@ DESIGNS = (("chain", "chain", 1, 3), ("chain", "chain", 1, 6), ("chain", "chain"
 
 
 def swim(kind, m, n, T=60.0, repeat=3):
-    """One T-second swim of the design, ``repeat`` times: counts, best wall time, speed."""
+    """One T-second swim of the design (:func:`chain_scaling.integrate`), ``repeat`` times:
+    counts, best wall time, cost per body and attempted step."""
     import pecfin
-    from pecfin.model.build import build_model
-    from pecfin.physics.dynamics import rhs
-    from pecfin.solve import radau
-    from pecfin.solve.simulate import (absolute_tolerances, max_steps_for, output_times,
-                                       stroke_switch_times)
     cfg = pecfin.preset("aim2013").replace({"fins.joint_rule": "consistent", "fins.kind": kind,
                                             "plate.rays": m, "fins.segments": n})
-    sim, model = cfg.simulation, build_model(cfg)
-    y0 = model.initial_state()
-    t_out = output_times(0.0, T, sim.output_rate, model.cycle)
-    args = (model.p, sim.rtol, absolute_tolerances(sim, model.layout), 0.0, max_steps_for(T),
-            stroke_switch_times(model, 0.0, T), model.newton_structure())
-    radau.Integrator(rhs, 0.0, y0, t_out[:2], *args).advance()      # compile / load
-    wall = math.inf
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        run = radau.Integrator(rhs, 0.0, y0, t_out, *args)
-        run.advance()
-        wall = min(wall, time.perf_counter() - t0)
-    status, _, stats, _, _ = run.result()
-    if status != 0:
-        raise RuntimeError(f"{kind} {m} x {n}: solver status {status}")
-    fields = getattr(radau, "STATS_FIELDS", ("n_steps", "n_rejected", "n_rhs", "n_jac", "n_lu"))
-    counts = dict(zip(fields, (int(v) for v in stats)))
+    wall, counts, _ = integrate(cfg, T, repeat)
     bodies = m * n
     attempted = counts["n_steps"] + counts["n_rejected"]
     return {"kind": kind, "rays": m, "segments": n, "bodies_per_fin": bodies, "wall_s": wall,
